@@ -4,6 +4,90 @@ After J. Lee, "Density waves in the flows of granular media". The pipeline is
 scenario -> deck -> engine (lammps | numpy) -> run directory -> fields ->
 waves / flux-density -> sweep -> report; the paper's theory sits beside it in
 :mod:`granwaves.theory`.
+
+The Python API (:mod:`granwaves.api`, :mod:`granwaves.api_analysis`)::
+
+    import granwaves as gw
+
+    s = gw.load_scenario("workflows/tube.toml", {"run.steps": 20000})
+    r = gw.run(s, "runs/api", progress=False)
+    a = gw.analyze(r)
+
+Names are imported on first use, so ``import granwaves`` stays cheap (no numpy,
+LAMMPS or matplotlib until a call needs them).
 """
 
-__version__ = "0.1.0"
+from __future__ import annotations
+
+import importlib
+
+# The subpackage granwaves.sweep (plans, executors, results) is imported here, once, and
+# its name dropped, so that ``granwaves.sweep`` is the API function below and stays so
+# (a package's first import would bind the name to the subpackage otherwise). The
+# subpackage itself is reached by ``from granwaves.sweep.plan import ...`` as before.
+from granwaves import sweep as _sweep_package  # noqa: F401
+from granwaves.errors import InputError, RunFailed
+
+globals().pop("sweep", None)
+
+
+def _package_version() -> str:
+    """The installed distribution's version (pyproject.toml), read once on first use."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("granwaves")
+    except PackageNotFoundError:  # pragma: no cover - a source tree never installed
+        return "0+unknown"
+
+
+#: public name -> "module:attribute", resolved on first access
+_LAZY: dict[str, str] = {
+    "Scenario": "granwaves.api:Scenario",
+    "Run": "granwaves.api:Run",
+    "load_scenario": "granwaves.api:load_scenario",
+    "run": "granwaves.api:run",
+    "open_run": "granwaves.api:open_run",
+    "sweep": "granwaves.api:sweep",
+    "collect_sweep": "granwaves.api:collect_sweep",
+    "Analysis": "granwaves.api_analysis:Analysis",
+    "analyze": "granwaves.api_analysis:analyze",
+    # the theory (granwaves.theory), as it is
+    "PowerLaw": "granwaves.theory.laws:PowerLaw",
+    "model_omega": "granwaves.theory.dispersion:model_omega",
+    "model_kinetic_speed": "granwaves.theory.dispersion:model_kinetic_speed",
+    "tube_flow": "granwaves.theory.dispersion:tube_flow",
+    "tube_omega": "granwaves.theory.dispersion:tube_omega",
+    "stability": "granwaves.theory.dispersion:stability",
+    "ContinuumSetup": "granwaves.theory.continuum:ContinuumSetup",
+    "run_and_measure": "granwaves.theory.continuum:run_and_measure",
+    "HopperModel": "granwaves.theory.hopper:HopperModel",
+    "hopper_steady_state": "granwaves.theory.hopper:steady_state",
+    "hopper_wave_speeds": "granwaves.theory.hopper:wave_speeds",
+    "tube_steady_velocity": "granwaves.theory.tube:steady_velocity",
+    "tube_kinetic_speed": "granwaves.theory.tube:kinetic_speed",
+    "tube_stagnant_zones": "granwaves.theory.tube:stagnant_zones",
+}
+
+#: submodules reachable as attributes (``gw.theory.tube.kinetic_speed``)
+_SUBMODULES = ("theory",)
+
+__all__ = ["InputError", "RunFailed", "__version__", *_LAZY, *_SUBMODULES]
+
+
+def __getattr__(name: str) -> object:
+    if name == "__version__":
+        globals()[name] = value = _package_version()
+        return value
+    if name in _LAZY:
+        module, attr = _LAZY[name].split(":")
+        value = getattr(importlib.import_module(module), attr)
+        globals()[name] = value
+        return value
+    if name in _SUBMODULES:
+        return importlib.import_module(f"granwaves.{name}")
+    raise AttributeError(f"module 'granwaves' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -73,18 +73,22 @@ def plot_density(
     (defaults: :func:`density_bounds`)."""
     import matplotlib
 
-    auto_lo, auto_hi = density_bounds(fields)
-    d_lower = auto_lo if d_lower is None else d_lower
-    d_upper = auto_hi if d_upper is None else d_upper
-
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(4.0, 6.0), dpi=120)
-    _spacetime(ax, fields.density, fields, "gray_r", d_lower, d_upper, "particles per unit area")
-    ax.set_title("density")
+    draw_density(ax, fields, d_lower, d_upper)
     fig.tight_layout()
     _save(fig, path)
+
+
+def draw_density(ax, fields: Fields, d_lower: float | None = None, d_upper: float | None = None):
+    """The density diagram on the matplotlib axes ``ax`` (bounds: :func:`density_bounds`)."""
+    auto_lo, auto_hi = density_bounds(fields)
+    d_lower = auto_lo if d_lower is None else d_lower
+    d_upper = auto_hi if d_upper is None else d_upper
+    _spacetime(ax, fields.density, fields, "gray_r", d_lower, d_upper, "particles per unit area")
+    ax.set_title("density")
 
 
 def plot_velocity(fields: Fields, path: str | Path, v_limit=DEFAULT_V_LIMIT):
@@ -95,10 +99,15 @@ def plot_velocity(fields: Fields, path: str | Path, v_limit=DEFAULT_V_LIMIT):
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(4.0, 6.0), dpi=120)
-    _spacetime(ax, relative_velocity(fields), fields, "gray", -v_limit, v_limit, "v - v_cm (cm/s)")
-    ax.set_title("velocity")
+    draw_velocity(ax, fields, v_limit)
     fig.tight_layout()
     _save(fig, path)
+
+
+def draw_velocity(ax, fields: Fields, v_limit: float = DEFAULT_V_LIMIT):
+    """The v - v_cm diagram on the matplotlib axes ``ax``, white at +v_limit."""
+    _spacetime(ax, relative_velocity(fields), fields, "gray", -v_limit, v_limit, "v - v_cm (cm/s)")
+    ax.set_title("velocity")
 
 
 def _save(fig, path: str | Path) -> None:

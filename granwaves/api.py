@@ -1,0 +1,429 @@
+"""The Python API: scenarios, runs and sweeps as objects, for notebooks and scripts.
+
+The command line is the same pipeline (scenario -> deck -> engine -> run directory ->
+fields -> analysis); this module is its object face, in the manner of MDAnalysis'
+``Universe`` or ASE's calculators::
+
+    import granwaves as gw
+
+    s = gw.load_scenario("workflows/tube.toml", {"run.steps": 20000})
+    r = gw.run(s, "runs/api", progress=False)
+    a = gw.analyze(r)
+    print(r.status, a.verdict, [(b["direction"], b["speed"]) for b in a.branches])
+
+Every bad argument raises :class:`~granwaves.errors.InputError` naming it (the CLI's
+exit 2) and a run that fails after starting raises :class:`~granwaves.errors.RunFailed`
+with the engine's message (exit 1). Heavy modules (numpy, LAMMPS, MDAnalysis,
+matplotlib) are imported only when a call needs them. The analysis half lives in
+:mod:`granwaves.api_analysis`.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from granwaves import scenario as _scenario
+from granwaves.errors import InputError, RunFailed
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas
+
+    from granwaves.api_analysis import Analysis
+    from granwaves.fields import Fields
+
+PathLike = str | os.PathLike
+
+
+def _path(value: Any, what: str) -> Path:
+    """``value`` as a Path; anything else is an InputError naming ``what``."""
+    if isinstance(value, (str, os.PathLike)) and str(value):
+        return Path(value)
+    raise InputError(f"{what} must be a path (str or os.PathLike), got {value!r}")
+
+
+def _flat_overrides(overrides: Mapping[str, Any] | None) -> dict[str, Any]:
+    """Dotted keys ``{"run.steps": 20000}`` (or ``{"run": {"steps": 20000}}``), checked."""
+    if overrides is None:
+        return {}
+    if not isinstance(overrides, Mapping):
+        raise InputError(f"overrides must be a dict of dotted keys, got {overrides!r}")
+    flat: dict[str, Any] = {}
+    for key, value in overrides.items():
+        if not isinstance(key, str):
+            raise InputError(f"override key {key!r} must be a string such as 'run.steps'")
+        if "." not in key and isinstance(value, Mapping):
+            flat.update(_flat_overrides({f"{key}.{k}": v for k, v in value.items()}))
+            continue
+        if key.count(".") != 1:
+            raise InputError(f"override {key!r}: a key is section.key, e.g. run.steps")
+        flat[key] = value
+    return flat
+
+
+class Scenario:
+    """A resolved, validated scenario (the TOML schema of :mod:`granwaves.scenario`).
+
+    Read values with dotted keys (``s["run.steps"]``), derive variants with
+    :meth:`with_overrides`, write them with :meth:`to_toml`. A Scenario is immutable:
+    it remembers its file and its overrides, so a variant is resolved from scratch
+    (``run.dt_from_contact`` is applied again to the new values).
+    """
+
+    def __init__(
+        self,
+        table: Mapping[str, Any] | None = None,
+        overrides: Mapping[str, Any] | None = None,
+        source: Path | None = None,
+    ) -> None:
+        self._table = copy.deepcopy(dict(table or {}))
+        self._overrides = _flat_overrides(overrides)
+        self._source = source
+        spec = _scenario.default_spec()
+        where = str(source) if source is not None else "the scenario"
+        if not all(isinstance(t, Mapping) for t in self._table.values()):
+            bad = next(k for k, t in self._table.items() if not isinstance(t, Mapping))
+            raise InputError(f"[{bad}] in {where} must be a table")
+        _scenario.merge(spec, self._table, where)
+        for dotted, value in self._overrides.items():
+            section, name = dotted.split(".")
+            _scenario.merge(spec, {section: {name: value}}, f"overrides[{dotted!r}]")
+        _scenario.finalize(spec)
+        self._spec = spec
+
+    @property
+    def source(self) -> Path | None:
+        """The scenario file this came from (None for defaults or a run's spec)."""
+        return self._source
+
+    @property
+    def overrides(self) -> dict[str, Any]:
+        """The dotted-key overrides applied on top of the file."""
+        return dict(self._overrides)
+
+    @property
+    def spec(self) -> dict[str, dict[str, Any]]:
+        """A copy of the resolved ``{section: {key: value}}`` dict (as ``spec.toml``)."""
+        return copy.deepcopy(self._spec)
+
+    @property
+    def hash(self) -> str:
+        """SHA-256 of the resolved scenario (the run id's hash)."""
+        return _scenario.spec_hash(self._spec)
+
+    def __getitem__(self, dotted: str) -> Any:
+        section, _, name = str(dotted).partition(".")
+        if section not in self._spec or name not in self._spec[section]:
+            raise InputError(f"{dotted!r} is not a scenario key (section.key, e.g. run.steps)")
+        return self._spec[section][name]
+
+    def keys(self) -> list[str]:
+        """Every dotted key, in schema order."""
+        return [f"{s}.{k}" for s, table in self._spec.items() for k in table]
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> Scenario:
+        """A new Scenario: this one's file and overrides, then ``overrides`` (dotted keys)."""
+        merged = {**self._overrides, **_flat_overrides(overrides)}
+        return Scenario(self._table, merged, self._source)
+
+    def to_toml(self) -> str:
+        """The fully resolved scenario as TOML (what a run writes as ``spec.toml``)."""
+        return _scenario.to_toml(self._spec)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Scenario) and other._spec == self._spec
+
+    def __hash__(self) -> int:
+        return hash(self.hash)
+
+    def __repr__(self) -> str:
+        g, p, run = self._spec["geometry"], self._spec["particles"], self._spec["run"]
+        return (
+            f"Scenario({g['kind']}, N={p['count']}, L={g['length']:g}, W={g['width']:g}, "
+            f"steps={run['steps']}, dt={run['dt']:g}, source={self._source})"
+        )
+
+
+def load_scenario(
+    path: PathLike | None = None, overrides: Mapping[str, Any] | None = None
+) -> Scenario:
+    """Read a scenario file (None: the defaults, the paper's tube) and apply ``overrides``.
+
+    ``overrides`` maps dotted keys to values, as ``--set`` does on the command line:
+    ``{"run.steps": 20000, "particles.count": 337}``. A relative ``particles.init_file``
+    is taken relative to the file. Errors name the file or the key (InputError).
+    """
+    if path is None:
+        return Scenario({}, overrides)
+    file = _path(path, "the scenario path")
+    table = _scenario.read_toml(file)
+    particles = table.get("particles")
+    if isinstance(particles, dict) and isinstance(particles.get("init_file"), str):
+        init = particles["init_file"]
+        if init and not Path(init).is_absolute():
+            particles["init_file"] = str((file.parent / init).resolve())
+    return Scenario(table, overrides, file)
+
+
+def _as_scenario(value: Any) -> Scenario:
+    if isinstance(value, Scenario):
+        return value
+    if isinstance(value, (str, os.PathLike)):
+        return load_scenario(value)
+    raise InputError(f"scenario must be a granwaves.Scenario or a path, got {value!r}")
+
+
+class Run:
+    """A run directory: manifest, status, fields, trajectory and space-time pictures.
+
+    Made by :func:`run` or :func:`open_run`. The files are the run-directory contract
+    (``manifest.json``, ``spec.toml``, ``fields.npz``, ``dump.lammpstrj``, ...);
+    fields are read once, on first use.
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._fields: Fields | None = None
+
+    @property
+    def manifest(self) -> dict[str, Any]:
+        """``manifest.json`` (status, engine, versions, seed, timings, LAMMPS coefficients)."""
+        from granwaves.analysis.fieldsio import read_manifest
+
+        return read_manifest(self.path) or {}
+
+    @property
+    def status(self) -> str:
+        """``ok``, ``failed`` or ``running`` (the manifest's), or ``unknown`` without one."""
+        return str(self.manifest.get("status", "unknown"))
+
+    @property
+    def scenario(self) -> Scenario:
+        """The run's resolved scenario (from ``spec.toml``)."""
+        from granwaves.analysis.fieldsio import read_spec
+
+        spec = read_spec(self.path)
+        if spec is None:
+            raise InputError(f"{self.path}: no spec.toml")
+        return Scenario(spec, source=self.path / "spec.toml")
+
+    def _require_ok(self) -> None:
+        manifest = self.manifest
+        if manifest.get("status") == "failed":
+            raise RunFailed(f"{self.path}: the run failed: {manifest.get('error', '')}")
+        if manifest.get("status") == "running":
+            raise InputError(f"{self.path}: the run has not finished (status 'running')")
+
+    @property
+    def fields(self) -> Fields:
+        """The space-time fields (:class:`granwaves.fields.Fields`: ``time``, ``edges``,
+        ``count``, ``vy``, ``density``, ``wall_fy``, ...), from ``fields.npz`` or else
+        binned from the dump."""
+        if self._fields is None:
+            self._require_ok()
+            from granwaves.analysis.fieldsio import load_run
+
+            self._fields = load_run(self.path).fields
+        return self._fields
+
+    def trajectory(self):
+        """An MDAnalysis ``Universe`` on ``dump.lammpstrj`` (time in s between samples)."""
+        self._require_ok()
+        from granwaves.dumpbins import open_dump
+
+        spec = self.scenario.spec
+        dump = self.path / "dump.lammpstrj"
+        if not dump.is_file():
+            raise InputError(f"{self.path}: no dump.lammpstrj (run.dump = false?)")
+        return open_dump(dump, dt=spec["run"]["dt"] * spec["run"]["sample_every"])
+
+    def plot_density(self, ax=None, d_lower: float | None = None, d_upper: float | None = None):
+        """Space-time density like Fig. ``fig:mdtube`` on ``ax`` (new figure if None)."""
+        from granwaves.plot import draw_density
+
+        ax = _axes(ax)
+        draw_density(ax, self.fields, d_lower, d_upper)
+        return ax
+
+    def plot_velocity(self, ax=None, v_limit: float | None = None):
+        """Space-time v - v_cm like Fig. ``fig:mdtube`` on ``ax`` (new figure if None)."""
+        from granwaves.plot import DEFAULT_V_LIMIT, draw_velocity
+
+        ax = _axes(ax)
+        draw_velocity(ax, self.fields, DEFAULT_V_LIMIT if v_limit is None else v_limit)
+        return ax
+
+    def analyze(self, **options: Any) -> Analysis:
+        """``granwaves.analyze(self, **options)``."""
+        from granwaves.api_analysis import analyze
+
+        return analyze(self, **options)
+
+    def __repr__(self) -> str:
+        return f"Run({str(self.path)!r}, status={self.status!r})"
+
+
+def _axes(ax):
+    """``ax``, or the axes of a new figure."""
+    if ax is not None:
+        return ax
+    import matplotlib.pyplot as plt
+
+    return plt.figure(figsize=(4.0, 6.0)).add_subplot()
+
+
+def run(
+    scenario: Scenario | PathLike,
+    directory: PathLike,
+    engine: str = "lammps",
+    ranks: int = 1,
+    progress: bool = True,
+    *,
+    plot: bool = True,
+) -> Run:
+    """Run ``scenario`` into ``directory`` with ``engine`` (``lammps`` | ``numpy``).
+
+    ``ranks`` > 1 runs ``mpiexec -n ranks lmp -in deck.lmp`` on the same deck;
+    ``progress`` shows a bar on a terminal; ``plot`` draws ``density.png`` /
+    ``velocity.png``. Bad input raises InputError before anything is written; an
+    engine failure writes a ``failed`` manifest and raises RunFailed.
+    """
+    from granwaves.runner import run_scenario
+
+    s = _as_scenario(scenario)
+    out = _path(directory, "the run directory")
+    if not isinstance(engine, str):
+        raise InputError(f"engine must be 'lammps' or 'numpy', got {engine!r}")
+    if isinstance(ranks, bool) or not isinstance(ranks, int) or ranks < 1:
+        raise InputError(f"ranks must be a positive integer, got {ranks!r}")
+    run_scenario(s.spec, out, engine, quiet=not progress, plot=bool(plot), ranks=ranks)
+    return Run(out)
+
+
+def open_run(directory: PathLike) -> Run:
+    """An existing run directory (it must hold ``manifest.json`` or ``fields.npz``)."""
+    path = _path(directory, "the run directory")
+    if not path.is_dir():
+        raise InputError(f"run directory {path} does not exist or is not a directory")
+    if not any((path / f).is_file() for f in ("manifest.json", "fields.npz")):
+        raise InputError(f"{path} is not a run directory: no manifest.json or fields.npz")
+    return Run(path)
+
+
+def _plan_file(plan: Mapping[str, Any], directory: Path) -> Path:
+    """Write a sweep given as a dict to ``directory/sweep.toml`` (base made absolute)."""
+    import tomli_w
+
+    from granwaves.rundir import atomic_write_text
+
+    table = copy.deepcopy(dict(plan))
+    if "base" in table:
+        base = table["base"]
+        if isinstance(base, Scenario):
+            base = base.source
+        table["base"] = str(_path(base, "the sweep's base").resolve())
+    try:
+        text = tomli_w.dumps(json.loads(json.dumps(table)))
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"the sweep plan cannot be written as TOML: {exc}") from None
+    return atomic_write_text(directory / "sweep.toml", text)
+
+
+def sweep(
+    plan_or_path: Mapping[str, Any] | PathLike,
+    directory: PathLike,
+    jobs: int = 1,
+    executor: str = "local",
+    *,
+    engine: str = "lammps",
+    plots: bool = False,
+    wait: bool = True,
+    sbatch_args: list[str] | None = None,
+    progress: bool = False,
+) -> pandas.DataFrame:
+    """Run a sweep (a sweep file, or the same as a dict) into ``directory``; the results.
+
+    Returns the ``results.csv`` table (one row per run, its ``status`` and ``error``;
+    a failed run does not stop the others). Finished runs are kept, so calling it
+    again resumes. ``executor="slurm"`` submits one job array (``wait=False``: return
+    at once; :func:`collect_sweep` later).
+    """
+    from granwaves.engines import get_engine
+    from granwaves.sweep.plan import load_plan, swept_keys, write_plan
+    from granwaves.sweep.results import write_table
+
+    out = _path(directory, "the sweep directory")
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise InputError(f"jobs must be a positive integer, got {jobs!r}")
+    if executor not in ("local", "slurm"):
+        raise InputError(f"executor must be 'local' or 'slurm', got {executor!r}")
+    if isinstance(plan_or_path, Mapping):
+        out.mkdir(parents=True, exist_ok=True)
+        source = _plan_file(plan_or_path, out)
+    else:
+        source = _path(plan_or_path, "the sweep file")
+    points = load_plan(source)
+    checker = get_engine(engine)
+    for p in points:
+        checker.check(p.spec)
+    out.mkdir(parents=True, exist_ok=True)
+    keys = swept_keys(points)
+    write_plan(out, points, str(source))
+    write_table(out, keys, points)
+    if executor == "slurm":
+        from granwaves.sweep import slurm
+
+        slurm.check_reachable()
+        job = slurm.submit(out.resolve(), len(points), engine, list(sbatch_args or []))
+        if not wait:
+            return write_table(out, keys, points)
+        slurm.wait(job)
+    else:
+        from granwaves.sweep.execute import run_local
+
+        bar = _run_bar(len(points), progress)
+
+        def done(row: dict) -> None:
+            write_table(out, keys, points)
+            bar(row)
+
+        run_local(out, points, min(jobs, len(points)), engine, plots, done)
+    return write_table(out, keys, points)
+
+
+def _run_bar(total: int, progress: bool):
+    if not progress:
+        return lambda row: None
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=total, unit="run")
+
+    def update(row: dict) -> None:
+        bar.update(1)
+        if bar.n >= total:
+            bar.close()
+
+    return update
+
+
+def collect_sweep(directory: PathLike) -> pandas.DataFrame:
+    """Rebuild and return ``directory/results.csv`` from what the runs (or a cluster
+    running plain ``lmp`` on a bundle) left; finished runs without an analysis get one."""
+    from granwaves.bundle import finalize_plain_run
+    from granwaves.sweep.execute import analyze_run
+    from granwaves.sweep.plan import read_plan
+    from granwaves.sweep.results import is_finished, write_table
+
+    out = _path(directory, "the sweep directory")
+    keys, points = read_plan(out)
+    for p in points:
+        run_dir = out / "runs" / p.run_id
+        if not is_finished(run_dir, p) and finalize_plain_run(run_dir, p.spec):
+            analyze_run(run_dir)
+        elif is_finished(run_dir, p) and not (run_dir / "analysis.json").exists():
+            analyze_run(run_dir)
+    return write_table(out, keys, points)
