@@ -166,10 +166,11 @@ def _tube_coefficients(k, flow: TubeFlow):
 
 
 def tube_omega(k, p0: float, f_xx: Law, f_xy: Law, D: float, W: float, g: float) -> np.ndarray:
-    """omega(k) of eq. ``eq:omega`` (Omega = omega - k v0), shape (..., 2), [kinetic, dynamic].
+    """omega(k) of eq. ``eq:omega`` (Omega = omega - k v0), shape (..., 2), [kinetic, dynamic]::
 
-    Omega^2 - i (2 v0/(p0 W)) (f_xy - i k D f_xx) Omega
-        + i k [g - (v0^2/W)(df_xy/dp - i k D df_xx/dp)] = 0,
+        Omega^2 - i (2 v0/(p0 W)) (f_xy - i k D f_xx) Omega
+            + i k [g - (v0^2/W)(df_xy/dp - i k D df_xx/dp)] = 0,
+
     with the laws evaluated at p0 and v0 from eq. ``eq:tubeuni``. As k -> 0 the kinetic
     branch's phase speed tends to U(p0) of eq. ``eq:rekvel``.
     """
@@ -230,7 +231,7 @@ class Stability:
 def stability(
     k: np.ndarray, omega: np.ndarray, rtol: float = 1.0e-10, names: tuple[str, str] = BRANCHES
 ) -> Stability:
-    """Decide "unstable" (some Im omega > rtol * (1 + |omega|)) on the grid ``k``."""
+    """Decide "unstable" (some ``Im omega > rtol * (1 + |omega|)``) on the grid ``k``."""
     k = np.asarray(k, dtype=float)
     omega = np.asarray(omega)
     tol = rtol * (1.0 + np.abs(omega))

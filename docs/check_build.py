@@ -1,0 +1,63 @@
+"""Check a finished docs build: the tutorial ran during it, the references are complete.
+
+    python docs/check_build.py docs/_build/html --since 2026-12-16T15:00:00+00:00
+
+Exit 1 (with the reason) unless the tutorial page holds the outputs of a run executed
+at or after ``--since`` (its last cell prints the time), its figures exist, and the
+generated scenario and CLI references list every key and every command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from datetime import datetime
+from pathlib import Path
+
+
+def problems(html: Path, since: datetime) -> list[str]:
+    from granwaves.cli import COMMANDS
+    from granwaves.scenario import SCHEMA
+
+    found: list[str] = []
+    tutorial = (html / "tutorial.html").read_text(encoding="utf-8")
+    stamp = re.search(r"tutorial executed: (\S+)", tutorial)
+    if stamp is None:
+        found.append("tutorial.html has no 'tutorial executed' output: the notebook did not run")
+    elif datetime.fromisoformat(stamp.group(1)) < since:
+        found.append(f"the tutorial's outputs are from {stamp.group(1)}, before this build")
+    for needle in ("verdict:", "discs per sample:"):
+        if needle not in tutorial:
+            found.append(f"tutorial.html lacks the output {needle!r}")
+    images = re.findall(r'<img [^>]*src="(_images/[^"]+\.png)"', tutorial)
+    if len(images) < 2:
+        found.append(f"tutorial.html shows {len(images)} figures, expected the 2 it draws")
+    found += [f"missing figure {p}" for p in images if not (html / p).is_file()]
+    scenario = (html / "scenario.html").read_text(encoding="utf-8")
+    for section, table in SCHEMA.items():
+        found += [
+            f"scenario.html lacks {section}.{name}"
+            for name in table
+            if f"{section}.{name}" not in scenario
+        ]
+    cli = (html / "cli.html").read_text(encoding="utf-8")
+    found += [f"cli.html lacks granwaves {n}" for n in COMMANDS if f"granwaves {n}" not in cli]
+    return found
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("html", type=Path, help="the HTML output folder of sphinx-build")
+    p.add_argument("--since", required=True, help="ISO time the build started (UTC offset)")
+    args = p.parse_args()
+    found = problems(args.html, datetime.fromisoformat(args.since))
+    for line in found:
+        sys.stderr.write(f"docs check: {line}\n")
+    if not found:
+        print(f"docs check: tutorial executed during this build; references complete ({args.html})")
+    return 1 if found else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
