@@ -233,9 +233,12 @@ class Run:
     def trajectory(self):
         """An MDAnalysis ``Universe`` on ``dump.lammpstrj`` (time in s between samples)."""
         self._require_ok()
+        from granwaves.analysis.fieldsio import read_spec
         from granwaves.dumpbins import open_dump
 
-        spec = self.scenario.spec
+        spec = read_spec(self.path)
+        if spec is None:
+            raise InputError(f"{self.path}: no spec.toml (the dump's sampling interval)")
         dump = self.path / "dump.lammpstrj"
         if not dump.is_file():
             raise InputError(f"{self.path}: no dump.lammpstrj (run.dump = false?)")
