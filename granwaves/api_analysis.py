@@ -132,9 +132,11 @@ class Analysis:
 
     @property
     def branches(self) -> list[dict[str, Any]]:
-        """The waves: ``direction``, ``speed``, ``speed_err`` (cm/s), ``n_runs``, ``runs``.
+        """The waves: ``direction``, ``speed``, ``speed_err`` (cm/s), ``n_runs``, ``runs``,
+        ``verdict`` (kinetic / dynamic / ..., None if the replicas differ).
 
-        Per group of replicas and direction; the dominant wave first. A wave that moves
+        One per group of replicas and direction (a run's strongest wave in that
+        direction); the dominant wave first. A wave that moves
         more than one bin per sample is listed with ``speed`` None (aliased).
         """
         groups: dict[tuple[str, str], list[tuple[str, dict]]] = {}
@@ -145,7 +147,11 @@ class Analysis:
                     continue  # the strongest wave per direction and run
                 seen.add(wave["direction"])
                 key = (_replica_key(run.spec, info["label"]), wave["direction"])
-                groups.setdefault(key, []).append((info["label"], wave))
+                verdict = next(
+                    (c["verdict"] for c in info.get("character") or [] if c["direction"] == key[1]),
+                    None,
+                )
+                groups.setdefault(key, []).append((info["label"], {**wave, "verdict": verdict}))
         return [_branch(direction, members) for (_, direction), members in groups.items()]
 
     @property
@@ -266,6 +272,8 @@ def _branch(direction: str, members: list[tuple[str, dict]]) -> dict[str, Any]:
         out.update(speed=speeds[0], speed_err=wave["stderr"], error="time blocks")
     else:
         out.update(speed=None, speed_err=None, error="aliased")
+    verdicts = {w["verdict"] for _, w in members}
+    out["verdict"] = verdicts.pop() if len(verdicts) == 1 else None  # replicas that agree
     if len(members) == 1:
         out.update(method=members[0][1]["method"], methods_agree=members[0][1]["agree"])
     return out

@@ -46,7 +46,7 @@ def test_the_issue_example_prints_a_branch_speed(api_run, capsys):
     # slower than one bin per sample (the aliasing guard), as a measured speed must be
     sampling = a.runs[0]["waves"]["sampling"]
     assert abs(dom["speed"]) < sampling["max_resolvable_speed"]
-    assert a.verdict == a.runs[0]["verdict"]
+    assert a.verdict == a.runs[0]["verdict"] == dom["verdict"]
 
 
 def test_run_fields_conserve_particles_and_match_the_trajectory(api_run):
@@ -121,7 +121,8 @@ def test_between_seed_error_bar_covers_the_truth_on_synthetic_speeds():
     rng = np.random.default_rng(5)
     hits, trials = 0, 2000
     for _ in range(trials):
-        waves = [("r", {"speed": v, "stderr": 0.01}) for v in rng.normal(10.0, 3.0, 8)]
+        speeds = rng.normal(10.0, 3.0, 8)
+        waves = [("r", {"speed": v, "stderr": 0.01, "verdict": "kinetic"}) for v in speeds]
         b = _branch("up", waves)
         hits += abs(b["speed"] - 10.0) <= b["speed_err"]
     assert abs(hits / trials - 0.649) < 0.035  # 3.3 binomial sigmas
