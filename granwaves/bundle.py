@@ -62,10 +62,10 @@ def write_single_bundle(spec: dict, directory: Path, source: str) -> Path:
     from granwaves.runner import prepare
     from granwaves.scenario import to_toml
 
-    _, _, deck = prepare(spec, "lammps")
+    prepared = prepare(spec, "lammps")
     directory.mkdir(parents=True, exist_ok=True)
-    deck.write(directory)
-    atomic_write_text(directory / "spec.toml", to_toml(spec))
+    prepared.deck.write(directory)
+    atomic_write_text(directory / "spec.toml", to_toml(prepared.spec))
     atomic_write_text(directory / "job.sbatch", JOB_SCRIPT)
     (directory / "job.sbatch").chmod(0o755)
     body = "Run it:\n\n    sbatch job.sbatch            # or: mpirun -np 4 lmp -in deck.lmp"
@@ -78,12 +78,12 @@ def write_sweep_bundle(points, directory: Path, source: str) -> Path:
     from granwaves.scenario import to_toml
     from granwaves.sweep.plan import write_plan
 
-    decks = [(p, prepare(p.spec, "lammps")[2]) for p in points]  # all checked first
-    for p, deck in decks:
+    prepared = [(p, prepare(p.spec, "lammps")) for p in points]  # all checked first
+    for p, run in prepared:
         run_dir = directory / "runs" / p.run_id
         run_dir.mkdir(parents=True, exist_ok=True)
-        deck.write(run_dir)
-        atomic_write_text(run_dir / "spec.toml", to_toml(p.spec))
+        run.deck.write(run_dir)
+        atomic_write_text(run_dir / "spec.toml", to_toml(run.spec))
     atomic_write_text(directory / "run_ids.txt", "".join(f"{p.run_id}\n" for p in points))
     atomic_write_text(
         directory / "array.sbatch", ARRAY_SCRIPT.replace("@LAST@", str(len(points) - 1))

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from granwaves.errors import InputError
-from granwaves.rundir import atomic_write_bytes
+from granwaves.rundir import OUTFLOW_FILE, atomic_write_bytes
 
 #: keys every fields file has (DESIGN.md)
 REQUIRED_KEYS = ("time", "edges", "count", "vy", "area", "length", "periodic")
@@ -44,7 +44,6 @@ FORCE_KEYS = ("wall_fy", "mass", "gravity")
 #: relative tolerance on equal sampling intervals and equal bin heights
 UNIFORM_RTOL = 1e-3
 #: outflow log of an open-bottomed run (step, n_in, n_out per sample)
-OUTFLOW_FILE = "outflow.dat"
 
 
 @dataclass(frozen=True)

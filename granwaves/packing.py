@@ -1,4 +1,4 @@
-"""Initial packings: ``spaced``, ``lattice`` and ``file`` (DESIGN.md, issue 2).
+"""Initial packings: ``spaced``, ``lattice`` and ``file`` (docs/design.md, "The scenario").
 
 All packings are seeded and reproducible (same spec => identical arrays) and
 overlap-free with a small gap, inside the walls. Radii are Gaussian
@@ -40,8 +40,10 @@ class Packing:
 
     @property
     def mass(self) -> np.ndarray:
-        """2-D discs: mass = areal density * pi r^2 (DESIGN.md)."""
-        return self.density * np.pi * self.radius**2
+        """2-D discs: mass = areal density * pi r^2 (:func:`granwaves.dem.state.disc_mass`)."""
+        from granwaves.dem.state import disc_mass
+
+        return disc_mass(self.radius, self.density)
 
 
 def draw_radii(rng: np.random.Generator, n: int, mean: float, sd: float) -> np.ndarray:
@@ -55,10 +57,10 @@ def draw_radii(rng: np.random.Generator, n: int, mean: float, sd: float) -> np.n
     return radii
 
 
-def make_packing(spec: dict) -> Packing:
-    """The initial packing the scenario asks for."""
+def make_packing(spec: dict, geom: Geometry | None = None) -> Packing:
+    """The initial packing the scenario asks for (``geom``: the spec's, if built already)."""
     p = spec["particles"]
-    geom = Geometry.from_spec(spec)
+    geom = geom or Geometry.from_spec(spec)
     if p["init"] == "file":
         return read_packing_csv(Path(p["init_file"]), geom, p["density"])
     rng = np.random.default_rng(p["seed"])

@@ -1,8 +1,9 @@
-"""Run directories and atomic writes.
+"""Run directories (:class:`RunDir`: the layout, the manifest, the status) and atomic writes.
 
 Every file a run leaves is written to a temporary name in the same directory and
 renamed into place, so a killed process never leaves a half-written file that
-looks finished (``manifest.json`` last: its ``status`` is the run's verdict).
+looks finished (``manifest.json`` last: its ``status`` is the run's verdict). The file
+names of a run directory are defined here once (docs/design.md, "The run directory").
 """
 
 from __future__ import annotations
@@ -12,6 +13,22 @@ import os
 import tempfile
 from pathlib import Path
 from typing import Any
+
+#: the files of a run directory
+SPEC_FILE = "spec.toml"
+DECK_FILE = "deck.lmp"
+DATA_FILE = "particles.data"
+LOG_FILE = "log.lammps"
+BINS_FILE = "bins.chunk"
+DUMP_FILE = "dump.lammpstrj"
+OUTFLOW_FILE = "outflow.dat"
+FIELDS_FILE = "fields.npz"
+MANIFEST_FILE = "manifest.json"
+DENSITY_PNG = "density.png"
+VELOCITY_PNG = "velocity.png"
+
+#: manifest statuses: written ``running`` first, then ``ok`` or ``failed``
+RUNNING, OK, FAILED = "running", "ok", "failed"
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
@@ -62,3 +79,107 @@ def _jsonable(obj: Any) -> Any:
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
     return obj
+
+
+class RunDir:
+    """One run directory: every file's path, the manifest and its status transitions.
+
+    ``start(manifest)`` writes the manifest with status ``running``; ``finish(**facts)``
+    (status ``ok``) or ``fail(reason, **facts)`` (status ``failed``, ``error`` = reason)
+    update it; the manifest is always written atomically. Reading: :meth:`read_manifest`,
+    :attr:`status`, :meth:`load_fields`.
+    """
+
+    def __init__(self, path: str | os.PathLike) -> None:
+        self.path = Path(path)
+        self.manifest: dict[str, Any] = {}
+
+    def __repr__(self) -> str:
+        return f"RunDir({str(self.path)!r})"
+
+    def __truediv__(self, name: str) -> Path:
+        return self.path / name
+
+    # ---- the layout -----------------------------------------------------------
+    @property
+    def spec(self) -> Path:
+        return self.path / SPEC_FILE
+
+    @property
+    def deck(self) -> Path:
+        return self.path / DECK_FILE
+
+    @property
+    def data(self) -> Path:
+        return self.path / DATA_FILE
+
+    @property
+    def log(self) -> Path:
+        return self.path / LOG_FILE
+
+    @property
+    def bins(self) -> Path:
+        return self.path / BINS_FILE
+
+    @property
+    def dump(self) -> Path:
+        return self.path / DUMP_FILE
+
+    @property
+    def outflow(self) -> Path:
+        return self.path / OUTFLOW_FILE
+
+    @property
+    def fields(self) -> Path:
+        return self.path / FIELDS_FILE
+
+    @property
+    def manifest_path(self) -> Path:
+        return self.path / MANIFEST_FILE
+
+    #: the outputs of a run (removed before a new run writes into the directory)
+    OUTPUTS = (MANIFEST_FILE, FIELDS_FILE, BINS_FILE, DUMP_FILE)
+
+    # ---- the manifest and its status ------------------------------------------
+    def read_manifest(self) -> dict[str, Any]:
+        """The manifest on disk ({} when there is none)."""
+        try:
+            return json.loads(self.manifest_path.read_text())
+        except FileNotFoundError:
+            return {}
+
+    @property
+    def status(self) -> str | None:
+        """``running``, ``ok``, ``failed``, or None without a manifest."""
+        return self.read_manifest().get("status")
+
+    def write_manifest(self) -> Path:
+        return atomic_write_json(self.manifest_path, self.manifest)
+
+    def start(self, manifest: dict[str, Any]) -> None:
+        """Create the directory, write ``manifest`` with status ``running``."""
+        self.path.mkdir(parents=True, exist_ok=True)
+        self.manifest = {**manifest, "status": RUNNING}
+        self.write_manifest()
+
+    def finish(self, **facts: Any) -> dict[str, Any]:
+        """Status ``ok`` with ``facts`` added; returns the manifest."""
+        self.manifest.update(status=OK, **facts)
+        self.write_manifest()
+        return self.manifest
+
+    def fail(self, reason: str, **facts: Any) -> dict[str, Any]:
+        """Status ``failed``, ``error`` = ``reason``, ``facts`` added; returns the manifest."""
+        self.manifest.update(status=FAILED, error=reason, **facts)
+        self.write_manifest()
+        return self.manifest
+
+    # ---- contents -------------------------------------------------------------
+    def write_text(self, name: str, text: str) -> Path:
+        return atomic_write_text(self.path / name, text)
+
+    def load_fields(self):
+        """The run's :class:`granwaves.fields.Fields` (``fields.npz``)."""
+        from granwaves.fields import Fields
+
+        return Fields.load(self.fields)

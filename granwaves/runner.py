@@ -1,8 +1,9 @@
-"""One run: scenario -> packing -> deck -> engine -> run directory -> fields -> pictures.
+"""One run: scenario -> packing -> deck model -> engine session -> run directory -> fields.
 
-Bad input is found before anything is written. The manifest is written first
-with status ``running`` and last with ``ok`` or ``failed``; every file is
-written atomically, so a run directory never claims a success it did not have.
+Bad input is found before anything is written (:func:`prepare`). The manifest is
+written first with status ``running`` and last with ``ok`` or ``failed``
+(:class:`granwaves.rundir.RunDir`); every file is written atomically, so a run
+directory never claims a success it did not have.
 """
 
 from __future__ import annotations
@@ -10,12 +11,13 @@ from __future__ import annotations
 import platform
 import sys
 import time
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
 from granwaves import __version__
 from granwaves.errors import InputError, RunFailed
-from granwaves.rundir import atomic_write_json, atomic_write_text
+from granwaves.rundir import RunDir
 
 
 def _progress_bar(total: int, quiet: bool):
@@ -32,19 +34,36 @@ def _progress_bar(total: int, quiet: bool):
     return update, bar.close
 
 
-def prepare(spec: dict, engine_name: str, ranks: int = 1):
-    """Everything that can fail on bad input, before any file is written."""
+@dataclass(frozen=True)
+class Prepared:
+    """What a run needs, all built before a file is written: engine, packing, deck, and
+    the spec as run (``particles.count`` from the packing: a ``file`` start decides it)."""
+
+    engine: object
+    packing: object
+    deck: object
+    spec: dict
+
+    def __iter__(self):  # engine, packing, deck = prepare(...)
+        return iter((self.engine, self.packing, self.deck))
+
+
+def prepare(spec: dict, engine_name: str, ranks: int = 1) -> Prepared:
+    """Everything that can fail on bad input, before any file is written; ``spec`` is
+    not changed (the run's spec, with the packing's count, is ``Prepared.spec``)."""
     from granwaves.deck import build_deck
     from granwaves.engines import get_engine
+    from granwaves.geometry import Geometry
     from granwaves.packing import make_packing
 
     engine = get_engine(engine_name, ranks)
     engine.check(spec)
-    packing = make_packing(spec)
-    if spec["particles"]["init"] == "file":
-        spec["particles"]["count"] = packing.count  # the file decides; record it
-    deck = build_deck(spec, packing)
-    return engine, packing, deck
+    geom = Geometry.from_spec(spec)
+    packing = make_packing(spec, geom)
+    run_spec = spec
+    if spec["particles"]["count"] != packing.count:  # init = "file": the file decides
+        run_spec = {**spec, "particles": {**spec["particles"], "count": packing.count}}
+    return Prepared(engine, packing, build_deck(run_spec, packing, geom), run_spec)
 
 
 def manifest_base(spec: dict, engine_name: str, deck) -> dict:
@@ -78,39 +97,36 @@ def run_scenario(
     """
     import numpy as np
 
-    from granwaves.engines.base import BINS_FILE
     from granwaves.fields import fields_from_chunks
     from granwaves.scenario import to_toml
 
-    engine, packing, deck = prepare(spec, engine_name, ranks)
-    directory = Path(directory)
-    if directory.exists() and not directory.is_dir():
-        raise InputError(f"output {directory} exists and is not a directory")
-    directory.mkdir(parents=True, exist_ok=True)
-    for stale in ("manifest.json", "fields.npz", BINS_FILE, "dump.lammpstrj"):
-        (directory / stale).unlink(missing_ok=True)
-    manifest = manifest_base(spec, engine_name, deck)
-    atomic_write_json(directory / "manifest.json", manifest)
-    atomic_write_text(directory / "spec.toml", to_toml(spec))
-    deck.write(directory)
+    prepared = prepare(spec, engine_name, ranks)
+    engine, deck, spec = prepared.engine, prepared.deck, prepared.spec
+    run = RunDir(directory)
+    if run.path.exists() and not run.path.is_dir():
+        raise InputError(f"output {run.path} exists and is not a directory")
+    run.path.mkdir(parents=True, exist_ok=True)
+    for stale in RunDir.OUTPUTS:
+        (run / stale).unlink(missing_ok=True)
+    run.start(manifest_base(spec, engine_name, deck))
+    run.write_text(run.spec.name, to_toml(spec))
+    deck.write(run.path)
 
-    update, close = _progress_bar(int(spec["run"]["steps"]), quiet)
+    update, close = _progress_bar(deck.model.run.steps, quiet)
     t0 = time.perf_counter()
     try:
-        result = engine.run(directory, spec, deck, packing, update)
+        result = engine.run(run.path, deck, update)
     except RunFailed as exc:
-        manifest.update(status="failed", error=str(exc), wall_s=time.perf_counter() - t0)
-        atomic_write_json(directory / "manifest.json", manifest)
+        run.fail(str(exc), wall_s=time.perf_counter() - t0)
         raise
     finally:
         close()
-    fields = fields_from_chunks(directory / BINS_FILE, spec)
-    fields.save(directory / "fields.npz")
-    manifest["versions"].update(result.versions)
-    manifest["versions"]["numpy"] = np.__version__
+    fields = fields_from_chunks(run.bins, spec)
+    fields.save(run.fields)
+    run.manifest["versions"].update(result.versions)
+    run.manifest["versions"]["numpy"] = np.__version__
     steps_per_s = result.steps / result.wall_s if result.wall_s > 0 else None
-    manifest.update(
-        status="ok",
+    facts = dict(
         steps=result.steps,
         samples=len(fields.time),
         wall_s=result.wall_s,
@@ -121,6 +137,6 @@ def run_scenario(
     if plot:
         from granwaves.plot import plot_run
 
-        plot_run(directory)
-    atomic_write_json(directory / "manifest.json", manifest)
-    return manifest
+        run.manifest.update(facts)  # the pictures read a complete manifest
+        plot_run(run.path)
+    return run.finish(**facts)

@@ -1,6 +1,7 @@
 """The numpy DEM against LAMMPS itself (Python module), number for number.
 
-Each case builds the same system in LAMMPS (``pair_style granular`` / ``fix wall/gran`` /
+Each case builds the same system in a LAMMPS session (``LammpsSession`` of
+:mod:`granwaves.engines.lammps_engine`: ``pair_style granular`` / ``fix wall/gran`` /
 ``fix wall/gran/region`` with the words of :meth:`LammpsContact.lammps_args`, ``fix nve``,
 ``fix gravity``, ``fix enforce2d``) with positions and velocities written into LAMMPS's
 own arrays (no text rounding), runs both, and compares per particle.
@@ -8,10 +9,7 @@ own arrays (no text rounding), runs both, and compares per particle.
 
 from __future__ import annotations
 
-import ctypes
 import math
-import os
-import sys
 
 import numpy as np
 import pytest
@@ -19,84 +17,46 @@ import pytest
 from granwaves.dem import ReferenceDEM, hopper_walls
 from granwaves.dem.scenarios import paper_contacts
 from granwaves.dem.state import disc_mass, gaussian_radii, spread_without_overlap
+from granwaves.engines.lammps_engine import LammpsSession
 
 
-def _import_lammps():
-    libmpi = os.path.join(sys.prefix, "lib", "libmpi.so.12")
-    try:
-        if os.path.exists(libmpi):
-            ctypes.CDLL(libmpi, ctypes.RTLD_GLOBAL)
-        import lammps
-    except (ImportError, OSError) as exc:  # pragma: no cover - depends on the install
-        pytest.skip(f"LAMMPS Python module unavailable: {exc}", allow_module_level=True)
-    return lammps
-
-
-lammps = _import_lammps()
-
-
-class Lammps:
-    """A 2-d granular LAMMPS instance holding discs with exact coordinates."""
-
-    def __init__(self, x, v, r, pair, dt, *, xbox, ybox, periodic_y, wall=None, walls_cmd=()):
-        self.lmp = lammps.lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
-        self.n = len(x)
-        yb = "p" if periodic_y else "f"
-        cmds = [
-            "units cgs",
-            "dimension 2",
-            "atom_style sphere",
-            f"boundary f {yb} p",
-            "atom_modify map array sort 0 0.0",
-            "comm_modify vel yes",
-            f"region box block {xbox[0]!r} {xbox[1]!r} {ybox[0]!r} {ybox[1]!r} -0.5 0.5",
-            "create_box 1 box",
-        ]
-        cmds += [f"create_atoms 1 single {float(p[0])!r} {float(p[1])!r} 0.0 units box" for p in x]
-        cmds += [f"set atom {k + 1} diameter {float(2 * rk)!r}" for k, rk in enumerate(r)]
-        cmds += [
-            "set group all density/disc 1.0",
-            "pair_style granular",
-            f"pair_coeff * * {pair.lammps_args()}",
-        ]
-        cmds += [c.format(wall=wall.lammps_args() if wall else "") for c in walls_cmd]
-        cmds += ["fix integrate all nve"]
-        self.lmp.commands_list(cmds)
-        self._set("x", x)
-        self._set("v", v)
-        self.dt = dt
-
-    def _order(self):
-        return np.argsort(self.lmp.numpy.extract_atom("id")[: self.n])
-
-    def _set(self, name, values):
-        arr = self.lmp.numpy.extract_atom(name)
-        arr[self._order(), :2] = values
-
-    def get(self, name):
-        return self.lmp.numpy.extract_atom(name)[self._order(), :2].copy()
-
-    def mass(self):
-        return self.lmp.numpy.extract_atom("rmass")[self._order()].copy()
-
-    def finish(self, gravity):
-        cmds = []
-        if gravity:
-            cmds.append(f"fix gravity all gravity {gravity!r} vector 0 -1 0")
-        cmds += [
-            "fix plane all enforce2d",
-            "neighbor 0.1 bin",
-            "neigh_modify delay 0 every 1 check yes",
-            f"timestep {self.dt!r}",
-        ]
-        self.lmp.commands_list(cmds)
-
-    def wall_contacts(self, fix_id):
-        arr = np.asarray(self.lmp.numpy.extract_fix(fix_id, 1, 2))
-        return arr[self._order()].copy()
-
-    def close(self):
-        self.lmp.close()
+def _lammps_session(
+    tmp_path, x, v, r, pair, dt, *, xbox, ybox, periodic_y, wall=None, walls_cmd=(), gravity=0.0
+) -> LammpsSession:
+    """A 2-d granular LAMMPS session holding discs with exact coordinates (written into
+    LAMMPS's own arrays), the pair model, the walls, ``fix nve`` and gravity."""
+    yb = "p" if periodic_y else "f"
+    cmds = [
+        "units cgs",
+        "dimension 2",
+        "atom_style sphere",
+        f"boundary f {yb} p",
+        "atom_modify map array sort 0 0.0",
+        "comm_modify vel yes",
+        f"region box block {xbox[0]!r} {xbox[1]!r} {ybox[0]!r} {ybox[1]!r} -0.5 0.5",
+        "create_box 1 box",
+    ]
+    cmds += [f"create_atoms 1 single {float(p[0])!r} {float(p[1])!r} 0.0 units box" for p in x]
+    cmds += [f"set atom {k + 1} diameter {float(2 * rk)!r}" for k, rk in enumerate(r)]
+    cmds += [
+        "set group all density/disc 1.0",
+        "pair_style granular",
+        f"pair_coeff * * {pair.lammps_args()}",
+    ]
+    cmds += [c.format(wall=wall.lammps_args() if wall else "") for c in walls_cmd]
+    cmds += ["fix integrate all nve"]
+    session = LammpsSession(tmp_path, "\n".join(cmds), log_file="none")
+    session.set_atoms("x", x)
+    session.set_atoms("v", v)
+    finish = [f"fix gravity all gravity {gravity!r} vector 0 -1 0"] if gravity else []
+    finish += [
+        "fix plane all enforce2d",
+        "neighbor 0.1 bin",
+        "neigh_modify delay 0 every 1 check yes",
+        f"timestep {dt!r}",
+    ]
+    session.command("\n".join(finish))
+    return session
 
 
 def _rel(a, b, length=None):
@@ -107,18 +67,19 @@ def _rel(a, b, length=None):
 
 
 @pytest.mark.parametrize("mu", [0.0, 0.5])
-def test_pair_collision_matches_lammps(mu):
+def test_pair_collision_matches_lammps(mu, tmp_path):
     pair, _ = paper_contacts(mu=mu)
     r = np.array([0.1, 0.12])
     x = np.array([[0.0, 0.0], [0.2205, 0.08]])  # oblique, with sliding (mu > 0)
     v = np.array([[60.0, 5.0], [-40.0, -20.0]])
     dt, steps = 1e-6, 2000
-    lmp = Lammps(x, v, r, pair, dt, xbox=(-5.0, 5.0), ybox=(-5.0, 5.0), periodic_y=False)
-    lmp.finish(0.0)
-    mass = lmp.mass()
+    lmp = _lammps_session(
+        tmp_path, x, v, r, pair, dt, xbox=(-5.0, 5.0), ybox=(-5.0, 5.0), periodic_y=False
+    )
+    mass = lmp.atoms("rmass")
     np.testing.assert_allclose(mass, disc_mass(r, 1.0), rtol=1e-15)
-    lmp.lmp.command(f"run {steps}")
-    xl, vl = lmp.get("x"), lmp.get("v")
+    lmp.command(f"run {steps}")
+    xl, vl = lmp.atoms("x"), lmp.atoms("v")
     lmp.close()
     dem = ReferenceDEM(x, v, r, pair_contact=pair, dt=dt)
     dem.run(steps)
@@ -136,13 +97,14 @@ def _tube(n, length, seed):
 
 
 @pytest.mark.parametrize("mu", [0.0, 0.5])
-def test_tube_matches_lammps(mu):
+def test_tube_matches_lammps(mu, tmp_path):
     """Tube walls (fix wall/gran xplane 0 W contacts), gravity, y periodic."""
     length, steps = 5.0, 400
     x, v, r = _tube(70, length, seed=7)
     pair, wall = paper_contacts(mu=mu)
     walls_cmd = ["fix walls all wall/gran granular {wall} xplane 0.0 1.0 contacts"]
-    lmp = Lammps(
+    lmp = _lammps_session(
+        tmp_path,
         x,
         v,
         r,
@@ -153,10 +115,10 @@ def test_tube_matches_lammps(mu):
         periodic_y=True,
         wall=wall,
         walls_cmd=walls_cmd,
+        gravity=981.0,
     )
-    lmp.finish(981.0)
-    lmp.lmp.command(f"run {steps}")
-    xl, vl, contacts = lmp.get("x"), lmp.get("v"), lmp.wall_contacts("walls")
+    lmp.command(f"run {steps}")
+    xl, vl, contacts = lmp.atoms("x"), lmp.atoms("v"), lmp.fix_array("walls")
     lmp.close()
     dem = ReferenceDEM(
         x,
@@ -177,14 +139,15 @@ def test_tube_matches_lammps(mu):
     assert np.abs(dem.wall_forces - contacts[:, 1:3]).max() < 1e-10 * np.abs(contacts).max()
 
 
-def test_repeated_runs_match_lammps():
+def test_repeated_runs_match_lammps(tmp_path):
     """Every LAMMPS ``run`` starts with a setup (forces without history update): so
     does every :meth:`ReferenceDEM.run`."""
     length = 5.0
     x, v, r = _tube(70, length, seed=9)
     pair, wall = paper_contacts(mu=0.5)
     walls_cmd = ["fix walls all wall/gran granular {wall} xplane 0.0 1.0"]
-    lmp = Lammps(
+    lmp = _lammps_session(
+        tmp_path,
         x,
         v,
         r,
@@ -195,8 +158,8 @@ def test_repeated_runs_match_lammps():
         periodic_y=True,
         wall=wall,
         walls_cmd=walls_cmd,
+        gravity=981.0,
     )
-    lmp.finish(981.0)
     dem = ReferenceDEM(
         x,
         v,
@@ -209,16 +172,16 @@ def test_repeated_runs_match_lammps():
         dt=5e-5,
     )
     for _ in range(4):
-        lmp.lmp.command("run 100")
+        lmp.command("run 100")
         dem.run(100)
-    xl, vl = lmp.get("x"), lmp.get("v")
+    xl, vl = lmp.atoms("x"), lmp.atoms("v")
     lmp.close()
     assert _rel(dem.positions, xl, length) < 1e-10
     assert _rel(dem.velocities, vl) < 1e-10
 
 
 @pytest.mark.parametrize("mu", [0.0, 0.5])
-def test_hopper_region_walls_match_lammps(mu):
+def test_hopper_region_walls_match_lammps(mu, tmp_path):
     """Inclined walls as the intersection of two plane regions (fix wall/gran/region)."""
     w0, theta, length, n = 0.6, 15.0, 4.0, 40
     t = math.radians(theta)
@@ -244,7 +207,8 @@ def test_hopper_region_walls_match_lammps(mu):
         "fix hw all wall/gran/region granular {wall} region hopper contacts",
     ]
     xbox = (-length * math.tan(t) - 1.0, w0 + length * math.tan(t) + 1.0)
-    lmp = Lammps(
+    lmp = _lammps_session(
+        tmp_path,
         x,
         v,
         r,
@@ -255,10 +219,10 @@ def test_hopper_region_walls_match_lammps(mu):
         periodic_y=True,
         wall=wall,
         walls_cmd=walls_cmd,
+        gravity=981.0,
     )
-    lmp.finish(981.0)
-    lmp.lmp.command("run 1500")
-    xl, vl, contacts = lmp.get("x"), lmp.get("v"), lmp.wall_contacts("hw")
+    lmp.command("run 1500")
+    xl, vl, contacts = lmp.atoms("x"), lmp.atoms("v"), lmp.fix_array("hw")
     lmp.close()
     dem = ReferenceDEM(
         x,
@@ -279,7 +243,7 @@ def test_hopper_region_walls_match_lammps(mu):
 
 
 @pytest.mark.parametrize("mu", [0.0, 0.5])
-def test_open_bottom_matches_lammps(mu):
+def test_open_bottom_matches_lammps(mu, tmp_path):
     """Open boundary: y fixed in LAMMPS (``boundary f f p``, ``thermo_modify lost ignore``)
     loses discs below y = 0 when it re-neighbours; ``outflow_below = 0`` does the same.
     The lowest disc has the highest id: histories must survive its removal."""
@@ -290,7 +254,8 @@ def test_open_bottom_matches_lammps(mu):
     v[:, 1] = -np.abs(v[:, 1])
     pair, wall = paper_contacts(mu=mu)
     walls_cmd = ["fix walls all wall/gran granular {wall} xplane 0.0 1.0"]
-    lmp = Lammps(
+    lmp = _lammps_session(
+        tmp_path,
         x,
         v,
         r,
@@ -301,9 +266,9 @@ def test_open_bottom_matches_lammps(mu):
         periodic_y=False,
         wall=wall,
         walls_cmd=walls_cmd,
+        gravity=981.0,
     )
-    lmp.finish(981.0)
-    lmp.lmp.command("thermo_modify lost ignore")
+    lmp.command("thermo_modify lost ignore")
     dem = ReferenceDEM(
         x,
         v,
@@ -317,14 +282,13 @@ def test_open_bottom_matches_lammps(mu):
     )
     counts = []
     for _ in range(3):
-        lmp.lmp.command("run 600")
+        lmp.command("run 600")
         dem.run(600)
-        lmp.n = lmp.lmp.get_natoms()
-        ids = np.sort(lmp.lmp.numpy.extract_atom("id")[: lmp.n])
+        ids = lmp.snapshot().ids
         np.testing.assert_array_equal(dem.ids, ids)
         counts.append(dem.n)
-        assert _rel(dem.positions, lmp.get("x")) < 1e-10
-        assert _rel(dem.velocities, lmp.get("v")) < 1e-10
+        assert _rel(dem.positions, lmp.atoms("x")) < 1e-10
+        assert _rel(dem.velocities, lmp.atoms("v")) < 1e-10
     lmp.close()
     assert counts[0] > counts[-1] > 0  # discs flowed out, some are still inside
     removed = np.concatenate([ids for _, ids in dem.removed])

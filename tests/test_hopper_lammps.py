@@ -22,8 +22,8 @@ from conftest import granwaves
 from granwaves import scenario
 from granwaves.analysis.fieldsio import read_spec
 from granwaves.deck import build_deck
+from granwaves.deck.reader import data_box
 from granwaves.dumpbins import fields_from_dump, open_dump
-from granwaves.engines.numpy_engine import data_box
 from granwaves.errors import InputError
 from granwaves.fields import OUTFLOW_FILE, Fields, read_outflow_file
 from granwaves.geometry import Geometry

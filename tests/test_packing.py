@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from granwaves import packing, scenario
-from granwaves.deck import data_file_text
+from granwaves.deck import build_deck
 from granwaves.errors import InputError
 from granwaves.geometry import Geometry
 
@@ -57,8 +57,8 @@ def test_same_seed_same_data_file_other_seed_differs():
     spec, a, geom = _make("particles.seed=3")
     _, b, _ = _make("particles.seed=3")
     _, c, _ = _make("particles.seed=4")
-    assert data_file_text(a, geom) == data_file_text(b, geom)
-    assert data_file_text(a, geom) != data_file_text(c, geom)
+    assert build_deck(spec, a).data_text == build_deck(spec, b).data_text
+    assert build_deck(spec, a).data_text != build_deck(spec, c).data_text
 
 
 def test_radii_truncated_positive_and_gaussian():

@@ -32,13 +32,10 @@ from granwaves.contact import (
     minimax_reference_radius,
     radius_classes,
 )
+from granwaves.deck import lammps_equal
+from granwaves.deck.reader import DeckOutputs, deck_type_coefficients
 from granwaves.engines.lammps_engine import load_lammps, new_lammps, split_run
-from granwaves.engines.numpy_engine import (
-    DeckOutputs,
-    NumpyEngine,
-    deck_type_coefficients,
-    lammps_equal,
-)
+from granwaves.engines.numpy_engine import NumpyEngine
 from granwaves.fields import Fields
 from granwaves.packing import make_packing
 from granwaves.runner import prepare
@@ -472,7 +469,7 @@ def test_k3_tube_bit_for_bit_over_the_first_steps(tmp_path):
     finally:
         os.chdir(cwd)
     assert np.array_equal(ids, np.arange(1, 226))  # no sorting: atom order is id order
-    dem = NumpyEngine().build_dem(spec, deck, packing)
+    dem = NumpyEngine().build_dem(deck, packing)
     ours = []
 
     def snap(d):

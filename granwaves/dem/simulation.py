@@ -334,9 +334,13 @@ class ReferenceDEM:
         nsteps: int,
         callback: Callable[[ReferenceDEM], None] | None = None,
         every: int = 1,
+        setup: bool = True,
     ) -> None:
         """Advance ``nsteps`` steps; ``callback(dem)`` is called after every ``every``-th
         step (counted on the global step number, like a LAMMPS dump).
+
+        ``setup = False`` continues the previous call without a new setup, as LAMMPS
+        ``run N pre no`` does: ``run(a); run(b, setup=False)`` equals ``run(a + b)``.
 
         With ``"verlet"`` every call starts with :meth:`setup`, as every LAMMPS ``run``
         does (forces recomputed from the full-step velocities, histories not updated),
@@ -347,7 +351,8 @@ class ReferenceDEM:
             raise ValueError("nsteps must be >= 0")
         if every < 1:
             raise ValueError("every must be >= 1")
-        self.setup()
+        if setup:
+            self.setup()
         step = self._step_verlet if isinstance(self.integrator, VelocityVerlet) else self._step_gear
         for _ in range(nsteps):
             self.step += 1

@@ -1,12 +1,21 @@
 """Simulation engines behind one interface (as ASE puts many codes behind one Calculator).
 
 ``get_engine("lammps")`` runs the deck through the ``lammps`` Python module;
-``get_engine("numpy")`` runs the same model in the pure-numpy reference DEM.
+``get_engine("numpy")`` runs the same model in the pure-numpy reference DEM. Each
+engine opens :class:`~granwaves.engines.base.Session` s of a rendered deck; what it can
+do is its row of :data:`~granwaves.engines.base.ENGINE_CAPABILITIES`.
 """
 
 from __future__ import annotations
 
-from granwaves.engines.base import Engine, EngineResult
+from granwaves.engines.base import (
+    ENGINE_CAPABILITIES,
+    Capabilities,
+    Engine,
+    EngineResult,
+    Session,
+    Snapshot,
+)
 from granwaves.errors import InputError
 
 ENGINES = ("lammps", "numpy")
@@ -21,14 +30,23 @@ def get_engine(name: str, ranks: int = 1) -> Engine:
 
         return LammpsEngine(ranks)
     if name == "numpy":
-        if ranks != 1:
-            raise InputError("the numpy engine runs on one process: drop --np")
         try:
             from granwaves.engines.numpy_engine import NumpyEngine
         except ImportError:
             raise InputError("the numpy engine is not available in this version") from None
-        return NumpyEngine()
+        engine = NumpyEngine()
+        engine.ranks = ranks  # refused by engine.check (its capabilities: one process)
+        return engine
     raise InputError(f"unknown engine {name!r}; choose one of: {', '.join(ENGINES)}")
 
 
-__all__ = ["ENGINES", "Engine", "EngineResult", "get_engine"]
+__all__ = [
+    "ENGINES",
+    "ENGINE_CAPABILITIES",
+    "Capabilities",
+    "Engine",
+    "EngineResult",
+    "Session",
+    "Snapshot",
+    "get_engine",
+]

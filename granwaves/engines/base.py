@@ -1,4 +1,12 @@
-"""The engine interface: run a rendered deck inside a run directory."""
+"""The engine interface: ``Engine.open(deck, directory) -> Session``; capabilities as data.
+
+A :class:`Session` holds one running simulation of a rendered deck inside a run
+directory: :meth:`Session.advance` continues the run by n steps (as ``run n pre no``),
+:meth:`Session.snapshot` copies the discs' state, :meth:`Session.close` ends it and
+reports. :meth:`Engine.run` is the whole run in progress-sized chunks. What an engine
+can do is a :class:`Capabilities` value, checked against a scenario in one place,
+:func:`check_capabilities`, which raises InputError naming the scenario key.
+"""
 
 from __future__ import annotations
 
@@ -7,14 +15,14 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from granwaves.deck import Deck
-from granwaves.packing import Packing
+from granwaves.errors import InputError
+from granwaves.rundir import BINS_FILE  # noqa: F401  (re-exported: the in-run bins file)
 
 #: progress(steps_done) is called as the run advances.
 Progress = Callable[[int], None]
-
-#: file the engines write the in-run bins to (``fix ave/chunk`` format)
-BINS_FILE = "bins.chunk"
 
 
 @dataclass
@@ -27,23 +35,163 @@ class EngineResult:
     info: dict = field(default_factory=dict)
 
 
-class Engine(ABC):  # noqa: B024 - check() has a default on purpose
-    """An engine runs ``deck`` for ``spec`` with cwd-independent paths under ``directory``.
+@dataclass(frozen=True)
+class Snapshot:
+    """The discs at ``step`` in atom-id order: x, v and the wall force (N, 2), doubles."""
 
-    It must leave ``bins.chunk`` (in-run bins, ``fix ave/chunk`` text format) and,
-    when ``run.dump`` is true, ``dump.lammpstrj`` in the directory; it raises
-    :class:`~granwaves.errors.RunFailed` with the engine's own message on failure
-    and :class:`~granwaves.errors.InputError` for a scenario it cannot do.
+    step: int
+    ids: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    wall_force: np.ndarray
+
+
+@dataclass(frozen=True)
+class Capabilities:
+    """What an engine supports (checked by :func:`check_capabilities`).
+
+    ``incremental``: ``advance(n)`` may stop and resume (else one ``advance`` runs the whole
+    deck); ``snapshot``: in-memory state; ``max_ranks``: MPI ranks (1 = serial only);
+    ``integrators``: ``run.integrator`` values; ``rotation``: ``run.rotation = true``;
+    ``radius_classes``: ``run.radius_classes >= 1``; ``open_bottom``: ``geometry.boundary =
+    "open"``; ``lid``: the periodic hopper with theta > 0 (its block-region lid).
+    """
+
+    incremental: bool = True
+    snapshot: bool = True
+    max_ranks: int = 1
+    integrators: tuple[str, ...] = ("verlet",)
+    rotation: bool = True
+    radius_classes: bool = True
+    open_bottom: bool = True
+    lid: bool = True
+
+
+#: what each engine can do: the one table the scenario is checked against (an engine
+#: added to granwaves adds its row here)
+ENGINE_CAPABILITIES: dict[str, Capabilities] = {
+    # fix nve (velocity Verlet) only; every deck feature; MPI through mpiexec
+    "lammps": Capabilities(max_ranks=1024),
+    # the reference DEM: one process, Verlet or Gear, no nve/sphere, no lid
+    "numpy": Capabilities(integrators=("verlet", "gear5"), rotation=False, lid=False),
+}
+
+#: the scenario key and value behind each boolean capability, for the error message
+_NEEDS = {
+    "rotation": ("run.rotation", "= true (nve/sphere)"),
+    "radius_classes": ("run.radius_classes", ">= 1"),
+    "open_bottom": ("geometry.boundary", '= "open"'),
+    "lid": (
+        "geometry.half_angle_deg",
+        '> 0 with geometry.boundary = "periodic" (the top closed by a block-region lid)',
+    ),
+}
+
+
+def _elsewhere(test) -> str:
+    """``; use --engine X`` for the engines whose capabilities pass ``test``."""
+    names = [name for name, caps in ENGINE_CAPABILITIES.items() if test(caps)]
+    return f"; use --engine {' or '.join(names)}" if names else ""
+
+
+def check_capabilities(engine: str, caps: Capabilities, spec: dict, ranks: int = 1) -> None:
+    """InputError naming the key when ``spec`` (on ``ranks`` ranks) asks for what ``caps``
+    lack: the one place where a scenario meets an engine."""
+    if ranks > caps.max_ranks:
+        raise InputError(
+            f"--np {ranks}: the {engine} engine runs on at most {caps.max_ranks} process(es)"
+            + _elsewhere(lambda c: c.max_ranks >= ranks)
+        )
+    integrator = spec["run"].get("integrator", "verlet")
+    if integrator not in caps.integrators:
+        known = ", ".join(repr(i) for i in caps.integrators)
+        raise InputError(
+            f"run.integrator = {integrator!r} is not available with the {engine} engine "
+            f"(it has {known})" + _elsewhere(lambda c: integrator in c.integrators)
+        )
+    g = spec["geometry"]
+    wants = {
+        "rotation": bool(spec["run"]["rotation"]),
+        "radius_classes": spec["run"].get("radius_classes", 0) >= 1,
+        "open_bottom": g["boundary"] == "open",
+        "lid": g["kind"] == "hopper" and g["boundary"] == "periodic" and g["half_angle_deg"] > 0,
+    }
+    for name, wanted in wants.items():
+        if wanted and not getattr(caps, name):
+            key, value = _NEEDS[name]
+            raise InputError(
+                f"{key} {value} is not available with the {engine} engine"
+                + _elsewhere(lambda c, n=name: getattr(c, n))
+            )
+
+
+class Session(ABC):  # noqa: B024 - abort() and snapshot() have defaults on purpose
+    """One simulation of a rendered deck, open in a run directory (use as a context)."""
+
+    #: steps done since the deck's start
+    step: int = 0
+
+    @abstractmethod
+    def advance(self, n: int) -> None:
+        """Continue the run by ``n`` steps (the first call also sets the run up)."""
+
+    def snapshot(self) -> Snapshot:
+        """The discs' state now; InputError where the engine holds none in memory."""
+        raise InputError(f"the {type(self).__name__} cannot take snapshots")
+
+    @abstractmethod
+    def close(self) -> EngineResult:
+        """End the run (files flushed and closed); what the engine reports."""
+
+    def __enter__(self) -> Session:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.abort()
+
+    def abort(self) -> None:
+        """Release everything without a report (after an error); closing twice is harmless."""
+        return None
+
+
+def chunk_size(steps: int) -> int:
+    """Steps per ``advance``: about 100 progress updates, at least 1000 steps each."""
+    return max(1000, steps // 100)
+
+
+class Engine(ABC):
+    """An engine opens sessions of a rendered deck inside a run directory.
+
+    A session must leave ``bins.chunk`` (in-run bins, ``fix ave/chunk`` text format) and,
+    when the deck dumps, ``dump.lammpstrj`` in the directory; it raises
+    :class:`~granwaves.errors.RunFailed` with the engine's own message on failure.
     """
 
     name: str = "?"
+    capabilities: Capabilities = Capabilities()
+    ranks: int = 1
 
     def check(self, spec: dict) -> None:
-        """Refuse (InputError) a scenario this engine cannot run; default: accept."""
-        return None
+        """Refuse (InputError, naming the key) a scenario this engine cannot run."""
+        check_capabilities(self.name, self.capabilities, spec, self.ranks)
 
     @abstractmethod
-    def run(
-        self, directory: Path, spec: dict, deck: Deck, packing: Packing, progress: Progress
-    ) -> EngineResult:
-        """Run the simulation; return steps done, wall time and versions."""
+    def open(self, deck: Deck, directory: Path, extra_commands: tuple[str, ...] = ()) -> Session:
+        """Start ``deck`` in ``directory`` (which holds its deck.lmp and particles.data);
+        ``extra_commands``: LAMMPS commands appended before the run (validation loads)."""
+
+    def run(self, directory: Path, deck: Deck, progress: Progress) -> EngineResult:
+        """The deck's whole run, advanced in chunks so ``progress`` can follow."""
+        steps = deck.model.run.steps
+        with self.open(deck, Path(directory)) as session:
+            if not self.capabilities.incremental:
+                session.advance(steps)
+                progress(steps)
+                return session.close()
+            done, first = 0, True
+            while first or done < steps:
+                n = min(chunk_size(steps), steps - done)
+                session.advance(n)
+                done, first = done + n, False
+                progress(done)
+            return session.close()

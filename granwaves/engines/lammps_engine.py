@@ -2,11 +2,12 @@
 
 The mpich wheel puts ``libmpi.so.12`` in ``<prefix>/lib``, which is not on the
 loader's path; :func:`load_lammps` loads it with RTLD_GLOBAL before importing
-``lammps`` so no user ever sets LD_LIBRARY_PATH (DESIGN.md, "Installing LAMMPS").
+``lammps`` so no user ever sets LD_LIBRARY_PATH (docs/design.md, "Installing LAMMPS").
 
-The deck's final ``run ${steps}`` is executed in chunks (``run N pre no post no``
-after the first) so a progress bar can advance; this is the same integration as
-one ``run`` (tested against ``lmp -in deck.lmp``).
+:class:`LammpsSession` runs the deck without its final ``run ${steps}`` and then
+advances in chunks (``run N pre no post no`` after the first) so a progress bar can
+follow; this is the same integration as one ``run`` (tested against ``lmp -in
+deck.lmp``). :class:`MpiSession` runs ``mpiexec -n NP lmp -in deck.lmp`` in one go.
 """
 
 from __future__ import annotations
@@ -17,12 +18,15 @@ import re
 import site
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from granwaves.deck import Deck
-from granwaves.engines.base import Engine, EngineResult, Progress
-from granwaves.errors import InputError, RunFailed
-from granwaves.packing import Packing
+from granwaves.engines.base import ENGINE_CAPABILITIES, Engine, EngineResult, Session, Snapshot
+from granwaves.errors import RunFailed
+from granwaves.rundir import DECK_FILE, LOG_FILE
 
 _RUN_LINE = re.compile(r"^run\s+\$\{steps\}\s*$", re.MULTILINE)
 
@@ -68,11 +72,6 @@ def error_line(log_path: Path, fallback: str) -> str:
     return errors[-1] if errors else fallback
 
 
-def chunk_size(steps: int) -> int:
-    """Steps per ``run`` call: about 100 progress updates, at least 1000 steps each."""
-    return max(1000, steps // 100)
-
-
 def mpi_command(np: int) -> list[str]:
     """``mpiexec -n NP lmp`` from the same environment as this Python (the mpich wheel)."""
     bindir = Path(sys.executable).parent
@@ -85,85 +84,150 @@ def mpi_command(np: int) -> list[str]:
     return [str(mpiexec), "-n", str(np), str(lmp)]
 
 
+class LammpsSession(Session):
+    """LAMMPS in-process through the ``lammps`` module, cwd = ``directory`` while open.
+
+    ``setup``: the commands that build the system (a deck without its final ``run``, or
+    any LAMMPS input); ``wall_fixes``: the fixes whose per-atom arrays hold the wall force.
+    ``advance(n)`` is ``run n pre yes post no`` the first time and ``run n pre no post no``
+    after: the same integration as one ``run`` (tested against ``lmp -in deck.lmp``).
+    :meth:`command`, :meth:`atoms`, :meth:`set_atoms` and :meth:`fix_array` reach the
+    instance itself (validation set-ups).
+    """
+
+    def __init__(
+        self,
+        directory: Path,
+        setup: str = "",
+        wall_fixes: tuple[str, ...] = (),
+        log_file: str = LOG_FILE,
+    ) -> None:
+        self.directory = Path(directory).resolve()
+        self.walls, self.log_file = tuple(wall_fixes), log_file
+        self._cwd: str | None = os.getcwd()
+        os.chdir(self.directory)
+        self.lmp = None
+        self.step, self._first, self.wall_s = 0, True, 0.0
+        try:
+            self.lmp = new_lammps(log_file)
+            self.version = str(self.lmp.version())
+            if setup:
+                self.command(setup)
+        except BaseException:
+            self.abort()
+            raise
+
+    def command(self, text: str) -> None:
+        """LAMMPS command(s) ``text``; a failure is RunFailed with LAMMPS's ERROR line."""
+        t0 = time.perf_counter()
+        try:
+            self.lmp.commands_string(text)
+        except Exception as exc:
+            message = str(exc)
+            self.abort()
+            raise RunFailed(error_line(self.directory / self.log_file, message)) from None
+        self.wall_s += time.perf_counter() - t0
+
+    def advance(self, n: int) -> None:
+        self.command(f"run {n} pre {'yes' if self._first else 'no'} post no")
+        self.step += n
+        self._first = False
+
+    def _order(self) -> np.ndarray:
+        n = self.lmp.get_natoms()
+        return np.argsort(np.asarray(self.lmp.numpy.extract_atom("id")[:n]))
+
+    def atoms(self, name: str) -> np.ndarray:
+        """Per-atom array ``name`` (x, v: the x and y columns) in atom-id order, a copy."""
+        order = self._order()
+        arr = np.asarray(self.lmp.numpy.extract_atom(name))[: len(order)]
+        arr = arr[:, :2] if arr.ndim == 2 else arr
+        return np.array(arr[order], dtype=float)
+
+    def set_atoms(self, name: str, values: np.ndarray) -> None:
+        """Write ``values`` (id order) into LAMMPS's own array ``name`` (no text rounding)."""
+        arr = self.lmp.numpy.extract_atom(name)
+        arr[self._order(), :2] = values
+
+    def fix_array(self, fix: str) -> np.ndarray:
+        """The per-atom array of fix ``fix`` (e.g. ``wall/gran ... contacts``), id order."""
+        order = self._order()
+        return np.array(np.asarray(self.lmp.numpy.extract_fix(fix, 1, 2))[: len(order)][order])
+
+    def snapshot(self) -> Snapshot:
+        order = self._order()
+        ids = np.asarray(self.lmp.numpy.extract_atom("id")[: len(order)])[order]
+        fw = sum(self.fix_array(f)[:, 1:3] for f in self.walls)
+        fw = np.zeros((len(ids), 2)) if isinstance(fw, int) else fw
+        step = int(self.lmp.get_thermo("step"))
+        return Snapshot(step, ids, self.atoms("x"), self.atoms("v"), np.array(fw, dtype=float))
+
+    def close(self) -> EngineResult:
+        self.abort()
+        return EngineResult(steps=self.step, wall_s=self.wall_s, versions={"lammps": self.version})
+
+    def abort(self) -> None:
+        if self.lmp is not None:
+            self.lmp.close()
+            self.lmp = None
+        if self._cwd is not None:
+            os.chdir(self._cwd)
+            self._cwd = None
+
+
+class MpiSession(Session):
+    """``mpiexec -n NP lmp -in deck.lmp``: one ``advance`` runs the whole deck."""
+
+    def __init__(self, deck: Deck, directory: Path, ranks: int) -> None:
+        self.directory, self.ranks = Path(directory).resolve(), ranks
+        self.steps, self.result = deck.model.run.steps, None
+
+    def advance(self, n: int) -> None:
+        import subprocess
+
+        if self.result is not None or n != self.steps:
+            raise RunFailed(f"mpiexec runs the whole deck ({self.steps} steps) in one advance")
+        cmd = [*mpi_command(self.ranks), "-in", DECK_FILE, "-log", LOG_FILE]
+        cmd += ["-screen", "none", "-nocite"]
+        t0 = time.perf_counter()
+        proc = subprocess.run(cmd, cwd=self.directory, capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        if proc.returncode != 0:
+            tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["?"]
+            raise RunFailed(error_line(self.directory / LOG_FILE, tail[0]))
+        log = (self.directory / LOG_FILE).read_text(errors="replace")
+        version = re.search(r"^LAMMPS \((.+?)\)", log, re.M)
+        self.step = n
+        self.result = EngineResult(
+            steps=n,
+            wall_s=wall,
+            versions={"lammps": version.group(1) if version else "?"},
+            info={"mpi_ranks": self.ranks},
+        )
+
+    def close(self) -> EngineResult:
+        if self.result is None:
+            raise RunFailed("the mpiexec session was closed before it ran")
+        return self.result
+
+
 class LammpsEngine(Engine):
     """The production engine: LAMMPS ``pair_style granular``, in-process on one rank,
     or ``mpiexec -n NP lmp -in deck.lmp`` (the same deck) for ``np > 1``."""
 
     name = "lammps"
+    capabilities = ENGINE_CAPABILITIES["lammps"]
 
     def __init__(self, np: int = 1) -> None:
-        self.np = np
+        self.np = self.ranks = np
+        if np > 1:
+            self.capabilities = replace(self.capabilities, incremental=False, snapshot=False)
 
-    def check(self, spec: dict) -> None:
-        """The deck integrates with ``fix nve`` (velocity Verlet) only."""
-        integrator = spec["run"].get("integrator", "verlet")
-        if integrator != "verlet":
-            raise InputError(
-                f"run.integrator = {integrator!r} is not available with the lammps engine: "
-                'the deck integrates with fix nve (velocity Verlet, run.integrator = "verlet"); '
-                "the paper's Gear predictor-corrector runs with --engine numpy"
-            )
-
-    def run(
-        self, directory: Path, spec: dict, deck: Deck, packing: Packing, progress: Progress
-    ) -> EngineResult:
+    def open(self, deck: Deck, directory: Path, extra_commands: tuple[str, ...] = ()) -> Session:
         if self.np > 1:
-            return self._run_mpi(Path(directory).resolve(), spec, progress)
-        directory = Path(directory).resolve()
-        steps = int(spec["run"]["steps"])
-        setup = split_run((directory / "deck.lmp").read_text())
-        cwd = os.getcwd()
-        os.chdir(directory)
-        lmp = None
-        try:
-            lmp = new_lammps("log.lammps")
-            version = str(lmp.version())
-            t0 = time.perf_counter()
-            try:
-                lmp.commands_string(setup)
-                done, first = 0, True
-                while first or done < steps:
-                    n = min(chunk_size(steps), steps - done)
-                    lmp.command(f"run {n} pre {'yes' if first else 'no'} post no")
-                    done += n
-                    first = False
-                    progress(done)
-            except Exception as exc:
-                lmp.close()
-                lmp = None
-                raise RunFailed(error_line(directory / "log.lammps", str(exc))) from None
-            wall = time.perf_counter() - t0
-        finally:
-            if lmp is not None:
-                lmp.close()
-            os.chdir(cwd)
-        return EngineResult(steps=steps, wall_s=wall, versions={"lammps": version})
-
-    def _run_mpi(self, directory: Path, spec: dict, progress: Progress) -> EngineResult:
-        import subprocess
-
-        cmd = [
-            *mpi_command(self.np),
-            "-in",
-            "deck.lmp",
-            "-log",
-            "log.lammps",
-            "-screen",
-            "none",
-            "-nocite",
-        ]
-        t0 = time.perf_counter()
-        proc = subprocess.run(cmd, cwd=directory, capture_output=True, text=True)
-        wall = time.perf_counter() - t0
-        if proc.returncode != 0:
-            tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["?"]
-            raise RunFailed(error_line(directory / "log.lammps", tail[0]))
-        progress(int(spec["run"]["steps"]))
-        log = (directory / "log.lammps").read_text(errors="replace")
-        version = re.search(r"^LAMMPS \((.+?)\)", log, re.M)
-        return EngineResult(
-            steps=int(spec["run"]["steps"]),
-            wall_s=wall,
-            versions={"lammps": version.group(1) if version else "?"},
-            info={"mpi_ranks": self.np},
-        )
+            return MpiSession(deck, directory, self.np)
+        directory = Path(directory)
+        setup = split_run((directory / DECK_FILE).read_text())
+        setup += "".join(f"{c}\n" for c in extra_commands)
+        walls = tuple(fix for fix, _ in deck.model.walls.fixes)
+        return LammpsSession(directory, setup, walls)

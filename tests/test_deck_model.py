@@ -1,0 +1,76 @@
+"""The deck model against its rendering: ``parse(render(m)) == m`` on every workflow.
+
+The reader (:mod:`granwaves.deck.reader`) reads ``deck.lmp`` and ``particles.data`` with
+LAMMPS's own rules; what it finds must be the model both engines run, for every
+workflow's base scenario and every point of every sweep file.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from granwaves import scenario
+from granwaves.deck import build_model, render
+from granwaves.deck.reader import parking_of, parse
+from granwaves.packing import make_packing
+from granwaves.runner import prepare
+from granwaves.sweep.plan import load_plan
+
+WORKFLOWS = Path(__file__).resolve().parent.parent / "workflows"
+
+
+def _specs():
+    for path in sorted(WORKFLOWS.glob("*.toml")):
+        if "base" in scenario.read_toml(path):
+            for k, point in enumerate(load_plan(path)):
+                yield f"{path.stem}[{k}]", point.spec
+        else:
+            yield path.stem, scenario.load(path)
+    for k in (1, 3):  # radius classes on the tube and on the lid of the periodic hopper
+        yield (
+            f"tube_classes{k}",
+            scenario.load(WORKFLOWS / "tube.toml", [f"run.radius_classes={k}"]),
+        )
+        hopper = scenario.load(WORKFLOWS / "hopper.toml", [f"run.radius_classes={k}"])
+        yield f"hopper_classes{k}", hopper
+
+
+CASES = dict(_specs())
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_reader_finds_the_model_in_its_rendering(name):
+    spec = CASES[name]
+    model = build_model(spec, make_packing(spec))
+    deck = render(model)
+    got = parse(deck.input_text, deck.data_text)
+    assert got.box == model.box
+    assert got.walls == model.walls
+    assert got.bins == model.bins
+    assert got.dump == model.dump
+    assert got.parking == parking_of(model.parking)
+    assert np.array_equal(got.types, model.particles.types)
+    assert got.pair_k_N == model.contacts.pair_k_N
+    assert got.wall_k_N == model.contacts.wall_k_N
+
+
+def test_prepare_does_not_change_the_spec(tmp_path):
+    """A ``file`` start decides the count: the run's spec records it, the caller's is kept."""
+    spec = scenario.load(WORKFLOWS / "tube.toml", ["run.steps=10"])
+    packing = make_packing(spec)
+    csv = tmp_path / "start.csv"
+    table = np.column_stack([packing.x, packing.v, packing.radius])[:100]
+    rows = ["x,y,vx,vy,radius"] + [",".join(repr(float(c)) for c in row) for row in table]
+    csv.write_text("\n".join(rows) + "\n")
+    spec = scenario.load(
+        WORKFLOWS / "tube.toml", ['particles.init="file"', f'particles.init_file="{csv}"']
+    )
+    before = copy.deepcopy(spec)
+    prepared = prepare(spec, "lammps")
+    assert spec == before
+    assert prepared.spec["particles"]["count"] == prepared.packing.count == 100
+    assert prepared.deck.model.particles.count == 100
