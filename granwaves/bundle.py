@@ -13,7 +13,15 @@ import re
 from datetime import UTC, datetime
 from pathlib import Path
 
-from granwaves.rundir import atomic_write_json, atomic_write_text
+from granwaves.rundir import (
+    BINS_FILE,
+    FIELDS_FILE,
+    LOG_FILE,
+    MANIFEST_FILE,
+    SPEC_FILE,
+    atomic_write_json,
+    atomic_write_text,
+)
 
 JOB_SCRIPT = """#!/bin/bash
 #SBATCH --job-name=granwaves
@@ -65,7 +73,7 @@ def write_single_bundle(spec: dict, directory: Path, source: str) -> Path:
     prepared = prepare(spec, "lammps")
     directory.mkdir(parents=True, exist_ok=True)
     prepared.deck.write(directory)
-    atomic_write_text(directory / "spec.toml", to_toml(prepared.spec))
+    atomic_write_text(directory / SPEC_FILE, to_toml(prepared.spec))
     atomic_write_text(directory / "job.sbatch", JOB_SCRIPT)
     (directory / "job.sbatch").chmod(0o755)
     body = "Run it:\n\n    sbatch job.sbatch            # or: mpirun -np 4 lmp -in deck.lmp"
@@ -83,7 +91,7 @@ def write_sweep_bundle(points, directory: Path, source: str) -> Path:
         run_dir = directory / "runs" / p.run_id
         run_dir.mkdir(parents=True, exist_ok=True)
         run.deck.write(run_dir)
-        atomic_write_text(run_dir / "spec.toml", to_toml(run.spec))
+        atomic_write_text(run_dir / SPEC_FILE, to_toml(run.spec))
     atomic_write_text(directory / "run_ids.txt", "".join(f"{p.run_id}\n" for p in points))
     atomic_write_text(
         directory / "array.sbatch", ARRAY_SCRIPT.replace("@LAST@", str(len(points) - 1))
@@ -114,8 +122,8 @@ def finalize_plain_run(run_dir: Path, spec: dict) -> bool:
     from granwaves.fields import fields_from_chunks
     from granwaves.scenario import spec_hash
 
-    log = run_dir / "log.lammps"
-    bins = run_dir / "bins.chunk"
+    log = run_dir / LOG_FILE
+    bins = run_dir / BINS_FILE
     if not (log.is_file() and bins.is_file()):
         return False
     text = log.read_text(errors="replace")
@@ -129,14 +137,14 @@ def finalize_plain_run(run_dir: Path, spec: dict) -> bool:
     }
     if errors:
         atomic_write_json(
-            run_dir / "manifest.json", {"status": "failed", "error": errors[-1], **manifest}
+            run_dir / MANIFEST_FILE, {"status": "failed", "error": errors[-1], **manifest}
         )
         return True
     if "Total wall time" not in text:
         return False
     pair, wall = contact_mapping(spec)
     fields = fields_from_chunks(bins, spec)
-    fields.save(run_dir / "fields.npz")
+    fields.save(run_dir / FIELDS_FILE)
     loops = [float(m) for m in re.findall(r"^Loop time of ([0-9.eE+-]+) on", text, re.M)]
     wall_s = sum(loops) if loops else None
     steps = int(spec["run"]["steps"])
@@ -148,7 +156,7 @@ def finalize_plain_run(run_dir: Path, spec: dict) -> bool:
         steps_per_s=steps / wall_s if wall_s else None,
         lammps_coefficients={"pair": pair.as_dict(), "wall": wall.as_dict()},
     )
-    atomic_write_json(run_dir / "manifest.json", {"status": "ok", **manifest})
+    atomic_write_json(run_dir / MANIFEST_FILE, {"status": "ok", **manifest})
     return True
 
 

@@ -4,7 +4,7 @@ Each sub-command lives in :mod:`granwaves.commands.<name>` and provides
 ``add_arguments(parser)`` and ``run(args) -> int``. Only the chosen command's
 module is imported, so start-up stays cheap (no numpy/LAMMPS for ``--help``).
 
-Exit codes (DESIGN.md): 0 success, 2 bad input (one paragraph on stderr, no
+Exit codes (docs/design.md): 0 success, 2 bad input (one paragraph on stderr, no
 traceback), 1 a run that failed (with the engine's own message).
 """
 
@@ -44,7 +44,7 @@ def _top_parser() -> argparse.ArgumentParser:
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse that exits with code 2 and one line, as DESIGN.md asks."""
+    """argparse that exits with code 2 and one line, as docs/design.md asks."""
 
     def error(self, message: str) -> None:  # pragma: no cover - exercised via CLI tests
         self.print_usage(sys.stderr)

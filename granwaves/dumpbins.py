@@ -13,7 +13,6 @@ within float32 resolution (~1e-6 cm) of a bin edge may fall in the next bin.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +21,7 @@ from MDAnalysis.analysis.base import AnalysisBase
 
 from granwaves.errors import InputError
 from granwaves.fields import Fields, validate
+from granwaves.geometry import disc_mass
 
 
 def open_dump(path: str | Path, dt: float | None = None):
@@ -96,7 +96,7 @@ class DumpFields(AnalysisBase):
         if radius is None:
             self._has_radius = False
         else:
-            m = self.areal_density * math.pi * np.asarray(radius)[keep] ** 2
+            m = disc_mass(np.asarray(radius)[keep], self.areal_density)
             self._mass[i] = np.bincount(b, weights=m, minlength=nb)
         self._step[i] = ts.data.get("step", ts.frame)
 

@@ -9,7 +9,7 @@ Two independent routes give the same ``count``:
   MDAnalysis, shaped like MDAnalysis's ``AnalysisBase`` (prepare / per frame /
   conclude); it lives in its own module so importing this one stays cheap.
 
-``fields.npz`` keys (DESIGN.md): ``time`` (nt), ``edges`` (nb+1), ``count``
+``fields.npz`` keys (docs/design.md): ``time`` (nt), ``edges`` (nb+1), ``count``
 (nt, nb), ``vy`` (nt, nb, NaN where empty), ``area`` (nb), ``length``,
 ``periodic``; granwaves adds ``wall_fy`` (nt, nb: summed y wall force on the
 bin's discs, dyn), ``mass`` (nt, nb: summed mass, g), ``gravity``, ``step`` and
@@ -37,7 +37,7 @@ import numpy as np
 from granwaves.errors import InputError
 from granwaves.rundir import OUTFLOW_FILE, atomic_write_bytes
 
-#: keys every fields file has (DESIGN.md)
+#: keys every fields file has (docs/design.md)
 REQUIRED_KEYS = ("time", "edges", "count", "vy", "area", "length", "periodic")
 #: keys a real run also writes; needed together for the steady-state bin filter
 FORCE_KEYS = ("wall_fy", "mass", "gravity")
@@ -142,7 +142,7 @@ class Fields:
         return self.select(int(round(fraction * self.nt)))
 
     def to_npz_dict(self) -> dict[str, np.ndarray]:
-        """Arrays under the DESIGN.md keys (for ``np.savez``)."""
+        """Arrays under the docs/design.md keys (for ``np.savez``)."""
         out = {
             "time": self.time,
             "edges": self.edges,
@@ -191,7 +191,7 @@ def validate(raw: dict[str, np.ndarray], src: str) -> Fields:
     if missing:
         raise InputError(
             f"{src}: missing key(s) {', '.join(missing)}; a fields file needs "
-            f"{', '.join(REQUIRED_KEYS)} (DESIGN.md)"
+            f"{', '.join(REQUIRED_KEYS)} (docs/design.md)"
         )
     time = np.asarray(raw["time"], dtype=float)
     edges = np.asarray(raw["edges"], dtype=float)

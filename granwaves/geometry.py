@@ -1,4 +1,4 @@
-"""Tube and hopper geometry in DESIGN.md coordinates.
+"""Tube and hopper geometry in docs/design.md coordinates.
 
 Flow axis y in [0, L), gravity along -y. A tube has side walls x = 0 and x = W.
 A hopper's bottom opening spans x in [0, W0] at y = 0 and its walls are the lines
@@ -121,3 +121,13 @@ class Geometry:
         left = np.where(x <= 0.0, below, np.hypot(x, below))
         right = np.where(x >= self.width, below, np.hypot(x - self.width, below))
         return np.minimum(left, right)
+
+
+def disc_mass(radius: np.ndarray, density: float) -> np.ndarray:
+    """Mass of 2-D discs, ``density * pi * r**2``.
+
+    Mirrors ``set ... density/disc`` (src/set.cpp: ``rmass = MY_PI * r * r * density``
+    in 2-d), evaluated in the same order so the masses agree bit for bit.
+    """
+    r = np.asarray(radius, dtype=float)
+    return math.pi * r * r * density

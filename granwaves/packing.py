@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from granwaves.errors import InputError
-from granwaves.geometry import Geometry
+from granwaves.geometry import Geometry, disc_mass
 from granwaves.scenario import radius_bounds
 
 #: Initial clearance between neighbours and to walls, as a fraction of the mean radius.
@@ -40,9 +40,7 @@ class Packing:
 
     @property
     def mass(self) -> np.ndarray:
-        """2-D discs: mass = areal density * pi r^2 (:func:`granwaves.dem.state.disc_mass`)."""
-        from granwaves.dem.state import disc_mass
-
+        """2-D discs: mass = areal density * pi r^2 (:func:`granwaves.geometry.disc_mass`)."""
         return disc_mass(self.radius, self.density)
 
 

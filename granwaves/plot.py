@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from granwaves.fields import Fields
+from granwaves.rundir import FIELDS_FILE
 
 DEFAULT_D_LOWER = 0.0
 DEFAULT_D_UPPER = 30.0
@@ -117,7 +118,7 @@ def _save(fig, path: str | Path) -> None:
 def plot_run(directory: str | Path, **bounds) -> list[Path]:
     """Draw ``density.png`` and ``velocity.png`` of a run directory; return their paths."""
     directory = Path(directory)
-    fields = Fields.load(directory / "fields.npz")
+    fields = Fields.load(directory / FIELDS_FILE)
     d_kw = {k: bounds[k] for k in ("d_lower", "d_upper") if bounds.get(k) is not None}
     v_kw = {k: bounds[k] for k in ("v_limit",) if bounds.get(k) is not None}
     plot_density(fields, directory / "density.png", **d_kw)

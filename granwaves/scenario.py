@@ -1,4 +1,4 @@
-"""Scenario files: the TOML schema of DESIGN.md, defaults, ``--set`` overrides, validation.
+"""Scenario files: the TOML schema of docs/design.md, defaults, ``--set`` overrides, validation.
 
 A scenario is a nested dict ``{section: {key: value}}`` in cgs units whose defaults
 are the paper's vertical tube (section "Waves without static friction": N = 225,
@@ -65,7 +65,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "run.integrator": ("verlet", "gear5"),  # gear5: the paper's Gear scheme, numpy engine only
 }
 
-#: dt must not exceed this fraction of the Hertz contact time (DESIGN.md, issue 2).
+#: dt must not exceed this fraction of the Hertz contact time (docs/design.md, issue 2).
 DT_FRACTION_OF_CONTACT = 0.1
 
 #: Radii are Gaussian, redrawn until inside [max(mean - 3 sd, 0.2 mean), mean + 3 sd].
@@ -355,7 +355,7 @@ def _round_down(x: float) -> float:
 
 
 def to_toml(spec: dict[str, dict[str, Any]]) -> str:
-    """The resolved scenario as TOML text (sections in DESIGN.md order)."""
+    """The resolved scenario as TOML text (sections in docs/design.md order)."""
     import tomli_w
 
     ordered = {s: {k: spec[s][k] for k in DEFAULTS[s]} for s in DEFAULTS}
@@ -368,3 +368,16 @@ def spec_hash(spec: dict[str, dict[str, Any]]) -> str:
     """SHA-256 of the canonical JSON of the resolved scenario (stable run ids)."""
     canonical = json.dumps(spec, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode()).hexdigest()
+
+
+def add_set_option(parser, note: str = "(repeatable)") -> None:
+    """The ``--set KEY=VALUE`` option of every command that takes a scenario (declared
+    here once; :func:`apply_sets` applies the values)."""
+    parser.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help=f"override a scenario key, e.g. --set particles.count=337 {note}",
+    )

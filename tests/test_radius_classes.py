@@ -33,7 +33,7 @@ from granwaves.contact import (
     radius_classes,
 )
 from granwaves.deck import lammps_equal
-from granwaves.deck.reader import DeckOutputs, deck_type_coefficients
+from granwaves.deck.reader import DeckOutputs, canonical_commands, deck_type_coefficients
 from granwaves.engines.lammps_engine import load_lammps, new_lammps, split_run
 from granwaves.engines.numpy_engine import NumpyEngine
 from granwaves.fields import Fields
@@ -41,37 +41,41 @@ from granwaves.packing import make_packing
 from granwaves.runner import prepare
 from granwaves.validate.dumps import read_dump
 
-#: sha256 of (deck.lmp, particles.data) rendered by the code *before* radius classes
-#: existed (commit 38966f3) from ``scenario.load(None, sets)`` (the third entry, the spec
-#: hash of then, is kept for the record: the new key changes every hash).
+#: sha256 of (the deck's LAMMPS commands, particles.data) rendered by the code *before*
+#: radius classes existed (commit 38966f3) from ``scenario.load(None, sets)`` (the third
+#: entry, the spec hash of then, is kept for the record: the new key changes every hash).
+#: The commands are :func:`granwaves.deck.reader.canonical_commands` (comments and line
+#: layout aside): the templates were rewritten as recipes after that commit, and the
+#: deck text of bcb86cc, byte for byte the deck of 38966f3 (sha256 540f3b24..., a56f0451...,
+#: 701dbd56..., cb54664a..., 6adfc316... for the five cases), has exactly these commands.
 GOLDEN_K0 = {
     "tube": (
         [],
-        "540f3b249d97abbcf717d519dd0a41a30b6424ac6f7d349eebe9d7aa28a7e48d",
+        "35c7cfd2caff78ae0071bc5daab21d30cb774f85266fe215275fd9e7e10a574e",
         "023998e6f09831e93627649f4ea9f5575adffd276fd7680ea556b262e43dde86",
         "4e86e0f0c22dda848eab855c422460040237d8c89d95284559d76df362e67665",
     ),
     "tube_mu": (
         ["contact.mu=0.5", "wall.mu=0.9"],
-        "a56f0451ec7769ed514aacbc030ef5834daa7d6a487827386035d0f82bfcbbe3",
+        "a29fc6e43e19ac0435307269293b4a9ce17caee4546d9c014f6ba44ac62ed5ea",
         "023998e6f09831e93627649f4ea9f5575adffd276fd7680ea556b262e43dde86",
         "448b83730bf34a08ac80f005a4dab158b2d74096582d945d7f0db7e26edab085",
     ),
     "hopper_lid": (
         ['geometry.kind="hopper"', "geometry.half_angle_deg=10"],
-        "701dbd5631edcc69f96590591ed30b40545f2dbf7f9b3e73c0ff905f66ce0102",
+        "c3e2755bcdcdddb193993efd584be3662f8df60099c0be9bd1b08e23b1cd5cb3",
         "706e03ea6ba01bef8430f3427bcba47333f67a3596d20a2019a609dacc97513f",
         "beb00cf832bd0c1980ad02a944ed4b19c0680532bb941a5c6f1068a5b9ed6f70",
     ),
     "hopper_open": (
         ['geometry.kind="hopper"', "geometry.half_angle_deg=10", 'geometry.boundary="open"'],
-        "cb54664a4087cf654127577174b4a6c9b9da5398853804c19c1a167ee974f2e2",
+        "00de516b6a449e4990e03ca7de7c18925621bd707a9207ccc353be72e09bc457",
         "65f93b22202b68b5b08193c2cf7d19fb8fbe22b1cfd19bcd9d2f0bfe4ecbef19",
         "4146409a98af1b7ae4d72e2b165ae3bba4543a0cec8f11a995fe1a4af05fd4bb",
     ),
     "tube_open": (
         ['geometry.boundary="open"'],
-        "6adfc31675a4f399887337a4cb62f5e607c1c96bf8d3017f12ed1bd65a480050",
+        "c9badd52fd679eabcb029a0dc5d6202272dff05a71607c20e185d4fe1c44c06f",
         "0091682eb190982f1365b8c816f06bf2f49c556203751d3883d00deb30269d06",
         "e3ad0f031298688296cbf7c63ccb08208de4aa2ca2dd4ac45cd0bbc5bf3c9fe2",
     ),
@@ -96,7 +100,7 @@ def test_k0_decks_are_bit_identical_to_before_the_classes(case):
     sets, deck_sha, data_sha, _spec_sha_then = GOLDEN_K0[case]
     spec, _, deck = _deck(sets)
     assert spec["run"]["radius_classes"] == 0
-    assert _sha(deck.input_text) == deck_sha
+    assert _sha("\n".join(canonical_commands(deck.input_text))) == deck_sha
     assert _sha(deck.data_text) == data_sha
     assert "pair_coeff      * * hertz ${kN_pp}" in deck.input_text
     assert "1 atom types" in deck.data_text and deck.classes is None

@@ -24,11 +24,12 @@ from granwaves.fields import (  # noqa: F401 - re-exported for the analysis modu
     save_fields,
     validate,
 )
+from granwaves.rundir import DUMP_FILE, FIELDS_FILE, MANIFEST_FILE, SPEC_FILE
 
 
 def read_spec(run_dir: Path) -> dict[str, Any] | None:
     """The resolved scenario ``spec.toml`` of a run directory, or None if absent."""
-    path = run_dir / "spec.toml"
+    path = run_dir / SPEC_FILE
     if not path.exists():
         return None
     try:
@@ -43,7 +44,7 @@ def read_spec(run_dir: Path) -> dict[str, Any] | None:
 
 def read_manifest(run_dir: Path) -> dict[str, Any] | None:
     """``manifest.json`` of a run directory, or None if absent."""
-    path = run_dir / "manifest.json"
+    path = run_dir / MANIFEST_FILE
     if not path.exists():
         return None
     try:
@@ -75,14 +76,6 @@ class Run:
         return self.path.name
 
 
-def fields_from_dump(path: Path, spec: dict[str, Any]) -> Fields:
-    """Fields binned from a LAMMPS dump (:class:`granwaves.dumpbins.DumpFields`,
-    an MDAnalysis ``AnalysisBase``), wall forces and masses included when present."""
-    from granwaves.dumpbins import fields_from_dump as bin_dump
-
-    return bin_dump(path, spec)
-
-
 def load_run(run_dir: str | Path) -> Run:
     """Load a run directory: ``fields.npz``, or else fields binned from ``dump.lammpstrj``."""
     run_dir = Path(run_dir)
@@ -95,15 +88,17 @@ def load_run(run_dir: str | Path) -> Run:
             "nothing to analyze"
         )
     spec = read_spec(run_dir)
-    fields_path = run_dir / "fields.npz"
-    dump_path = run_dir / "dump.lammpstrj"
+    fields_path = run_dir / FIELDS_FILE
+    dump_path = run_dir / DUMP_FILE
     if fields_path.exists():
-        return Run(run_dir, load_fields(fields_path), spec, manifest, "fields.npz")
+        return Run(run_dir, load_fields(fields_path), spec, manifest, FIELDS_FILE)
     if dump_path.exists():
         if spec is None:
             raise InputError(
                 f"{run_dir}: no fields.npz, and binning dump.lammpstrj needs spec.toml "
                 "(bin height, geometry, dt), which is missing"
             )
-        return Run(run_dir, fields_from_dump(dump_path, spec), spec, manifest, "dump.lammpstrj")
+        from granwaves.dumpbins import fields_from_dump
+
+        return Run(run_dir, fields_from_dump(dump_path, spec), spec, manifest, DUMP_FILE)
     raise InputError(f"{run_dir}: neither fields.npz nor dump.lammpstrj found; nothing to analyze")

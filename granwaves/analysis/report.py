@@ -243,7 +243,7 @@ def analyze_runs(runs: list[Run], opts: AnalysisOptions | None = None) -> dict[s
         "_curve": curve,
     }
     if len(per_run) == 1:
-        # a single run: its results at the top level too (DESIGN.md's sweep columns)
+        # a single run: its results at the top level too (docs/design.md's sweep columns)
         for key in (
             "wave_speed",
             "wave_speed_err",
@@ -318,7 +318,7 @@ SUMMARY_KEYS = (
 
 
 def summary(analysis: dict[str, Any]) -> dict[str, Any]:
-    """Flat scalars of a single-run analysis (DESIGN.md's sweep table columns)."""
+    """Flat scalars of a single-run analysis (docs/design.md's sweep table columns)."""
     if len(analysis["runs"]) != 1:
         return {}
     run = analysis["runs"][0]

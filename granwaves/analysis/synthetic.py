@@ -19,6 +19,7 @@ import numpy as np
 from scipy.special import erf
 
 from granwaves.analysis.fieldsio import Fields
+from granwaves.rundir import FIELDS_FILE, MANIFEST_FILE, SPEC_FILE
 
 #: the paper's tube (Fig. fig:mdtube): 15 bins of 1 cm, samples every 100 x 5e-5 s
 PAPER_TUBE = {"nb": 15, "length": 15.0, "width": 1.0, "dt": 5.0e-3, "nt": 1000}
@@ -210,11 +211,11 @@ def write_run(
 
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    save_fields(directory / "fields.npz", fields)
+    save_fields(directory / FIELDS_FILE, fields)
     n = int(round(fields.count.sum(axis=1).mean())) if count is None else count
-    atomic_write_json(directory / "manifest.json", {"status": status, "engine": engine})
+    atomic_write_json(directory / MANIFEST_FILE, {"status": status, "engine": engine})
     atomic_write_text(
-        directory / "spec.toml",
+        directory / SPEC_FILE,
         f'[geometry]\nkind = "tube"\nlength = {fields.length}\n'
         f"width = {float(fields.area.sum() / fields.length)}\nhalf_angle_deg = 0.0\n"
         f'boundary = "{"periodic" if fields.periodic else "open"}"\n\n'

@@ -9,7 +9,7 @@
 Both detect all significant waves on the whole record, then measure each in
 ``n_blocks`` consecutive time blocks: the speed is the block mean and its error the
 standard error of the block estimates (block statistics). Speeds are lab frame,
-positive upward (DESIGN.md). A wave that moves more than ``max_bins_per_sample`` bins
+positive upward (docs/design.md). A wave that moves more than ``max_bins_per_sample`` bins
 between samples cannot be resolved by the Fourier method (its high-k modes fold over
 the temporal Nyquist frequency) and is flagged ``aliased`` with no speed; the paper's
 criterion for a kinetic wave's speed is eq. ``eq:kvel``.

@@ -8,16 +8,11 @@ from pathlib import Path
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from granwaves.scenario import add_set_option
+
     p.add_argument("spec", help="scenario file, or a sweep file (one bundle, a job array)")
     p.add_argument("-o", "--output", required=True, help="bundle directory")
-    p.add_argument(
-        "--set",
-        dest="sets",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario key (scenario files only)",
-    )
+    add_set_option(p, "(repeatable; scenario files only)")
 
 
 def is_sweep_file(path: str) -> bool:

@@ -9,17 +9,12 @@ from pathlib import Path
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from granwaves.scenario import add_set_option
+
     p.add_argument("spec", help="scenario file (TOML); see workflows/tube.toml")
     p.add_argument("-o", "--output", help="run directory (default: runs/<spec name>)")
     p.add_argument("--engine", default="lammps", help="lammps (default) or numpy")
-    p.add_argument(
-        "--set",
-        dest="sets",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario key, e.g. --set particles.count=337 (repeatable)",
-    )
+    add_set_option(p)
     p.add_argument("--np", type=int, default=1, help="MPI ranks (mpiexec -n NP lmp -in deck.lmp)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--no-plot", action="store_true", help="skip density.png / velocity.png")

@@ -12,7 +12,7 @@ import json
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("fields", help="fields.npz (DESIGN.md keys)")
+    p.add_argument("fields", help="fields.npz (docs/design.md keys)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--blocks", type=int, default=8, help="time blocks for the errors (8)")
     p.add_argument(

@@ -24,7 +24,7 @@ from granwaves.deck.model import (
     contact_mapping,
     lammps_equal,
 )
-from granwaves.deck.render import Deck, build_deck, data_file_text, render, snippet
+from granwaves.deck.render import Deck, build_deck, data_file_text, render
 
 #: the former name of the open-bottom layout
 OpenBottom = Parking
@@ -53,5 +53,4 @@ __all__ = [
     "data_file_text",
     "lammps_equal",
     "render",
-    "snippet",
 ]

@@ -320,10 +320,7 @@ def build_model(spec: dict, packing: Packing, geom: Geometry | None = None) -> D
     box = data_box(packing, geom, None if parking is None else parking.box_top)
     if tube:  # $(ly/v_nbins): the box's y extent
         bins = replace(bins, span=box.y[1] - box.y[0])
-    fx, fy = walls.force_columns
-    columns = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "radius", fx, fy)
-    names = columns if fx.startswith("f_") else (*columns[:-2], "wall_fx", "wall_fy")
-    dump = Dump(run["sample_every"], columns, names) if run["dump"] else None
+    dump = Dump(run["sample_every"], *dump_layout(walls)) if run["dump"] else None
     settings = RunSettings(
         steps=int(run["steps"]),
         sample_every=int(run["sample_every"]),
@@ -359,6 +356,15 @@ def build_model(spec: dict, packing: Packing, geom: Geometry | None = None) -> D
         classes=classes,
         contact_classes=summary,
     )
+
+
+def dump_layout(walls: Walls) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The dump's columns and the names its header gives them (``dump_modify colname``):
+    docs/design.md's columns, the wall force as the walls name it."""
+    fx, fy = walls.force_columns
+    columns = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "radius", fx, fy)
+    names = columns if fx.startswith("f_") else (*columns[:-2], "wall_fx", "wall_fy")
+    return columns, names
 
 
 def data_box(packing: Packing, geom: Geometry, y_high: float | None = None) -> Box:

@@ -28,7 +28,7 @@ from pathlib import Path
 
 from granwaves import templates
 from granwaves.contact import LammpsContact, RadiusClasses
-from granwaves.deck.model import SORT_EVERY, DeckModel, build_model
+from granwaves.deck.model import DUMP_FORMAT, SORT_EVERY, DeckModel, build_model, dump_layout
 from granwaves.geometry import Geometry
 from granwaves.packing import Packing
 from granwaves.rundir import DATA_FILE, DECK_FILE, atomic_write_text
@@ -81,31 +81,186 @@ def build_deck(spec: dict, packing: Packing, geom: Geometry | None = None) -> De
     return render(build_model(spec, packing, geom))
 
 
-def render(model: DeckModel) -> Deck:
-    """``deck.lmp`` and ``particles.data`` of ``model``."""
-    geom = model.geometry
-    if model.walls.kind == "xplane":
-        template, extra = "tube.lmp", {}
+@dataclass(frozen=True)
+class ContactClass:
+    """One class of contact.lmp: its atom types, group, wall-fix suffix and k_N variables.
+    K = 0 is one class holding every disc at the mean mapping."""
+
+    group: str  # "all" or "class_c"
+    suffix: str  # wall fix ids walls<suffix>, lid_left<suffix>, ...
+    wall_k_N: str  # the equal-style variable of its wall k_N
+
+
+def contact_classes(model: DeckModel) -> list[ContactClass]:
+    """The classes of ``model`` as the deck names them."""
+    if model.classes is None:
+        return [ContactClass("all", "", "kN_wall")]
+    return [
+        ContactClass(f"class_{c}", f"_{c}", f"kN_wall_{c}") for c in range(1, model.classes.k + 1)
+    ]
+
+
+def contact_model(k_N: str, eta_n0: str, tangential: str) -> str:
+    """The contact model words of contact.lmp ``[model]``: named once, used everywhere."""
+    return templates.section(
+        "contact.lmp", "model", {"k_N": k_N, "eta_n0": eta_n0, "tangential": tangential}
+    )
+
+
+def _pct(x: float) -> str:
+    return f"{100.0 * x:.3g} %"
+
+
+def contact_block(model: DeckModel, classes: list[ContactClass]) -> str:
+    """contact.lmp ``[contact]``: tangential words, the classes, one pair_coeff per pair."""
+    summary = model.contact_classes
+    errors = {
+        "pair_error": _pct(summary["largest_pair_error"]),
+        "wall_error": _pct(summary["largest_wall_error"]),
+    }
+    pair_model = {"eta_n0": "${gamma_n}", "tangential": "${tang_pp}"}
+    rc = model.classes
+    if rc is None:
+        mapping = templates.section("contact.lmp", "mapping_mean", errors)
+        per_class = [templates.section("contact.lmp", "mean")]
+        k_N = contact_model("${kN_pp}", **pair_model)
+        pairs = [templates.section("contact.lmp", "pair_coeff", {"a": "*", "b": "*", "model": k_N})]
     else:
-        template = "hopper.lmp"
-        park = model.parking
-        if park is None:
-            extra = {"y_out": _num(geom.length), "park_x0": "0.0", "park_y0": "0.0"}
-            extra.update(park_pitch="0.0", park_cols=1)
-        else:
-            extra = {"y_out": _num(park.y_out), "park_x0": _num(park.x0)}
-            extra.update(park_y0=_num(park.y0), park_pitch=_num(park.pitch), park_cols=park.cols)
-        extra.update(
-            length=_num(geom.length),
-            half_angle=_num(geom.half_angle_deg),
-            open=0 if park is None else 1,
+        mean = summary["mean_mapping"]
+        mapping = templates.section(
+            "contact.lmp",
+            "mapping_classes",
+            {
+                **errors,
+                "nclasses": rc.k,
+                "mean_pair_error": _pct(mean["largest_pair_error"]),
+                "mean_wall_error": _pct(mean["largest_wall_error"]),
+            },
         )
+        per_class = [
+            templates.section(
+                "contact.lmp",
+                "class",
+                {
+                    "c": c + 1,
+                    "r_ref": _num(rc.r_ref[c]),
+                    "count": rc.counts[c],
+                    "lower": f"{rc.lower[c]:.6g}",
+                    "upper": f"{rc.upper[c]:.6g}",
+                },
+            )
+            for c in range(rc.k)
+        ]
+        pairs = []
+        for a in range(1, rc.k + 1):
+            for b in range(a, rc.k + 1):
+                pairs.append(templates.section("contact.lmp", "pair_k_N", {"a": a, "b": b}))
+                k_N = contact_model(f"${{kN_{a}_{b}}}", **pair_model)
+                values = {"a": a, "b": b, "model": k_N}
+                pairs.append(templates.section("contact.lmp", "pair_coeff", values))
+    return templates.section(
+        "contact.lmp",
+        "contact",
+        {"mapping": mapping, "classes": "\n".join(per_class), "pair_coeffs": "\n".join(pairs)},
+    )
+
+
+def _wall_model(cls: ContactClass) -> str:
+    return contact_model(f"${{{cls.wall_k_N}}}", "${wall_gamma_n}", "${tang_wall}")
+
+
+def _sum(classes: list[ContactClass], column: int, fixes: tuple[str, ...]) -> str:
+    """The per-atom wall force: the sum of the class fixes' column ``column``."""
+    return "+".join(f"f_{f}{c.suffix}[{column}]" for c in classes for f in fixes)
+
+
+def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, str]:
+    """The places of flow.lmp that the geometry's recipe fills."""
+    geom, recipe = (
+        model.geometry,
+        f"walls_{'tube' if model.walls.kind == 'xplane' else 'hopper'}.lmp",
+    )
+
+    def part(name: str, values: dict | None = None) -> str:
+        return templates.section(recipe, name, values)
+
+    fixes = "\n".join(
+        part("fix", {"fix": f"walls{c.suffix}", "group": c.group, "model": _wall_model(c)})
+        for c in classes
+    )
+    fx, fy = model.walls.force_columns
+    sums = {"sum_fx": _sum(classes, 2, ("walls",)), "sum_fy": _sum(classes, 3, ("walls",))}
+    values = {
+        "title": part("title"),
+        "axes": part("axes"),
+        "bins": part("bins"),
+        "wall_fy": fy,
+        "wall_columns_note": (
+            "f_walls[2..3] = wall force on each disc"
+            if fx.startswith("f_")
+            else "wall_fx, wall_fy = wall force on each disc"
+        ),
+    }
+    if model.walls.kind == "xplane":
+        walls_sums = "" if fx.startswith("f_") else part("sums", sums)
+        values.update(
+            parameters=part("parameters", {"width": _num(geom.width)}),
+            system_note="",
+            walls=part("walls", {"fixes": fixes, "sums": walls_sums}).rstrip("\n"),
+            boundary="",
+            outflow="",
+            thermo="",
+        )
+        return values
+    park = model.parking
+    if park is None:
+        extra = {"y_out": _num(geom.length), "park_x0": "0.0", "park_y0": "0.0"}
+        extra.update(park_pitch="0.0", park_cols=1)
+    else:
+        extra = {"y_out": _num(park.y_out), "park_x0": _num(park.x0)}
+        extra.update(park_y0=_num(park.y0), park_pitch=_num(park.pitch), park_cols=park.cols)
+    extra.update(
+        length=_num(geom.length),
+        width=_num(geom.width),
+        half_angle=_num(geom.half_angle_deg),
+        open=0 if park is None else 1,
+    )
+    lid = ("walls", "lid_left", "lid_right")
+    lid_fixes = "\n".join(
+        part("lid_fix", {"suffix": c.suffix, "group": c.group, "model": _wall_model(c)})
+        for c in classes
+    )
+    walls = part(
+        "walls",
+        {
+            "fixes": fixes,
+            "lid_fixes": lid_fixes,
+            "lid_sum_fx": _sum(classes, 2, lid),
+            "lid_sum_fy": _sum(classes, 3, lid),
+            **sums,
+        },
+    )
+    values.update(
+        parameters=part("parameters", extra),
+        system_note=templates.sections(recipe)["system"],
+        walls=walls,
+        boundary=templates.sections(recipe)["boundary"],
+        outflow=templates.sections(recipe)["outflow"],
+        thermo="v_n_in ",
+    )
+    return values
+
+
+def render(model: DeckModel) -> Deck:
+    """``deck.lmp`` (flow.lmp + the geometry's recipe + contact.lmp) and ``particles.data``."""
     pair_law, wall_law = model.laws
     run = model.run
+    classes = contact_classes(model)
+    columns, names = dump_layout(model.walls)
+    colnames = "".join(f" colname {c} {n}" for c, n in zip(columns, names, strict=True) if c != n)
     values = {
         "header": model.name,
         "datafile": DATA_FILE_NAME,
-        "width": _num(geom.width),
         "density": _num(model.particles.density),
         "steps": run.steps,
         "dt": _num(run.dt),
@@ -130,129 +285,14 @@ def render(model: DeckModel) -> Deck:
         "sort_every": SORT_EVERY,
         "integrator": "nve/sphere" if run.rotation else "nve",
         "thermo_every": run.thermo_every,
-        "contact_block": templates.read_template("contact.lmp").rstrip(),
-        **extra,
+        "contact": contact_block(model, classes),
+        "dump_columns": " ".join(columns),
+        "dump_colnames": colnames,
+        "dump_format": DUMP_FORMAT,
+        **geometry_values(model, classes),
     }
-    classes = model.classes
-    if classes is None:
-        values.update(_single_walls(template))
-    else:
-        values["contact_block"] = _classes_contact_block(classes, model.contact_classes)
-        values.update(_class_walls(template, classes))
-    text = templates.render(template, values)
+    text = templates.render("flow.lmp", values)
     return Deck(text, data_file_text(model), model)
-
-
-def snippet(name: str, values: dict | None = None) -> str:
-    """Template snippet ``name`` of ``lammps_templates/`` filled with ``values``, without
-    its ``##`` documentation lines and its final newline."""
-    lines = templates.read_template(name).splitlines(keepends=True)
-    text = "".join(ln for ln in lines if not ln.startswith("##"))
-    filled = templates.DeckTemplate(text).substitute({k: str(v) for k, v in (values or {}).items()})
-    return filled.rstrip("\n")
-
-
-def _single_walls(template: str) -> dict:
-    """K = 0: the walls of the single mean mapping (one fix on all discs)."""
-    if template == "tube.lmp":
-        return {
-            "walls_block": snippet("walls_tube.lmp"),
-            "wall_fx": "f_walls[2]",
-            "wall_fy": "f_walls[3]",
-            "wall_columns_note": "f_walls[2..3] = wall force on each disc",
-            "dump_colnames": "",
-        }
-    return {"walls_block": snippet("walls_hopper.lmp"), "lid_block": snippet("lid_hopper.lmp")}
-
-
-def _pct(x: float) -> str:
-    return f"{100.0 * x:.3g} %"
-
-
-def _classes_contact_block(classes: RadiusClasses, summary: dict) -> str:
-    """contact_classes.lmp: the class variables and one pair_coeff per type pair a <= b."""
-    per_class = [
-        snippet(
-            "class.lmp",
-            {
-                "c": c + 1,
-                "r_ref": _num(classes.r_ref[c]),
-                "count": classes.counts[c],
-                "lower": f"{classes.lower[c]:.6g}",
-                "upper": f"{classes.upper[c]:.6g}",
-            },
-        )
-        for c in range(classes.k)
-    ]
-    pairs = [
-        snippet("class_pair.lmp", {"a": a, "b": b})
-        for a in range(1, classes.k + 1)
-        for b in range(a, classes.k + 1)
-    ]
-    mean = summary["mean_mapping"]
-    return snippet(
-        "contact_classes.lmp",
-        {
-            "nclasses": classes.k,
-            "classes": "\n".join(per_class),
-            "pair_coeffs": "\n".join(pairs),
-            "pair_error": _pct(summary["largest_pair_error"]),
-            "wall_error": _pct(summary["largest_wall_error"]),
-            "mean_pair_error": _pct(mean["largest_pair_error"]),
-            "mean_wall_error": _pct(mean["largest_wall_error"]),
-        },
-    )
-
-
-def _class_walls(template: str, classes: RadiusClasses) -> dict:
-    """K >= 1: one wall fix per class group, the per-atom wall force summed over them."""
-    ks = range(1, classes.k + 1)
-
-    def fixes(style: str, where: str) -> str:
-        return "\n".join(
-            snippet("class_wall.lmp", {"c": c, "style": style, "where": where}) for c in ks
-        )
-
-    def total(col: int, fixes_of_class: tuple[str, ...] = ("walls",)) -> str:
-        return "+".join(f"f_{f}_{c}[{col}]" for c in ks for f in fixes_of_class)
-
-    if template == "tube.lmp":
-        sums = f"variable        wall_fx atom {total(2)}\nvariable        wall_fy atom {total(3)}"
-        block = snippet(
-            "classes_walls.lmp",
-            {
-                "title": "side walls x = 0 and x = W",
-                "fixes": fixes("wall/gran", "xplane 0.0 ${width}"),
-                "sums": sums,
-            },
-        )
-        return {
-            "walls_block": block,
-            "wall_fx": "v_wall_fx",
-            "wall_fy": "v_wall_fy",
-            "wall_columns_note": "wall_fx, wall_fy = wall force on each disc",
-            "dump_colnames": "colname v_wall_fx wall_fx colname v_wall_fy wall_fy ",
-        }
-    lid = ("walls", "lid_left", "lid_right")
-    block = "\n" + snippet(
-        "classes_walls.lmp",
-        {
-            "title": "the walls of region hopper",
-            "fixes": fixes("wall/gran/region", "region hopper"),
-            "sums": "# (wall_fx, wall_fy: the sums over these fixes and the lid's, below)",
-        },
-    )
-    lid_block = snippet(
-        "classes_lid.lmp",
-        {
-            "lid_fixes": "\n".join(snippet("class_lid.lmp", {"c": c}) for c in ks),
-            "lid_sum_fx": total(2, lid),
-            "lid_sum_fy": total(3, lid),
-            "sum_fx": total(2),
-            "sum_fy": total(3),
-        },
-    )
-    return {"walls_block": block, "lid_block": lid_block}
 
 
 def _num(x: float) -> str:

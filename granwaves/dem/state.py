@@ -2,20 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-
-def disc_mass(radius: np.ndarray, density: float) -> np.ndarray:
-    """Mass of 2-D discs, ``density * pi * r**2``.
-
-    Mirrors ``set ... density/disc`` (src/set.cpp: ``rmass = MY_PI * r * r * density``
-    in 2-d), evaluated in the same order so the masses agree bit for bit.
-    """
-    r = np.asarray(radius, dtype=float)
-    return math.pi * r * r * density
+from granwaves.geometry import disc_mass  # noqa: F401  (re-exported: one place)
 
 
 @dataclass

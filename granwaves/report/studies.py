@@ -17,6 +17,7 @@ import numpy as np
 
 from granwaves.report import paper
 from granwaves.report.runs import WorkflowRuns, run_sweep_text, run_workflow, workflow_file
+from granwaves.rundir import FIELDS_FILE, MANIFEST_FILE
 
 AGREE_SIGMA = 2.0
 #: a contrast "grows" when its growth rate exceeds this many standard errors (one-sided,
@@ -90,7 +91,7 @@ def run_failure(wf: WorkflowRuns, point) -> str | None:
     """The engine's error of a failed run (e.g. LAMMPS "Lost atoms"), else None."""
     import json
 
-    path = wf.run_dir(point) / "manifest.json"
+    path = wf.run_dir(point) / MANIFEST_FILE
     manifest = json.loads(path.read_text()) if path.exists() else {}
     return manifest.get("error") if manifest.get("status") == "failed" else None
 
@@ -118,7 +119,7 @@ def density_contrast(run_dir: Path) -> float:
     """Time-averaged std over bins of the density fluctuation (about each bin's mean)."""
     from granwaves.fields import Fields
 
-    f = Fields.load(run_dir / "fields.npz")
+    f = Fields.load(run_dir / FIELDS_FILE)
     n = f.density[len(f.time) // 10 :]
     return float(np.nanmean(np.nanstd(n - n.mean(axis=0), axis=1)))
 
@@ -752,7 +753,7 @@ def flow_velocity(run_dir: Path, blocks: int = 10) -> tuple[float, float]:
     transient, and its standard error from ``blocks`` contiguous block means of u(t)."""
     from granwaves.fields import Fields
 
-    f = Fields.load(run_dir / "fields.npz").skip_transient(0.1)
+    f = Fields.load(run_dir / FIELDS_FILE).skip_transient(0.1)
     count = f.count.sum(axis=1)
     u = np.where(f.count > 0, f.vy, 0.0)
     u = (u * f.count).sum(axis=1) / np.where(count > 0, count, 1)
@@ -773,7 +774,7 @@ def paper_exact_contact(ctx: Context) -> list[Section]:
     by_k: dict[int, list] = {}
     for p in wf.points:
         run = run_analysis(wf, p)
-        manifest = json.loads((wf.run_dir(p) / "manifest.json").read_text())
+        manifest = json.loads((wf.run_dir(p) / MANIFEST_FILE).read_text())
         errors = manifest["contact_classes"]
         by_k.setdefault(p.spec["run"]["radius_classes"], []).append(
             (

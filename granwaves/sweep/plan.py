@@ -1,4 +1,4 @@
-"""Sweep files (DESIGN.md, "Sweep file"): ``base``, ``[set]``, ``[grid]``, plus
+"""Sweep files (docs/design.md, "Sweep file"): ``base``, ``[set]``, ``[grid]``, plus
 ``[[points]]`` (explicit points) and ``replicas`` (seeds) — resolved into a plan.
 
 A plan is a list of :class:`Point`: a stable ``run_id`` (a readable slug of the

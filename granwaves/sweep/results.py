@@ -15,7 +15,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from granwaves.rundir import atomic_write_text
+from granwaves.rundir import FIELDS_FILE, MANIFEST_FILE, atomic_write_text
 from granwaves.sweep.plan import Point
 
 RESULTS_FILE = "results.csv"
@@ -36,7 +36,7 @@ def mean_vy(run_dir: Path) -> float | None:
     from granwaves.fields import Fields
 
     try:
-        f = Fields.load(run_dir / "fields.npz")
+        f = Fields.load(run_dir / FIELDS_FILE)
     except Exception:
         return None
     half = f.count[len(f.count) // 2 :]
@@ -64,7 +64,7 @@ def analysis_columns(analysis: dict | None) -> dict[str, Any]:
 
 def summarize_run(run_dir: Path) -> dict[str, Any]:
     """The table row of one run directory (without the swept values)."""
-    manifest = read_json(run_dir / "manifest.json")
+    manifest = read_json(run_dir / MANIFEST_FILE)
     if manifest is None:
         return {"status": "pending"}
     row: dict[str, Any] = {
@@ -85,12 +85,12 @@ def is_finished(run_dir: Path, point: Point) -> bool:
     """True when the run directory holds a successful run of exactly this scenario."""
     from granwaves.scenario import spec_hash
 
-    manifest = read_json(run_dir / "manifest.json")
+    manifest = read_json(run_dir / MANIFEST_FILE)
     return bool(
         manifest
         and manifest.get("status") == "ok"
         and manifest.get("spec_hash") == spec_hash(point.spec)
-        and (run_dir / "fields.npz").is_file()
+        and (run_dir / FIELDS_FILE).is_file()
     )
 
 

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from granwaves.errors import InputError
+from granwaves.rundir import DUMP_FILE, FIELDS_FILE
 
 #: Collisions: restitution and contact time within this relative error at dt = 1e-6.
 COLLISION_TOL = 1.0e-3
@@ -187,7 +188,7 @@ def collision(
         if labels and label not in labels:
             continue
         run_dir = _run_engine(spec, work / label, engine, integrator)
-        got = _measure(run_dir / "dump.lammpstrj", kind, r)
+        got = _measure(run_dir / DUMP_FILE, kind, r)
         t0, t1 = _crossings(got["overlap"], got["t"] * dt)
         res = {
             "restitution": got["restitution"],
@@ -505,7 +506,7 @@ def tube_statistics(run_dir: Path, spec: dict, blocks: int) -> dict:
     from granwaves.fields import Fields
     from granwaves.validate.dumps import read_dump
 
-    f = Fields.load(run_dir / "fields.npz")
+    f = Fields.load(run_dir / FIELDS_FILE)
     keep = f.time >= TRANSIENT_S
     count = f.count[keep].astype(float)
     u = (count * np.nan_to_num(f.vy[keep])).sum(axis=1) / count.sum(axis=1)
@@ -516,7 +517,7 @@ def tube_statistics(run_dir: Path, spec: dict, blocks: int) -> dict:
         "flow_fluctuation": (per_block_sd.mean(), per_block_sd.std(ddof=1) / math.sqrt(blocks)),
         "density_profile": _blocks(count, blocks),
     }
-    dump = run_dir / "dump.lammpstrj"
+    dump = run_dir / DUMP_FILE
     if dump.is_file():
         d = read_dump(dump)
         sel = d["step"] * spec["run"]["dt"] >= TRANSIENT_S
