@@ -106,7 +106,7 @@ class Geometry:
     def has_lid(self) -> bool:
         """A periodic hopper's top is closed by a lid y = L over its shoulders x < 0
         and x > W0: only the part above the bottom opening continues across the
-        periodic seam (``lammps_templates/hopper.lmp``, "a lid over the shoulders")."""
+        periodic seam (``lammps_templates/walls_hopper.lmp``, "a lid over the shoulders")."""
         return self.periodic and self.half_angle_deg > 0
 
     def lid_clearance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -87,7 +87,8 @@ class RunDir:
     ``start(manifest)`` writes the manifest with status ``running``; ``finish(**facts)``
     (status ``ok``) or ``fail(reason, **facts)`` (status ``failed``, ``error`` = reason)
     update it; the manifest is always written atomically. Reading: :meth:`read_manifest`,
-    :attr:`status`, :meth:`load_fields`.
+    :attr:`status`, and ``Fields.load(run.fields)`` (:mod:`granwaves.fields` builds on this
+    module, not the other way round).
     """
 
     def __init__(self, path: str | os.PathLike) -> None:
@@ -177,9 +178,3 @@ class RunDir:
     # ---- contents -------------------------------------------------------------
     def write_text(self, name: str, text: str) -> Path:
         return atomic_write_text(self.path / name, text)
-
-    def load_fields(self):
-        """The run's :class:`granwaves.fields.Fields` (``fields.npz``)."""
-        from granwaves.fields import Fields
-
-        return Fields.load(self.fields)

@@ -33,7 +33,8 @@ from granwaves.contact import (
     radius_classes,
 )
 from granwaves.deck import lammps_equal
-from granwaves.deck.reader import DeckOutputs, canonical_commands, deck_type_coefficients
+from granwaves.deck.canonical import canonical_commands
+from granwaves.deck.reader import DeckOutputs, deck_type_coefficients
 from granwaves.engines.lammps_engine import load_lammps, new_lammps, split_run
 from granwaves.engines.numpy_engine import NumpyEngine
 from granwaves.fields import Fields
@@ -44,7 +45,7 @@ from granwaves.validate.dumps import read_dump
 #: sha256 of (the deck's LAMMPS commands, particles.data) rendered by the code *before*
 #: radius classes existed (commit 38966f3) from ``scenario.load(None, sets)`` (the third
 #: entry, the spec hash of then, is kept for the record: the new key changes every hash).
-#: The commands are :func:`granwaves.deck.reader.canonical_commands` (comments and line
+#: The commands are :func:`granwaves.deck.canonical.canonical_commands` (comments and line
 #: layout aside): the templates were rewritten as recipes after that commit, and the
 #: deck text of bcb86cc, byte for byte the deck of 38966f3 (sha256 540f3b24..., a56f0451...,
 #: 701dbd56..., cb54664a..., 6adfc316... for the five cases), has exactly these commands.

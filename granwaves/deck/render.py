@@ -5,20 +5,16 @@ LAMMPS index variables, so ``lmp -in deck.lmp -var gamma_n 1000`` works on a clu
 without Python. The contact law is mapped as in :mod:`granwaves.contact`
 (docs/design.md, "The LAMMPS mapping").
 
-Templates: ``tube.lmp`` for the periodic tube (``fix wall/gran xplane``), and
-``hopper.lmp`` for hoppers (any theta, periodic or open) and open tubes: the
-walls are two ``region plane`` half-planes intersected, under ``fix
-wall/gran/region``; a periodic hopper's top is closed over its shoulders by a
-lid; an open bottom parks the discs that leave (see
-:class:`granwaves.deck.model.Parking` and the comments in ``hopper.lmp``).
-
-Radius classes (``run.radius_classes = K >= 1``, the paper's ``kn * delta**1.5`` to a
-known tolerance; :func:`granwaves.contact.radius_classes`): the data file gives every
-disc the atom type of its class, ``contact.lmp`` is replaced by
-``contact_classes.lmp`` (one ``pair_coeff a b`` per type pair, k_N computed inside
-LAMMPS from the classes' reference radii), and the walls become one fix per class
-group, whose per-atom forces are summed into ``v_wall_fx`` / ``v_wall_fy`` for the
-bins and the dump.
+Recipes (``lammps_templates/``): ``flow.lmp`` is the skeleton of every deck;
+``walls_tube.lmp`` (``fix wall/gran xplane``) or ``walls_hopper.lmp`` (hoppers of any
+theta, periodic or open, and open tubes: two ``region plane`` half-planes under ``fix
+wall/gran/region``, the periodic hopper's lid, the open bottom's parking) fill its
+geometry places; ``contact.lmp`` names the contact model once (its ``[model]``
+section) and holds the classes: K = 0 is one class holding every disc at the mean
+mapping, K >= 1 radius classes (:func:`granwaves.contact.radius_classes`) one atom type
+per class, one ``pair_coeff a b`` per type pair (k_N computed inside LAMMPS from the
+classes' reference radii, so ``-var kn`` rescales them) and one wall fix per class,
+whose per-atom forces are summed into ``v_wall_fx`` / ``v_wall_fy``.
 """
 
 from __future__ import annotations

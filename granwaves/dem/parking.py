@@ -1,13 +1,16 @@
-"""The open bottom's parking rule in the reference DEM (``fix park`` of hopper.lmp)."""
+"""The open bottom's parking rule in the reference DEM (``fix park`` of walls_hopper.lmp)."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from granwaves.deck.model import Parking
 from granwaves.dem.integrators import Gear5
+
+if TYPE_CHECKING:  # the rule is the deck model's; the DEM does not import the deck
+    from granwaves.deck.model import Parking
 
 
 def parking_hook(dem, rule: Parking) -> Callable:
@@ -43,7 +46,7 @@ def run_sampled(
 ) -> None:
     """``dem.run`` with ``sample(dem)`` every ``every`` steps and, for an open bottom,
     ``park(dem)`` at the end of every step first (``fix park`` is defined before the
-    bins, the outflow log and the dump in hopper.lmp). ``setup = False`` continues the
+    bins, the outflow log and the dump in walls_hopper.lmp). ``setup = False`` continues the
     previous run (``run N pre no``)."""
     if park is None:
         dem.run(steps, sample, every, setup=setup)

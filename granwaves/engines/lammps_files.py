@@ -43,7 +43,7 @@ def per_atom(dem, walls: Walls) -> dict[str, np.ndarray]:
         "vz": zeros,
         "radius": dem.radius,
         "mass": dem.mass,
-        "v_wall_fx": wf[:, 0],  # hopper.lmp without a lid, or the sum over the class fixes
+        "v_wall_fx": wf[:, 0],  # walls_hopper.lmp without a lid, or the sum over the class fixes
         "v_wall_fy": wf[:, 1],
     }
 
@@ -136,7 +136,7 @@ class ChunkBins:
 
 
 class Outflow:
-    """``fix outflow all ave/time N 1 N v_n_in v_n_out file outflow.dat`` of hopper.lmp:
+    """``fix outflow all ave/time N 1 N v_n_in v_n_out file outflow.dat`` of walls_hopper.lmp:
     discs in the hopper and discs that left (above y_out, region out_zone, inclusive)."""
 
     def __init__(self, fh: TextIO, parking: Parking):
