@@ -1,4 +1,4 @@
-"""Initial packings: ``spaced``, ``lattice`` and ``file`` (DESIGN.md, issue 2).
+"""Initial packings: ``spaced``, ``lattice`` and ``file`` (docs/design.md, "The scenario").
 
 All packings are seeded and reproducible (same spec => identical arrays) and
 overlap-free with a small gap, inside the walls. Radii are Gaussian
@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from granwaves.errors import InputError
-from granwaves.geometry import Geometry
+from granwaves.geometry import Geometry, disc_mass
 from granwaves.scenario import radius_bounds
 
 #: Initial clearance between neighbours and to walls, as a fraction of the mean radius.
@@ -40,8 +40,8 @@ class Packing:
 
     @property
     def mass(self) -> np.ndarray:
-        """2-D discs: mass = areal density * pi r^2 (DESIGN.md)."""
-        return self.density * np.pi * self.radius**2
+        """2-D discs: mass = areal density * pi r^2 (:func:`granwaves.geometry.disc_mass`)."""
+        return disc_mass(self.radius, self.density)
 
 
 def draw_radii(rng: np.random.Generator, n: int, mean: float, sd: float) -> np.ndarray:
@@ -55,10 +55,10 @@ def draw_radii(rng: np.random.Generator, n: int, mean: float, sd: float) -> np.n
     return radii
 
 
-def make_packing(spec: dict) -> Packing:
-    """The initial packing the scenario asks for."""
+def make_packing(spec: dict, geom: Geometry | None = None) -> Packing:
+    """The initial packing the scenario asks for (``geom``: the spec's, if built already)."""
     p = spec["particles"]
-    geom = Geometry.from_spec(spec)
+    geom = geom or Geometry.from_spec(spec)
     if p["init"] == "file":
         return read_packing_csv(Path(p["init_file"]), geom, p["density"])
     rng = np.random.default_rng(p["seed"])

@@ -1,0 +1,322 @@
+"""Deck model -> LAMMPS deck (``deck.lmp``) and data file (``particles.data``).
+
+:func:`render` fills a template from ``lammps_templates/`` with the model's values as
+LAMMPS index variables, so ``lmp -in deck.lmp -var gamma_n 1000`` works on a cluster
+without Python. The contact law is mapped as in :mod:`granwaves.contact`
+(docs/design.md, "The LAMMPS mapping").
+
+Recipes (``lammps_templates/``): ``flow.lmp`` is the skeleton of every deck;
+``walls_tube.lmp`` (``fix wall/gran xplane``) or ``walls_hopper.lmp`` (hoppers of any
+theta, periodic or open, and open tubes: two ``region plane`` half-planes under ``fix
+wall/gran/region``, the periodic hopper's lid, the open bottom's parking) fill its
+geometry places; ``contact.lmp`` names the contact model once (its ``[model]``
+section) and holds the classes: K = 0 is one class holding every disc at the mean
+mapping, K >= 1 radius classes (:func:`granwaves.contact.radius_classes`) one atom type
+per class, one ``pair_coeff a b`` per type pair (k_N computed inside LAMMPS from the
+classes' reference radii, so ``-var kn`` rescales them) and one wall fix per class,
+whose per-atom forces are summed into ``v_wall_fx`` / ``v_wall_fy``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from granwaves import templates
+from granwaves.contact import LammpsContact, RadiusClasses
+from granwaves.deck.model import DUMP_FORMAT, SORT_EVERY, DeckModel, build_model, dump_layout
+from granwaves.geometry import Geometry
+from granwaves.packing import Packing
+from granwaves.rundir import DATA_FILE, DECK_FILE, atomic_write_text
+
+DATA_FILE_NAME = DATA_FILE
+
+
+@dataclass(frozen=True)
+class Deck:
+    """A rendered deck: input text and data-file text of ``model``.
+
+    ``pair`` and ``wall`` are the single mapping at the mean radius (with K >= 1 radius
+    classes their tangential and damping words still hold; k_N is per class, in
+    ``classes``); ``contact_classes`` is the manifest's summary of the normal-force
+    error (:func:`granwaves.contact.contact_classes_summary`).
+    """
+
+    input_text: str
+    data_text: str
+    model: DeckModel
+
+    @property
+    def pair(self) -> LammpsContact:
+        return self.model.contacts.mapped_pair
+
+    @property
+    def wall(self) -> LammpsContact:
+        return self.model.contacts.mapped_wall
+
+    @property
+    def nbins(self) -> int:
+        return self.model.bins.nbins
+
+    @property
+    def classes(self) -> RadiusClasses | None:
+        return self.model.classes
+
+    @property
+    def contact_classes(self) -> dict:
+        return self.model.contact_classes
+
+    def write(self, directory: str | Path) -> None:
+        directory = Path(directory)
+        atomic_write_text(directory / DATA_FILE, self.data_text)
+        atomic_write_text(directory / DECK_FILE, self.input_text)
+
+
+def build_deck(spec: dict, packing: Packing, geom: Geometry | None = None) -> Deck:
+    """Build the model of ``spec`` starting from ``packing`` and render it."""
+    return render(build_model(spec, packing, geom))
+
+
+@dataclass(frozen=True)
+class ContactClass:
+    """One class of contact.lmp: its atom types, group, wall-fix suffix and k_N variables.
+    K = 0 is one class holding every disc at the mean mapping."""
+
+    group: str  # "all" or "class_c"
+    suffix: str  # wall fix ids walls<suffix>, lid_left<suffix>, ...
+    wall_k_N: str  # the equal-style variable of its wall k_N
+
+
+def contact_classes(model: DeckModel) -> list[ContactClass]:
+    """The classes of ``model`` as the deck names them."""
+    if model.classes is None:
+        return [ContactClass("all", "", "kN_wall")]
+    return [
+        ContactClass(f"class_{c}", f"_{c}", f"kN_wall_{c}") for c in range(1, model.classes.k + 1)
+    ]
+
+
+def contact_model(k_N: str, eta_n0: str, tangential: str) -> str:
+    """The contact model words of contact.lmp ``[model]``: named once, used everywhere."""
+    return templates.section(
+        "contact.lmp", "model", {"k_N": k_N, "eta_n0": eta_n0, "tangential": tangential}
+    )
+
+
+def _pct(x: float) -> str:
+    return f"{100.0 * x:.3g} %"
+
+
+def contact_block(model: DeckModel, classes: list[ContactClass]) -> str:
+    """contact.lmp ``[contact]``: tangential words, the classes, one pair_coeff per pair."""
+    summary = model.contact_classes
+    errors = {
+        "pair_error": _pct(summary["largest_pair_error"]),
+        "wall_error": _pct(summary["largest_wall_error"]),
+    }
+    pair_model = {"eta_n0": "${gamma_n}", "tangential": "${tang_pp}"}
+    rc = model.classes
+    if rc is None:
+        mapping = templates.section("contact.lmp", "mapping_mean", errors)
+        per_class = [templates.section("contact.lmp", "mean")]
+        k_N = contact_model("${kN_pp}", **pair_model)
+        pairs = [templates.section("contact.lmp", "pair_coeff", {"a": "*", "b": "*", "model": k_N})]
+    else:
+        mean = summary["mean_mapping"]
+        mapping = templates.section(
+            "contact.lmp",
+            "mapping_classes",
+            {
+                **errors,
+                "nclasses": rc.k,
+                "mean_pair_error": _pct(mean["largest_pair_error"]),
+                "mean_wall_error": _pct(mean["largest_wall_error"]),
+            },
+        )
+        per_class = [
+            templates.section(
+                "contact.lmp",
+                "class",
+                {
+                    "c": c + 1,
+                    "r_ref": _num(rc.r_ref[c]),
+                    "count": rc.counts[c],
+                    "lower": f"{rc.lower[c]:.6g}",
+                    "upper": f"{rc.upper[c]:.6g}",
+                },
+            )
+            for c in range(rc.k)
+        ]
+        pairs = []
+        for a in range(1, rc.k + 1):
+            for b in range(a, rc.k + 1):
+                pairs.append(templates.section("contact.lmp", "pair_k_N", {"a": a, "b": b}))
+                k_N = contact_model(f"${{kN_{a}_{b}}}", **pair_model)
+                values = {"a": a, "b": b, "model": k_N}
+                pairs.append(templates.section("contact.lmp", "pair_coeff", values))
+    return templates.section(
+        "contact.lmp",
+        "contact",
+        {"mapping": mapping, "classes": "\n".join(per_class), "pair_coeffs": "\n".join(pairs)},
+    )
+
+
+def _wall_model(cls: ContactClass) -> str:
+    return contact_model(f"${{{cls.wall_k_N}}}", "${wall_gamma_n}", "${tang_wall}")
+
+
+def _sum(classes: list[ContactClass], column: int, fixes: tuple[str, ...]) -> str:
+    """The per-atom wall force: the sum of the class fixes' column ``column``."""
+    return "+".join(f"f_{f}{c.suffix}[{column}]" for c in classes for f in fixes)
+
+
+def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, str]:
+    """The places of flow.lmp that the geometry's recipe fills."""
+    geom, recipe = (
+        model.geometry,
+        f"walls_{'tube' if model.walls.kind == 'xplane' else 'hopper'}.lmp",
+    )
+
+    def part(name: str, values: dict | None = None) -> str:
+        return templates.section(recipe, name, values)
+
+    fixes = "\n".join(
+        part("fix", {"fix": f"walls{c.suffix}", "group": c.group, "model": _wall_model(c)})
+        for c in classes
+    )
+    fx, fy = model.walls.force_columns
+    sums = {"sum_fx": _sum(classes, 2, ("walls",)), "sum_fy": _sum(classes, 3, ("walls",))}
+    values = {
+        "title": part("title"),
+        "axes": part("axes"),
+        "bins": part("bins"),
+        "wall_fy": fy,
+        "wall_columns_note": (
+            "f_walls[2..3] = wall force on each disc"
+            if fx.startswith("f_")
+            else "wall_fx, wall_fy = wall force on each disc"
+        ),
+    }
+    if model.walls.kind == "xplane":
+        walls_sums = "" if fx.startswith("f_") else part("sums", sums)
+        values.update(
+            parameters=part("parameters", {"width": _num(geom.width)}),
+            system_note="",
+            walls=part("walls", {"fixes": fixes, "sums": walls_sums}).rstrip("\n"),
+            boundary="",
+            outflow="",
+            thermo="",
+        )
+        return values
+    park = model.parking
+    if park is None:
+        extra = {"y_out": _num(geom.length), "park_x0": "0.0", "park_y0": "0.0"}
+        extra.update(park_pitch="0.0", park_cols=1)
+    else:
+        extra = {"y_out": _num(park.y_out), "park_x0": _num(park.x0)}
+        extra.update(park_y0=_num(park.y0), park_pitch=_num(park.pitch), park_cols=park.cols)
+    extra.update(
+        length=_num(geom.length),
+        width=_num(geom.width),
+        half_angle=_num(geom.half_angle_deg),
+        open=0 if park is None else 1,
+    )
+    lid = ("walls", "lid_left", "lid_right")
+    lid_fixes = "\n".join(
+        part("lid_fix", {"suffix": c.suffix, "group": c.group, "model": _wall_model(c)})
+        for c in classes
+    )
+    walls = part(
+        "walls",
+        {
+            "fixes": fixes,
+            "lid_fixes": lid_fixes,
+            "lid_sum_fx": _sum(classes, 2, lid),
+            "lid_sum_fy": _sum(classes, 3, lid),
+            **sums,
+        },
+    )
+    values.update(
+        parameters=part("parameters", extra),
+        system_note=templates.sections(recipe)["system"],
+        walls=walls,
+        boundary=templates.sections(recipe)["boundary"],
+        outflow=templates.sections(recipe)["outflow"],
+        thermo="v_n_in ",
+    )
+    return values
+
+
+def render(model: DeckModel) -> Deck:
+    """``deck.lmp`` (flow.lmp + the geometry's recipe + contact.lmp) and ``particles.data``."""
+    pair_law, wall_law = model.laws
+    run = model.run
+    classes = contact_classes(model)
+    columns, names = dump_layout(model.walls)
+    colnames = "".join(f" colname {c} {n}" for c, n in zip(columns, names, strict=True) if c != n)
+    values = {
+        "header": model.name,
+        "datafile": DATA_FILE_NAME,
+        "density": _num(model.particles.density),
+        "steps": run.steps,
+        "dt": _num(run.dt),
+        "gravity": _num(run.gravity),
+        "sample_every": run.sample_every,
+        "nbins": model.bins.nbins,
+        "dump_every": 0 if model.dump is None else model.dump.every,
+        "kn": _num(pair_law.kn),
+        "kt": _num(pair_law.kt),
+        "gamma_n": _num(pair_law.gamma_n),
+        "gamma_t": _num(pair_law.gamma_t),
+        "mu": _num(pair_law.mu),
+        "wall_kn": _num(wall_law.kn),
+        "wall_kt": _num(wall_law.kt),
+        "wall_gamma_n": _num(wall_law.gamma_n),
+        "wall_gamma_t": _num(wall_law.gamma_t),
+        "wall_mu": _num(wall_law.mu),
+        "r_ref_pp": _num(model.contacts.mapped_pair.r_ref),
+        "r_ref_wall": _num(model.contacts.mapped_wall.r_ref),
+        "skin": _num(run.skin),
+        "neigh_every": run.neigh_every,
+        "sort_every": SORT_EVERY,
+        "integrator": "nve/sphere" if run.rotation else "nve",
+        "thermo_every": run.thermo_every,
+        "contact": contact_block(model, classes),
+        "dump_columns": " ".join(columns),
+        "dump_colnames": colnames,
+        "dump_format": DUMP_FORMAT,
+        **geometry_values(model, classes),
+    }
+    text = templates.render("flow.lmp", values)
+    return Deck(text, data_file_text(model), model)
+
+
+def _num(x: float) -> str:
+    """Shortest text that reads back as the same double."""
+    return repr(float(x))
+
+
+def data_file_text(model: DeckModel) -> str:
+    """LAMMPS data file, ``atom_style sphere``: id type diameter density x y z + velocities,
+    the box of ``model.box`` (:func:`granwaves.deck.model.data_box`)."""
+    p, box = model.particles, model.box
+    lines = [
+        "granwaves particles (2-d discs; mass set in the deck as density*pi*r^2)",
+        "",
+        f"{p.count} atoms",
+        f"{p.ntypes} atom types",
+        "",
+        f"{_num(box.x[0])} {_num(box.x[1])} xlo xhi",
+        f"{_num(box.y[0])} {_num(box.y[1])} ylo yhi",
+        "-0.5 0.5 zlo zhi",
+        "",
+        "Atoms # sphere",
+        "",
+    ]
+    rows = zip(p.x, p.radius, p.types.tolist(), strict=True)
+    for k, ((x, y), r, t) in enumerate(rows, start=1):
+        lines.append(f"{k} {t} {_num(2 * r)} {_num(p.density)} {_num(x)} {_num(y)} 0.0")
+    lines += ["", "Velocities", ""]
+    for k, (vx, vy) in enumerate(p.v, start=1):
+        lines.append(f"{k} {_num(vx)} {_num(vy)} 0.0 0.0 0.0 0.0")
+    return "\n".join(lines) + "\n"
