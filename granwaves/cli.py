@@ -72,6 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = _Parser(prog=f"granwaves {name}", description=COMMANDS[name])
     module.add_arguments(parser)
     args = parser.parse_args(rest)
+    _terminate_as_interrupt()
     try:
         return int(module.run(args) or 0)
     except InputError as exc:
@@ -83,6 +84,42 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write(f"granwaves {name}: interrupted\n")
         return 130
+    except BrokenPipeError:
+        return _closed_stdout()
+    except OSError as exc:  # an output that cannot be written (read-only, full, not a dir)
+        sys.stderr.write(f"granwaves {name}: error: {_os_error_line(exc)}\n")
+        return 2
+
+
+def _terminate_as_interrupt() -> None:
+    """SIGTERM (``kill``, SLURM's time limit) ends a command like Ctrl-C: a started run
+    is recorded ``failed`` ("interrupted"), a sweep's table is rewritten; exit 130."""
+    import signal
+
+    def interrupt(signum, frame) -> None:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a second SIGTERM ends at once
+        raise KeyboardInterrupt
+
+    if signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, interrupt)
+
+
+def _os_error_line(exc: OSError) -> str:
+    """``cannot write PATH: REASON`` for an OSError (the path, not a traceback)."""
+    where = exc.filename if exc.filename is not None else "an output file"
+    reason = exc.strerror or str(exc)
+    if exc.filename2 is not None:
+        where = f"{where} -> {exc.filename2}"
+    return f"cannot write {where}: {reason}"
+
+
+def _closed_stdout() -> int:
+    """The reader of stdout went away (``granwaves waves --json | head``): exit quietly."""
+    import os
+
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())  # no second BrokenPipe when Python flushes
+    return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -114,6 +114,40 @@ def _wall_column(universe) -> str | None:
     return next((c for c in WALL_FY_COLUMNS if c in names), None)
 
 
+#: header lines of one frame of a LAMMPS text dump (ITEM: TIMESTEP ... ITEM: ATOMS)
+DUMP_HEADER_LINES = 9
+
+
+def expected_frames(spec: dict[str, Any]) -> int | None:
+    """Frames the deck writes (every sample), None if the spec does not say."""
+    try:
+        return int(spec["run"]["steps"]) // int(spec["run"]["sample_every"]) + 1
+    except (KeyError, TypeError, ValueError, ZeroDivisionError):
+        return None
+
+
+def check_dump_complete(path: Path, n_atoms: int, frames: int | None) -> None:
+    """A dump cut short (a lost frame, a frame or line cut in the middle) is an InputError
+    naming the file, the frame and the line; MDAnalysis alone would drop it silently."""
+    per_frame = DUMP_HEADER_LINES + n_atoms
+    lines, last = 0, b"\n"
+    with open(path, "rb") as fh:
+        while block := fh.read(1 << 20):
+            lines += block.count(b"\n")
+            last = block[-1:]
+    whole, rest = divmod(lines, per_frame)
+    if rest or last != b"\n":
+        raise InputError(
+            f"dump file {path}: frame {whole + 1} is cut at line {lines + 1} "
+            f"({rest} of its {per_frame} lines; truncated?)"
+        )
+    if frames is not None and whole != frames:
+        raise InputError(
+            f"dump file {path} has {whole} frames, the deck writes {frames} "
+            "(run.steps / run.sample_every + 1): truncated or from another run"
+        )
+
+
 def fields_from_dump(path: str | Path, spec: dict[str, Any]) -> Fields:
     """Fields (with wall_fy, mass, gravity when the dump has them) from ``dump.lammpstrj``."""
     from granwaves.geometry import Geometry
@@ -129,6 +163,7 @@ def fields_from_dump(path: str | Path, spec: dict[str, Any]) -> Fields:
     except (KeyError, TypeError) as exc:
         raise InputError(f"{path}: spec.toml lacks what binning the dump needs: {exc}") from None
     universe = open_dump(path, dt=dt * every)
+    check_dump_complete(path, universe.atoms.n_atoms, expected_frames(spec))
     try:
         binning = DumpFields(
             universe, edges, geom.length, geom.periodic, density, _wall_column(universe)

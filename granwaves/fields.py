@@ -282,12 +282,20 @@ def load_fields(path: str | Path) -> Fields:
         raise InputError(f"fields file {src} does not exist")
     if path.is_dir():
         raise InputError(f"{src} is a directory, expected a fields .npz file")
+    if not zipfile.is_zipfile(path):
+        raise InputError(
+            f"{src} is not a .npz fields file (not a zip archive: truncated, corrupt or "
+            "another kind of file)"
+        )
     try:
         with np.load(path, allow_pickle=False) as npz:
+            if not hasattr(npz, "files"):
+                raise ValueError("a single array, not an archive of named arrays")
             raw = {k: npz[k] for k in npz.files}
     except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError, zlib.error) as exc:
+        reason = "it holds pickled objects" if "pickle" in str(exc) else str(exc)
         raise InputError(
-            f"{src} is not a readable .npz fields file (truncated or corrupt?): {exc}"
+            f"{src} is not a readable .npz fields file (truncated or corrupt?): {reason}"
         ) from None
     return validate(raw, src)
 
@@ -296,37 +304,78 @@ def read_chunk_file(path: str | Path, dt: float) -> dict[str, np.ndarray]:
     """Parse a ``fix ave/chunk`` file with columns Chunk Coord1 Ncount vy f_walls[3] mass.
 
     Returns ``step`` (nt), ``count`` (nt, nb) and per-bin ``vy`` (mean, NaN if
-    empty), ``wall_fy`` and ``mass`` (sums: the file holds per-atom means).
+    empty), ``wall_fy`` and ``mass`` (sums: the file holds per-atom means). A sample
+    with a missing or cut bin line, or a value that is not a number, is an
+    InputError naming the file and the line.
     """
     rows: list[list[float]] = []
     steps: list[int] = []
     nbins = None
-    with open(path) as fh:
-        for line in fh:
+    width = None
+    try:
+        fh = open(path)
+    except FileNotFoundError:
+        raise InputError(f"bins file {path} does not exist") from None
+    with fh:
+        for lineno, line in enumerate(fh, 1):
             if line.startswith("#"):
                 continue
             parts = line.split()
-            if len(parts) == 3:
-                steps.append(int(parts[0]))
-                nbins = int(parts[1])
-            elif parts:
-                rows.append([float(p) for p in parts[2:]])
+            if not parts:
+                continue
+            try:
+                if len(parts) == 3:
+                    _check_sample_complete(path, steps, len(rows), nbins, lineno)
+                    steps.append(int(parts[0]))
+                    nbins = int(parts[1])
+                    continue
+                values = [float(v) for v in parts[2:]]
+            except ValueError:
+                raise InputError(
+                    f"bins file {path} line {lineno}: a value that is not a number (truncated?)"
+                ) from None
+            if nbins is None:
+                raise InputError(f"bins file {path} line {lineno}: a bin line before any sample")
+            width = len(values) if width is None else width
+            if len(values) != width or not line.endswith("\n"):
+                raise InputError(
+                    f"bins file {path} line {lineno}: a cut bin line "
+                    f"({len(values) + 2} columns, expected {width + 2}; truncated?)"
+                )
+            rows.append(values)
     if nbins is None:
         raise InputError(f"bins file {path} holds no samples")
+    _check_sample_complete(path, steps, len(rows), nbins, lineno + 1)
     data = np.asarray(rows, dtype=float)
-    nt = len(data) // nbins
-    data = data[: nt * nbins].reshape(nt, nbins, -1)
+    nt = len(steps)
+    data = data.reshape(nt, nbins, -1)
     count = np.rint(data[..., 0]).astype(np.int64)
     with np.errstate(invalid="ignore"):
         vy = np.where(count > 0, data[..., 1], np.nan)
     return {
-        "step": np.asarray(steps[:nt], dtype=np.int64),
-        "time": np.asarray(steps[:nt], dtype=float) * dt,
+        "step": np.asarray(steps, dtype=np.int64),
+        "time": np.asarray(steps, dtype=float) * dt,
         "count": count,
         "vy": vy,
         "wall_fy": data[..., 2] * count,
         "mass": data[..., 3] * count,
     }
+
+
+def _check_sample_complete(path, steps: list[int], nrows: int, nbins, lineno: int) -> None:
+    """Every sample so far must have the bin lines its header announced."""
+    if steps and nrows != len(steps) * nbins:
+        have = nrows - (len(steps) - 1) * nbins
+        raise InputError(
+            f"bins file {path}: the sample at step {steps[-1]} (ending before line {lineno}) "
+            f"has {have} of {nbins} bin lines (truncated?)"
+        )
+
+
+def expected_samples(spec: dict) -> int:
+    """Samples the deck writes: steps 0, sample_every, ... up to run.steps."""
+    run = spec["run"]
+    return int(run["steps"]) // int(run["sample_every"]) + 1
 
 
 def read_outflow_file(path: str | Path) -> dict[str, np.ndarray]:
@@ -380,6 +429,14 @@ def fields_from_chunks(path: str | Path, spec: dict) -> Fields:
     if chunks["count"].shape[1] != len(edges) - 1:
         raise InputError(
             f"bins file {path} has {chunks['count'].shape[1]} bins, the spec {len(edges) - 1}"
+        )
+    nt, promised = len(chunks["step"]), expected_samples(spec)
+    if nt != promised:
+        last = int(chunks["step"][-1])
+        raise InputError(
+            f"bins file {path} has {nt} samples (last at step {last}), the deck writes "
+            f"{promised} (run.steps={spec['run']['steps']}, "
+            f"sample_every={spec['run']['sample_every']}): truncated or from another run"
         )
     return Fields(
         time=chunks["time"],

@@ -15,13 +15,43 @@ from pathlib import Path
 
 from granwaves import __version__
 from granwaves.errors import InputError, RunFailed
-from granwaves.rundir import atomic_write_json, atomic_write_text
+from granwaves.rundir import (
+    atomic_write_json,
+    atomic_write_text,
+    claim_run_directory,
+    clear_stale_outputs,
+    write_failure_marker,
+)
+
+
+#: without a terminal (a SLURM log, nohup), a progress line every this many percent
+PROGRESS_LINE_PERCENT = 5
+
+
+def _progress_lines(total: int):
+    """``granwaves run: 35% (35000/100000 steps, 1.2 s)`` lines for logs, every few percent."""
+    t0 = time.perf_counter()
+    state = {"next": PROGRESS_LINE_PERCENT}
+
+    def update(done: int) -> None:
+        percent = 100 * done // total
+        if percent >= state["next"]:
+            sys.stderr.write(
+                f"granwaves run: {percent}% ({done}/{total} steps, "
+                f"{time.perf_counter() - t0:.1f} s)\n"
+            )
+            sys.stderr.flush()
+            state["next"] = (percent // PROGRESS_LINE_PERCENT + 1) * PROGRESS_LINE_PERCENT
+
+    return update, (lambda: None)
 
 
 def _progress_bar(total: int, quiet: bool):
-    """A tqdm bar on a terminal, a no-op callback otherwise."""
-    if quiet or not sys.stderr.isatty() or total <= 0:
+    """A tqdm bar on a terminal, progress lines in a log, nothing when ``quiet``."""
+    if quiet or total <= 0:
         return (lambda done: None), (lambda: None)
+    if not sys.stderr.isatty():
+        return _progress_lines(total)
     from tqdm import tqdm
 
     bar = tqdm(total=total, unit="step", unit_scale=True, file=sys.stderr, leave=False)
@@ -70,38 +100,54 @@ def run_scenario(
     quiet: bool = False,
     plot: bool = True,
     ranks: int = 1,
+    overwrite: bool = False,
 ) -> dict:
     """Run ``spec`` into ``directory``; return the final manifest.
 
-    Raises InputError before writing anything for a bad scenario, RunFailed
-    (after writing a ``failed`` manifest) when the engine fails.
+    Raises InputError before writing anything for a bad scenario or a directory that
+    holds another run (unless ``overwrite``), RunFailed (after writing a ``failed``
+    manifest) when the run fails after starting: the engine, a damaged output, a
+    file that cannot be written.
     """
+    engine, packing, deck = prepare(spec, engine_name, ranks)
+    directory = Path(directory)
+    manifest = manifest_base(spec, engine_name, deck)
+    claim_run_directory(directory, manifest["spec_hash"], overwrite)
+    directory.mkdir(parents=True, exist_ok=True)
+    clear_stale_outputs(directory)
+    atomic_write_json(directory / "manifest.json", manifest)
+    t0 = time.perf_counter()
+    try:
+        return _run_started(spec, directory, engine, packing, deck, manifest, quiet, plot)
+    except (RunFailed, InputError, OSError) as exc:
+        reason = str(exc) if not isinstance(exc, OSError) else _os_reason(exc)
+        manifest.update(status="failed", error=reason, wall_s=time.perf_counter() - t0)
+        write_failure_marker(directory / "manifest.json", manifest)
+        raise RunFailed(reason) from None
+    except KeyboardInterrupt:
+        manifest.update(status="failed", error="interrupted", wall_s=time.perf_counter() - t0)
+        write_failure_marker(directory / "manifest.json", manifest)
+        raise
+
+
+def _os_reason(exc: OSError) -> str:
+    """``cannot write PATH: No space left on device`` for an OSError of a started run."""
+    return f"cannot write {exc.filename or 'an output file'}: {exc.strerror or exc}"
+
+
+def _run_started(spec, directory: Path, engine, packing, deck, manifest, quiet, plot) -> dict:
+    """The part of :func:`run_scenario` after the ``running`` manifest is written."""
     import numpy as np
 
     from granwaves.engines.base import BINS_FILE
     from granwaves.fields import fields_from_chunks
     from granwaves.scenario import to_toml
 
-    engine, packing, deck = prepare(spec, engine_name, ranks)
-    directory = Path(directory)
-    if directory.exists() and not directory.is_dir():
-        raise InputError(f"output {directory} exists and is not a directory")
-    directory.mkdir(parents=True, exist_ok=True)
-    for stale in ("manifest.json", "fields.npz", BINS_FILE, "dump.lammpstrj"):
-        (directory / stale).unlink(missing_ok=True)
-    manifest = manifest_base(spec, engine_name, deck)
-    atomic_write_json(directory / "manifest.json", manifest)
     atomic_write_text(directory / "spec.toml", to_toml(spec))
     deck.write(directory)
-
     update, close = _progress_bar(int(spec["run"]["steps"]), quiet)
-    t0 = time.perf_counter()
     try:
         result = engine.run(directory, spec, deck, packing, update)
-    except RunFailed as exc:
-        manifest.update(status="failed", error=str(exc), wall_s=time.perf_counter() - t0)
-        atomic_write_json(directory / "manifest.json", manifest)
-        raise
     finally:
         close()
     fields = fields_from_chunks(directory / BINS_FILE, spec)

@@ -68,6 +68,13 @@ CHOICES: dict[str, tuple[str, ...]] = {
 #: dt must not exceed this fraction of the Hertz contact time (DESIGN.md, issue 2).
 DT_FRACTION_OF_CONTACT = 0.1
 
+#: The densest area fraction each start can reach: relaxing the ``spaced`` start is a
+#: random packing of polydisperse discs, which jams at random close packing (about
+#: 0.84 in 2-d; measured here: 0.81 packs in the paper's tube, 0.83 does not); a
+#: ``lattice`` start is a square lattice of spacing 2 radius_mean, pi/4 (+ the radius
+#: variance) of the area. Above the bound the packing is refused at once.
+MAX_AREA_FRACTION = {"spaced": 0.84, "lattice": math.pi / 4.0}
+
 #: Radii are Gaussian, redrawn until inside [max(mean - 3 sd, 0.2 mean), mean + 3 sd].
 RADIUS_TRUNCATION_SD = 3.0
 RADIUS_FLOOR_FRACTION = 0.2
@@ -265,8 +272,14 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
         "run.bin_height",
     ):
         _positive(spec, dotted)
-    for dotted in ("particles.radius_sd", "particles.init_velocity_sd", "run.gravity", "run.steps"):
+    for dotted in ("particles.radius_sd", "particles.init_velocity_sd", "run.steps"):
         _positive(spec, dotted, allow_zero=True)
+    if run["gravity"] <= 0:
+        raise InputError(
+            f"run.gravity must be positive (cm/s^2), got {run['gravity']}: the flows, the "
+            "steady-state filter (|F_wall + F_g| < r F_g) and the fields file need gravity; "
+            "granular gases without it are not supported"
+        )
     if p["init"] != "file":
         _positive(spec, "particles.count")
     for side in ("contact", "wall"):
@@ -306,12 +319,40 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
             f"geometry.width={g['width']} ({what}) is not wider than the largest particle "
             f"(diameter {2 * r_max:.4g} = 2 (radius_mean + 3 radius_sd))"
         )
+    check_area_fraction(spec)
     if p["init"] == "file":
         if not p["init_file"]:
             raise InputError('particles.init_file must be set when particles.init = "file"')
         if not Path(p["init_file"]).is_file():
             raise InputError(f"particles.init_file {p['init_file']} does not exist")
     check_timestep(spec)
+
+
+def area_fraction(spec: dict[str, dict[str, Any]]) -> float:
+    """Expected area fraction of ``particles.count`` discs, pi N <r^2> / area."""
+    g, p = spec["geometry"], spec["particles"]
+    tan = math.tan(math.radians(g["half_angle_deg"]))
+    area = g["width"] * g["length"] + tan * g["length"] ** 2  # a trapezoid for hoppers
+    mean_sq = p["radius_mean"] ** 2 + p["radius_sd"] ** 2
+    return p["count"] * math.pi * mean_sq / area
+
+
+def check_area_fraction(spec: dict[str, dict[str, Any]]) -> None:
+    """Refuse more discs than the chosen start can pack (:data:`MAX_AREA_FRACTION`)."""
+    p = spec["particles"]
+    bound = MAX_AREA_FRACTION.get(p["init"])
+    if bound is None:
+        return  # init = "file": the file's own packing is checked when read
+    if p["init"] == "lattice":  # one site per (2 radius_mean)^2, discs of area pi <r^2>
+        bound *= 1.0 + (p["radius_sd"] / p["radius_mean"]) ** 2
+    phi = area_fraction(spec)
+    if phi > bound:
+        most = int(p["count"] * bound / phi)
+        raise InputError(
+            f"particles.count={p['count']} discs do not fit: they would cover {phi:.3g} of "
+            f"the geometry's area, and a {p['init']!r} start packs at most {bound:.3g}; "
+            f"use particles.count <= {most} or a larger geometry"
+        )
 
 
 def impact_speed(spec: dict[str, dict[str, Any]]) -> float:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 
 
@@ -53,6 +54,10 @@ def _options(args: argparse.Namespace):
         raise InputError(f"--degree must be between 1 and 6, got {args.degree}")
     if args.force_window is not None and args.force_window < 1:
         raise InputError(f"--force-window must be at least 1, got {args.force_window}")
+    if not args.max_bins_per_sample > 0:  # also refuses nan
+        raise InputError(
+            f"--max-bins-per-sample must be positive, got {args.max_bins_per_sample}"
+        )
     if not 0 <= args.skip < 1:
         raise InputError(f"--skip must be in [0, 1), got {args.skip}")
     return AnalysisOptions(
@@ -89,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     if short:
         sys.stderr.write(
             "granwaves analyze: "
-            + "; ".join(f"{r['run']}: {r['wave_status']}" for r in short)
+            + "; ".join(f"{r['run']}: {_reason(r['wave_status'])}" for r in short)
             + "\n"
         )
         return 2
@@ -106,5 +111,13 @@ def _summary_line(r: dict) -> str:
     return (
         f"{r['run']}: N={r['N']:g} <n>={r['mean_density']:.4g}  wave {wave} "
         f"cm/s ({r['method']})  dj/dn {pm(r['flux_slope'], r['flux_slope_err'])} cm/s  "
-        f"agree={r['speed_slope_agree']}  verdict={r['verdict']}  [{r['status']}]"
+        f"agree={r['speed_slope_agree']}  verdict={r['verdict']}  [{_reason(r['status'])}]"
     )
+
+
+def _reason(status: str) -> str:
+    """A status without its source file and a repeated "not enough data: " prefix."""
+    status = re.sub(r"\S+\.npz: ", "", str(status))
+    while status.startswith("not enough data: not enough data"):
+        status = status[len("not enough data: ") :]
+    return status

@@ -21,20 +21,45 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="override a scenario key, e.g. --set particles.count=337 (repeatable)",
     )
     p.add_argument("--np", type=int, default=1, help="MPI ranks (mpiexec -n NP lmp -in deck.lmp)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--oversubscribe",
+        action="store_true",
+        help="allow --np above the number of cores (each rank then shares a core)",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace what -o holds (by default a directory holding another run is refused)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar or progress lines")
     p.add_argument("--no-plot", action="store_true", help="skip density.png / velocity.png")
     p.add_argument("--json", action="store_true", help="print the manifest as JSON")
 
 
 def run(args: argparse.Namespace) -> int:
+    from granwaves.engines.lammps_engine import check_ranks
+    from granwaves.errors import InputError
     from granwaves.runner import run_scenario
     from granwaves.scenario import load
+    from granwaves.sweep.results import run_lock
 
+    check_ranks(args.np, args.oversubscribe)
     spec = load(args.spec, args.sets)
     out = Path(args.output) if args.output else Path("runs") / Path(args.spec).stem
-    manifest = run_scenario(
-        spec, out, args.engine, quiet=args.quiet, plot=not args.no_plot, ranks=args.np
-    )
+    if out.exists() and not out.is_dir():
+        raise InputError(f"-o {out} exists and is not a directory")
+    with run_lock(out) as mine:  # the lock a sweep's point takes on its run directory
+        if not mine:
+            raise InputError(f"-o {out} is being written by another granwaves process")
+        manifest = run_scenario(
+            spec,
+            out,
+            args.engine,
+            quiet=args.quiet,
+            plot=not args.no_plot,
+            ranks=args.np,
+            overwrite=args.overwrite,
+        )
     if args.json:
         print(json.dumps({"directory": str(out), **manifest}))
     else:

@@ -18,7 +18,22 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=os.cpu_count() or 1,
         help="worker processes for the local executor (default: all cores)",
     )
-    p.add_argument("--executor", choices=("local", "slurm"), default="local")
+    p.add_argument(
+        "--executor",
+        choices=("local", "slurm"),
+        default="local",
+        help="local: a pool of -j worker processes on this machine (default); "
+        "slurm: one SLURM job array, a task per run (sbatch must be reachable)",
+    )
+    p.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario key in every point, e.g. --set run.steps=20000 "
+        "(repeatable; a key the sweep varies is refused)",
+    )
     p.add_argument("--engine", default="lammps", help="lammps (default) or numpy")
     p.add_argument("--plots", action="store_true", help="draw density/velocity.png per run")
     p.add_argument("--no-wait", action="store_true", help="slurm: submit and return")
@@ -52,9 +67,9 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"-j must be at least 1, got {args.jobs}")
     from granwaves.engines import get_engine
     from granwaves.sweep.plan import load_plan, swept_keys, write_plan
-    from granwaves.sweep.results import count_status, write_table
+    from granwaves.sweep.table import status_counts, write_results
 
-    points = load_plan(args.sweep)
+    points = load_plan(args.sweep, args.sets)
     engine = get_engine(args.engine)
     for p in points:
         engine.check(p.spec)
@@ -62,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     keys = swept_keys(points)
     write_plan(out, points, str(args.sweep))
-    write_table(out, keys, points)
+    write_results(out, keys, points)
 
     if args.executor == "slurm":
         from granwaves.sweep import slurm
@@ -82,17 +97,38 @@ def run(args: argparse.Namespace) -> int:
         bar = _bar(len(points), args.quiet)
 
         def done(row: dict) -> None:
-            write_table(out, keys, points)
+            write_results(out, keys, points)
             bar(row)
 
-        run_local(out, points, min(args.jobs, len(points)), args.engine, args.plots, done)
-    table = write_table(out, keys, points)
-    return _summary(out, table, count_status(table))
+        try:
+            run_local(out, points, min(args.jobs, len(points)), args.engine, args.plots, done)
+        except KeyboardInterrupt:
+            write_results(out, keys, points)  # the table as the run directories now are
+            raise
+    table = write_results(out, keys, points)
+    return _summary(out, table, status_counts(table))
+
+
+def _lines(total: int):
+    """Without a terminal (a SLURM log, nohup): one line per finished run."""
+    state = {"done": 0}
+
+    def update(row: dict) -> None:
+        state["done"] += 1
+        sys.stderr.write(
+            f"granwaves sweep: {state['done']}/{total} runs done "
+            f"({100 * state['done'] // total}%), {row['run_id']} {row.get('status')}\n"
+        )
+        sys.stderr.flush()
+
+    return update
 
 
 def _bar(total: int, quiet: bool):
-    if quiet or not sys.stderr.isatty():
+    if quiet:
         return lambda row: None
+    if not sys.stderr.isatty():
+        return _lines(total)
     from tqdm import tqdm
 
     bar = tqdm(total=total, unit="run", file=sys.stderr)
@@ -109,9 +145,9 @@ def _bar(total: int, quiet: bool):
 def _summary(out: Path, table, counts: dict[str, int]) -> int:
     parts = ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
     sys.stderr.write(f"granwaves sweep: {len(table)} runs ({parts}) -> {out / 'results.csv'}\n")
-    failed = table[table["status"] == "failed"]
-    for _, row in failed.iterrows():
-        sys.stderr.write(f"  failed {row['run_id']}: {row.get('error', '')}\n")
+    for row in table:
+        if row.get("status") == "failed":
+            sys.stderr.write(f"  failed {row['run_id']}: {row.get('error') or ''}\n")
     return 1 if counts.get("failed") or counts.get("pending") or counts.get("running") else 0
 
 
@@ -136,7 +172,8 @@ def _collect(directory: Path, args: argparse.Namespace) -> int:
     from granwaves.scenario import load
     from granwaves.sweep.execute import analyze_run
     from granwaves.sweep.plan import read_plan
-    from granwaves.sweep.results import count_status, is_finished, write_table
+    from granwaves.sweep.results import is_finished
+    from granwaves.sweep.table import status_counts, write_results
 
     if not directory.is_dir():
         raise InputError(f"--collect {directory}: no such directory")
@@ -154,5 +191,5 @@ def _collect(directory: Path, args: argparse.Namespace) -> int:
             analyze_run(run_dir)
         elif is_finished(run_dir, p) and not (run_dir / "analysis.json").exists():
             analyze_run(run_dir)
-    table = write_table(directory, keys, points)
-    return _summary(directory, table, count_status(table))
+    table = write_results(directory, keys, points)
+    return _summary(directory, table, status_counts(table))

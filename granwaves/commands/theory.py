@@ -374,5 +374,27 @@ _RUNNERS = {
 }
 
 
+#: image formats matplotlib's Agg/PDF/SVG backends write (--plot FILE.<suffix>)
+PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
+
+
+def check_plot_path(plot: str | None) -> None:
+    """``--plot FILE``: a known image suffix, its folder made (or an InputError)."""
+    if not plot:
+        return
+    from pathlib import Path
+
+    from granwaves.errors import InputError
+
+    path = Path(plot)
+    if path.suffix.lower() not in PLOT_SUFFIXES:
+        raise InputError(
+            f"--plot {plot}: unknown image suffix {path.suffix or '(none)'!r}; "
+            f"use one of {', '.join(PLOT_SUFFIXES)}"
+        )
+    path.parent.mkdir(parents=True, exist_ok=True)  # OSError -> exit 2 naming it
+
+
 def run(args) -> int:
+    check_plot_path(getattr(args, "plot", None))
     return _RUNNERS[args.theory_command](args)

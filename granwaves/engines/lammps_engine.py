@@ -85,6 +85,74 @@ def mpi_command(np: int) -> list[str]:
     return [str(mpiexec), "-n", str(np), str(lmp)]
 
 
+def available_cores() -> int:
+    """Cores this process may run on (its CPU affinity, else the machine's count)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def check_ranks(np: int, oversubscribe: bool = False) -> None:
+    """Refuse ``--np`` below 1, or above the cores unless ``oversubscribe``
+    (ranks sharing a core busy-wait on each other: 80 steps/s instead of 30 000)."""
+    if np < 1:
+        raise InputError(f"--np must be at least 1, got {np}")
+    cores = available_cores()
+    if np > cores and not oversubscribe:
+        raise InputError(
+            f"--np {np} is more than the {cores} cores here; ranks sharing a core run "
+            f"hundreds of times slower. Use --np {cores} or less, or --oversubscribe"
+        )
+
+
+def _term_when_parent_dies() -> None:
+    """Child set-up for ``mpiexec``: SIGTERM when granwaves dies (even by SIGKILL:
+    PR_SET_PDEATHSIG), so mpiexec takes its ranks down with it."""
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, 15)  # PR_SET_PDEATHSIG, SIGTERM
+
+
+def run_mpiexec(cmd: list[str], cwd: Path) -> tuple[int, str]:
+    """Run ``mpiexec`` in its own process group, tied to this process's life.
+
+    Returns (exit code, stderr). If this process is interrupted or killed, the whole
+    group (mpiexec, its proxies and ranks) is killed: no orphaned ranks.
+    """
+    import signal
+    import subprocess
+
+    proc = subprocess.Popen(
+        cmd,
+        cwd=cwd,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=_term_when_parent_dies,
+    )
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        _, err = proc.communicate()
+    except BaseException:
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            try:
+                os.killpg(proc.pid, sig)
+                proc.wait(timeout=5)
+                break
+            except (ProcessLookupError, subprocess.TimeoutExpired):
+                continue
+        raise
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    return proc.returncode, err or ""
+
+
+def _raise_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 class LammpsEngine(Engine):
     """The production engine: LAMMPS ``pair_style granular``, in-process on one rank,
     or ``mpiexec -n NP lmp -in deck.lmp`` (the same deck) for ``np > 1``."""
@@ -140,8 +208,6 @@ class LammpsEngine(Engine):
         return EngineResult(steps=steps, wall_s=wall, versions={"lammps": version})
 
     def _run_mpi(self, directory: Path, spec: dict, progress: Progress) -> EngineResult:
-        import subprocess
-
         cmd = [
             *mpi_command(self.np),
             "-in",
@@ -153,10 +219,10 @@ class LammpsEngine(Engine):
             "-nocite",
         ]
         t0 = time.perf_counter()
-        proc = subprocess.run(cmd, cwd=directory, capture_output=True, text=True)
+        returncode, stderr = run_mpiexec(cmd, directory)
         wall = time.perf_counter() - t0
-        if proc.returncode != 0:
-            tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["?"]
+        if returncode != 0:
+            tail = stderr.strip().splitlines()[-1:] or [f"mpiexec exited {returncode}"]
             raise RunFailed(error_line(directory / "log.lammps", tail[0]))
         progress(int(spec["run"]["steps"]))
         log = (directory / "log.lammps").read_text(errors="replace")

@@ -1,4 +1,9 @@
-"""Running the points of a plan: one point (shared by every executor) and the local pool."""
+"""Running the points of a plan: one point (shared by every executor) and the local pool.
+
+Interrupting (SIGINT to the sweep, or Ctrl-C to its process group) stops promptly:
+queued points are cancelled, running ones end as ``failed`` ("interrupted"), and
+the caller rewrites ``results.csv`` from what the run directories then hold.
+"""
 
 from __future__ import annotations
 
@@ -12,14 +17,22 @@ from granwaves.errors import InputError, RunFailed
 from granwaves.sweep.plan import Point
 from granwaves.sweep.results import is_finished, run_lock, summarize_run
 
+#: set in a worker once it was interrupted: it then starts no further point
+_STOPPING = False
+#: true while a worker runs a point (only then does SIGINT interrupt it)
+_RUNNING = False
+
 
 def run_point(sweep_dir: Path, point: Point, engine: str = "lammps", plot: bool = False) -> dict:
     """Run one point into ``DIR/runs/<run_id>`` unless it is finished or being run.
 
     Returns the point's summary row plus ``"skipped": True`` when nothing was done.
-    A failing run is recorded (manifest ``failed``) and not raised.
+    A failing run is recorded (manifest ``failed``) and not raised; so is a point
+    refused before it started (e.g. discs that cannot be packed), with its reason.
     """
     run_dir = Path(sweep_dir) / "runs" / point.run_id
+    if _STOPPING:
+        return {"run_id": point.run_id, "status": "pending", "skipped": True}
     with run_lock(run_dir) as mine:
         if not mine:
             return {"run_id": point.run_id, "status": "busy", "skipped": True}
@@ -27,12 +40,33 @@ def run_point(sweep_dir: Path, point: Point, engine: str = "lammps", plot: bool 
             return {"run_id": point.run_id, **summarize_run(run_dir), "skipped": True}
         from granwaves.runner import run_scenario
 
+        global _RUNNING
+        _RUNNING = True
         try:
             run_scenario(point.spec, run_dir, engine, quiet=True, plot=plot)
             analyze_run(run_dir)
-        except (RunFailed, InputError):
-            pass  # the manifest says failed (InputError: a run the engine refused)
+        except RunFailed:
+            pass  # the manifest says failed, with the reason
+        except InputError as exc:
+            record_refused(run_dir, point, engine, str(exc))
+        finally:
+            _RUNNING = False
         return {"run_id": point.run_id, **summarize_run(run_dir), "skipped": False}
+
+
+def record_refused(run_dir: Path, point: Point, engine: str, reason: str) -> None:
+    """A ``failed`` manifest for a point refused before its run started."""
+    from granwaves.rundir import atomic_write_json
+    from granwaves.scenario import spec_hash
+
+    manifest = {
+        "status": "failed",
+        "engine": engine,
+        "spec_hash": spec_hash(point.spec),
+        "seed": point.spec["particles"]["seed"],
+        "error": f"refused before the run: {reason}",
+    }
+    atomic_write_json(run_dir / "manifest.json", manifest)
 
 
 def analyze_run(run_dir: Path) -> None:
@@ -47,8 +81,20 @@ def analyze_run(run_dir: Path) -> None:
         pass  # e.g. a run too short for a wave speed: the columns stay empty
 
 
-def _die_with_parent() -> None:
-    """Worker initializer: receive SIGKILL when the sweep process dies (Linux prctl)."""
+def _stop_worker(signum, frame) -> None:
+    """SIGINT in a worker: start no further point, interrupt the running one (once:
+    a second SIGINT must not cut short the ``failed`` manifest being written)."""
+    global _STOPPING
+    first = not _STOPPING
+    _STOPPING = True
+    if first and _RUNNING:
+        raise KeyboardInterrupt
+
+
+def _worker_init() -> None:
+    """Worker initializer: SIGKILL when the sweep process dies (Linux prctl), and
+    SIGINT stops the worker's points (:func:`_stop_worker`)."""
+    signal.signal(signal.SIGINT, _stop_worker)
     if sys.platform.startswith("linux"):
         import ctypes
 
@@ -56,6 +102,33 @@ def _die_with_parent() -> None:
         libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
         if os.getppid() == 1:  # parent already gone before prctl took effect
             os._exit(1)
+
+
+def _interrupt_pool(pool: ProcessPoolExecutor, futures) -> None:
+    """Cancel queued points, interrupt the running ones, wait briefly for them."""
+    import time
+
+    for fut in futures:
+        fut.cancel()
+    workers = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)  # idle workers get their sentinel
+    for proc in workers:
+        if proc.is_alive():
+            os.kill(proc.pid, signal.SIGINT)
+    deadline = time.monotonic() + 10.0
+    for proc in workers:
+        proc.join(max(0.0, deadline - time.monotonic()))
+        if proc.is_alive():
+            proc.kill()
+
+
+def _row(fut, sweep_dir: Path, point: Point) -> dict:
+    """A finished future's row; a point whose worker raised is recorded, not fatal."""
+    try:
+        return fut.result()
+    except Exception as exc:  # noqa: BLE001 - one point must not end the sweep
+        sys.stderr.write(f"granwaves sweep: {point.run_id}: {type(exc).__name__}: {exc}\n")
+        return {"run_id": point.run_id, **summarize_run(Path(sweep_dir) / "runs" / point.run_id)}
 
 
 def run_local(
@@ -73,9 +146,14 @@ def run_local(
     # fork starts workers without re-importing anything; it is safe while this process
     # has not loaded LAMMPS/MPI itself (the sweep command never does), else spawn
     ctx = mp.get_context("spawn" if "lammps" in sys.modules else "fork")
-    with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_die_with_parent) as pool:
-        futures = [pool.submit(run_point, sweep_dir, p, engine, plot) for p in points]
+    pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_worker_init)
+    futures = {pool.submit(run_point, sweep_dir, p, engine, plot): p for p in points}
+    try:
         for fut in as_completed(futures):
-            rows.append(fut.result())
+            rows.append(_row(fut, sweep_dir, futures[fut]))
             on_done(rows[-1])
+    except KeyboardInterrupt:
+        _interrupt_pool(pool, futures)
+        raise
+    pool.shutdown(wait=True)
     return rows

@@ -70,8 +70,12 @@ def _slug(values: dict[str, Any]) -> str:
     return slug[:80]
 
 
-def load_plan(path: str | Path) -> list[Point]:
-    """Read and resolve a sweep file; every problem is an InputError naming it."""
+def load_plan(path: str | Path, sets: list[str] | None = None) -> list[Point]:
+    """Read and resolve a sweep file; every problem is an InputError naming it.
+
+    ``sets`` (``sweep --set KEY=VALUE``) apply to every point after ``[set]``; a key
+    that the sweep varies is refused.
+    """
     path = Path(path)
     raw = scenario.read_toml(path)
     unknown = set(raw) - TOP_KEYS
@@ -98,6 +102,11 @@ def load_plan(path: str | Path) -> list[Point]:
     replicas = raw.get("replicas", 1)
     if isinstance(replicas, bool) or not isinstance(replicas, int) or replicas < 1:
         raise InputError(f"{path}: replicas must be a positive integer, got {replicas!r}")
+    for assignment in sets or []:
+        key, _ = scenario.parse_set(assignment)
+        seeded = key == "particles.seed" and replicas > 1  # replicas vary the seed
+        if key in grid or seeded or any(key in e for e in explicit):
+            raise InputError(f"--set {key}: {path} varies that key; it cannot be set for all")
     combos: list[dict[str, Any]] = []
     if grid:
         keys = list(grid)
@@ -118,6 +127,7 @@ def load_plan(path: str | Path) -> list[Point]:
             spec = json.loads(json.dumps(base_spec))
             where = f"{path} point {_slug(values) or 'base'}"
             scenario.merge(spec, _overrides(fixed), f"{path} [set]")
+            scenario.apply_sets(spec, sets or [])
             scenario.merge(spec, _overrides(values), where)
             try:
                 scenario.finalize(spec)

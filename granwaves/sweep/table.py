@@ -1,0 +1,58 @@
+"""``results.csv`` without pandas: the same rows as :func:`granwaves.sweep.results.build_table`,
+written with the standard library (the sweep command imports no pandas)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from pathlib import Path
+from typing import Any
+
+from granwaves.rundir import atomic_write_text
+from granwaves.sweep.plan import Point
+from granwaves.sweep.results import BASE_COLUMNS, RESULTS_FILE, _lookup, summarize_run
+
+
+def table_rows(sweep_dir: Path, keys: list[str], points: list[Point]) -> list[dict[str, Any]]:
+    """One row per planned run, in plan order: run_id, swept values, status, results."""
+    rows = []
+    for p in points:
+        row: dict[str, Any] = {"run_id": p.run_id}
+        row.update({k: p.values.get(k, _lookup(p.spec, k)) for k in keys})
+        summary = summarize_run(Path(sweep_dir) / "runs" / p.run_id)
+        for col in BASE_COLUMNS:
+            row[col] = summary.pop(col, None)
+        row.update(summary)
+        rows.append(row)
+    return rows
+
+
+def _cell(value: Any) -> Any:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return ""
+    return value
+
+
+def write_results(sweep_dir: Path, keys: list[str], points: list[Point]) -> list[dict[str, Any]]:
+    """Rebuild and atomically write ``DIR/results.csv``; return its rows."""
+    rows = table_rows(sweep_dir, keys, points)
+    columns: dict[str, None] = {}
+    for row in rows:
+        columns.update(dict.fromkeys(row))
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(columns), lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: _cell(row.get(k)) for k in columns})
+    atomic_write_text(Path(sweep_dir) / RESULTS_FILE, buf.getvalue())
+    return rows
+
+
+def status_counts(rows: list[dict[str, Any]]) -> dict[str, int]:
+    """How many runs have each status."""
+    counts: dict[str, int] = {}
+    for row in rows:
+        status = str(row.get("status") or "pending")
+        counts[status] = counts.get(status, 0) + 1
+    return counts
