@@ -13,6 +13,7 @@ import re
 from datetime import UTC, datetime
 from pathlib import Path
 
+from granwaves.errors import InputError
 from granwaves.rundir import atomic_write_json, atomic_write_text
 
 JOB_SCRIPT = """#!/bin/bash
@@ -104,6 +105,69 @@ def _readme(source: str, body: str, collect_dir: str) -> str:
     return README.format(date=date, source=source, body=body, collect_dir=collect_dir)
 
 
+#: deck index variable -> scenario key: what a ``lmp -in deck.lmp -var NAME VALUE`` changes
+DECK_VARIABLES = {
+    "steps": "run.steps",
+    "dt": "run.dt",
+    "gravity": "run.gravity",
+    "sample_every": "run.sample_every",
+    "density": "particles.density",
+    "kn": "contact.kn",
+    "kt": "contact.kt",
+    "gamma_n": "contact.gamma_n",
+    "gamma_t": "contact.gamma_t",
+    "mu": "contact.mu",
+    "wall_kn": "wall.kn",
+    "wall_kt": "wall.kt",
+    "wall_gamma_n": "wall.gamma_n",
+    "wall_gamma_t": "wall.gamma_t",
+    "wall_mu": "wall.mu",
+}
+
+
+def echoed_variables(log_text: str) -> dict[str, str]:
+    """The values LAMMPS substituted for ``${name}``, read from its log.
+
+    LAMMPS echoes each input line, and again after each substitution, so the line
+    after one holding ``${name}`` shows the value it used: the deck's ``index``
+    default, or the ``-var name value`` of the command line, which wins.
+    """
+    lines = log_text.splitlines()
+    found: dict[str, str] = {}
+    for line, after in zip(lines, lines[1:], strict=False):
+        m = re.search(r"\$\{(\w+)\}", line)
+        if m is None or m.group(1) in found:
+            continue
+        head, tail = line[: m.start()], line[m.end() :]
+        got = re.fullmatch(re.escape(head) + r"(\S+?)" + re.escape(tail), after)
+        if got:
+            found[m.group(1)] = got.group(1)
+    return found
+
+
+def spec_as_run(spec: dict, log_text: str) -> tuple[dict, dict[str, list]]:
+    """``spec`` with the values LAMMPS actually ran (:func:`echoed_variables`), and the
+    keys that differ from the planned spec: ``{key: [planned, ran]}``."""
+    import copy
+
+    ran = copy.deepcopy(spec)
+    changed: dict[str, list] = {}
+    for name, value in echoed_variables(log_text).items():
+        key = DECK_VARIABLES.get(name)
+        if key is None:
+            continue
+        section, field = key.split(".")
+        planned = spec[section][field]
+        try:
+            actual = type(planned)(float(value)) if not isinstance(planned, bool) else planned
+        except ValueError:
+            continue
+        if actual != planned:
+            ran[section][field] = actual
+            changed[key] = [planned, actual]
+    return ran, changed
+
+
 def finalize_plain_run(run_dir: Path, spec: dict) -> bool:
     """Turn a plain-``lmp`` run (log + bins.chunk) into fields.npz and an ok manifest.
 
@@ -120,6 +184,7 @@ def finalize_plain_run(run_dir: Path, spec: dict) -> bool:
         return False
     text = log.read_text(errors="replace")
     errors = [ln for ln in text.splitlines() if ln.startswith("ERROR")]
+    spec, changed = spec_as_run(spec, text)
     manifest = {
         "engine": "lammps (plain lmp)",
         "spec_hash": spec_hash(spec),
@@ -135,7 +200,18 @@ def finalize_plain_run(run_dir: Path, spec: dict) -> bool:
     if "Total wall time" not in text:
         return False
     pair, wall = contact_mapping(spec)
-    fields = fields_from_chunks(bins, spec)
+    try:
+        fields = fields_from_chunks(bins, spec)
+    except InputError as exc:  # a damaged or cut bins file: the run failed
+        atomic_write_json(
+            run_dir / "manifest.json", {"status": "failed", "error": str(exc), **manifest}
+        )
+        return True
+    if changed:  # -var on the command line: record what ran, not what was planned
+        from granwaves.scenario import to_toml
+
+        atomic_write_text(run_dir / "spec.toml", to_toml(spec))
+        manifest["command_line_variables"] = changed
     fields.save(run_dir / "fields.npz")
     loops = [float(m) for m in re.findall(r"^Loop time of ([0-9.eE+-]+) on", text, re.M)]
     wall_s = sum(loops) if loops else None
