@@ -43,8 +43,12 @@ def main() -> None:
     sets = ["--set", f"run.steps={args.steps}"]
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        subprocess.run([gw, "deck", spec, "-o", str(tmp / "lmp"), *sets], check=True,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        subprocess.run(
+            [gw, "deck", spec, "-o", str(tmp / "lmp"), *sets],
+            check=True,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         variants = {
             "lmp -in deck.lmp": ([lmp, "-in", "deck.lmp", "-screen", "none"], tmp / "lmp"),
             "granwaves run": ([gw, "run", spec, "-o", str(tmp / "gw"), "--quiet", *sets], tmp),

@@ -73,6 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     module.add_arguments(parser)
     args = parser.parse_args(rest)
     _terminate_as_interrupt()
+    _quiet_library_warnings()
     try:
         return int(module.run(args) or 0)
     except InputError as exc:
@@ -89,6 +90,14 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:  # an output that cannot be written (read-only, full, not a dir)
         sys.stderr.write(f"granwaves {name}: error: {_os_error_line(exc)}\n")
         return 2
+
+
+def _quiet_library_warnings() -> None:
+    """matplotlib's and MDAnalysis' UserWarnings are not for the user of a command."""
+    import warnings
+
+    for module in ("matplotlib", "MDAnalysis"):
+        warnings.filterwarnings("ignore", category=UserWarning, module=module)
 
 
 def _terminate_as_interrupt() -> None:

@@ -250,8 +250,8 @@ def validate(raw: dict[str, np.ndarray], src: str) -> Fields:
     gravity = None
     if "gravity" in raw:
         gravity = float(_scalar(raw["gravity"], "gravity", src))
-        if not math.isfinite(gravity) or gravity <= 0:
-            raise InputError(f"{src}: 'gravity' must be a positive number (cm/s^2), got {gravity}")
+        if not math.isfinite(gravity) or gravity < 0:  # 0: a granular gas, no filter
+            raise InputError(f"{src}: 'gravity' must be a number >= 0 (cm/s^2), got {gravity}")
     for key, a in (("wall_fy", wall_fy), ("mass", mass)):
         if a is not None and not np.all(np.isfinite(a)):
             raise InputError(f"{src}: {key!r} must be finite")
@@ -284,8 +284,8 @@ def load_fields(path: str | Path) -> Fields:
         raise InputError(f"{src} is a directory, expected a fields .npz file")
     if not zipfile.is_zipfile(path):
         raise InputError(
-            f"{src} is not a .npz fields file (not a zip archive: truncated, corrupt or "
-            "another kind of file)"
+            f"{src} is not a readable .npz fields file (not a zip archive: truncated, "
+            "corrupt or another kind of file)"
         )
     try:
         with np.load(path, allow_pickle=False) as npz:

@@ -263,6 +263,8 @@ def read_packing_csv(path: Path, geom: Geometry, density: float) -> Packing:
             rows = list(csv.DictReader(fh))
     except OSError as exc:
         raise InputError(f"particles.init_file {path}: {exc.strerror}") from None
+    if rows == [] and _header(path) is not None and set(columns) <= set(_header(path)):
+        raise InputError(f"particles.init_file {path} has a header but no particle rows")
     if not rows or any(c not in rows[0] for c in columns):
         raise InputError(
             f"particles.init_file {path} must be a CSV with a header naming the columns "
@@ -280,6 +282,12 @@ def read_packing_csv(path: Path, geom: Geometry, density: float) -> Packing:
     return Packing(x=x, v=v, radius=radius, density=density)
 
 
+def _header(path: Path) -> list[str] | None:
+    """The column names of a CSV file's first line (None if it has none)."""
+    with path.open(newline="") as fh:
+        return next(csv.reader(fh), None)
+
+
 def check_inside(x: np.ndarray, radius: np.ndarray, geom: Geometry, where: str) -> None:
     """Every disc inside [0, L) and inside the walls."""
     y = x[:, 1]
@@ -288,7 +296,8 @@ def check_inside(x: np.ndarray, radius: np.ndarray, geom: Geometry, where: str) 
     bad |= geom.lid_clearance(x[:, 0], y) < radius  # a periodic hopper's lid
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
-        raise InputError(f"{where}: particle {k + 1} at {tuple(x[k])} is outside the geometry")
+        at = f"({float(x[k, 0]):.6g}, {float(x[k, 1]):.6g})"
+        raise InputError(f"{where}: particle {k + 1} at {at} is outside the geometry")
 
 
 def overlapping_pairs(

@@ -219,9 +219,7 @@ def _save(png: bytes, path: str | Path) -> None:
     atomic_write_bytes(path, png)
 
 
-def check_bounds(
-    d_lower: float | None, d_upper: float | None, v_limit: float | None
-) -> None:
+def check_bounds(d_lower: float | None, d_upper: float | None, v_limit: float | None) -> None:
     """Finite grey-scale bounds, d_lower < d_upper, v_limit > 0 (InputError naming the flag)."""
     from granwaves.errors import InputError
 

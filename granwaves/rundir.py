@@ -118,7 +118,7 @@ def claim_run_directory(directory: str | os.PathLike, spec_hash: str, overwrite:
 
 
 def clear_stale_outputs(directory: str | os.PathLike) -> None:
-    """Remove every file of :data:`RUN_OUTPUTS` (and half-written temporaries) from ``directory``."""
+    """Remove every file of :data:`RUN_OUTPUTS` (and half-written temporaries)."""
     directory = Path(directory)
     for name in RUN_OUTPUTS:
         (directory / name).unlink(missing_ok=True)

@@ -23,7 +23,6 @@ from granwaves.rundir import (
     write_failure_marker,
 )
 
-
 #: without a terminal (a SLURM log, nohup), a progress line every this many percent
 PROGRESS_LINE_PERCENT = 5
 

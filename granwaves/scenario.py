@@ -272,14 +272,8 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
         "run.bin_height",
     ):
         _positive(spec, dotted)
-    for dotted in ("particles.radius_sd", "particles.init_velocity_sd", "run.steps"):
-        _positive(spec, dotted, allow_zero=True)
-    if run["gravity"] <= 0:
-        raise InputError(
-            f"run.gravity must be positive (cm/s^2), got {run['gravity']}: the flows, the "
-            "steady-state filter (|F_wall + F_g| < r F_g) and the fields file need gravity; "
-            "granular gases without it are not supported"
-        )
+    for dotted in ("particles.radius_sd", "particles.init_velocity_sd", "run.gravity", "run.steps"):
+        _positive(spec, dotted, allow_zero=True)  # gravity 0: a granular gas (no filter)
     if p["init"] != "file":
         _positive(spec, "particles.count")
     for side in ("contact", "wall"):
@@ -348,10 +342,14 @@ def check_area_fraction(spec: dict[str, dict[str, Any]]) -> None:
     phi = area_fraction(spec)
     if phi > bound:
         most = int(p["count"] * bound / phi)
+        how = (
+            f"a 'lattice' start has about {most} sites (spacing 2 radius_mean)"
+            if p["init"] == "lattice"
+            else f"a 'spaced' start packs at most {bound:.3g} (random close packing)"
+        )
         raise InputError(
             f"particles.count={p['count']} discs do not fit: they would cover {phi:.3g} of "
-            f"the geometry's area, and a {p['init']!r} start packs at most {bound:.3g}; "
-            f"use particles.count <= {most} or a larger geometry"
+            f"the geometry's area, and {how}; use particles.count <= {most} or a larger geometry"
         )
 
 

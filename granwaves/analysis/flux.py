@@ -81,7 +81,7 @@ def steady_mask(fields: Fields, r: float, window: int = 1) -> np.ndarray | None:
     of exactly ``m g``, on the threshold itself when r = 1. The mask is then eroded by
     the same window.
     """
-    if not fields.has_forces:
+    if not fields.has_forces or not fields.gravity:  # gravity 0: no weight to compare with
         return None
     weight = running_mean(fields.mass * fields.gravity, window)  # type: ignore[operator]
     wall = running_mean(fields.wall_fy, window)  # type: ignore[arg-type]
@@ -362,7 +362,10 @@ def flux_density_curve(
     keep = good & np.isfinite(err) & (err > 0)
     notes = []
     if not all(s.filter_applied for s in samples):
-        notes.append("no wall-force data (wall_fy, mass, gravity): steady-state filter not applied")
+        notes.append(
+            "no wall-force data (wall_fy, mass, gravity) or gravity = 0: "
+            "steady-state filter not applied"
+        )
     per_run = []
     for s, (c, j, n) in zip(samples, sums, strict=True):
         c1, j1, n1 = c.sum(axis=0), j.sum(axis=0), n.sum(axis=0)

@@ -147,7 +147,7 @@ def _pooled_curve(
         notes.append(
             "steady-state filter not applied to "
             + ", ".join(missing)
-            + ": no wall_fy/mass/gravity in the fields"
+            + ": no wall_fy/mass/gravity in the fields, or gravity = 0 (no weight to test)"
         )
     try:
         return flux_density_curve(samples, opts), notes

@@ -55,9 +55,7 @@ def _options(args: argparse.Namespace):
     if args.force_window is not None and args.force_window < 1:
         raise InputError(f"--force-window must be at least 1, got {args.force_window}")
     if not args.max_bins_per_sample > 0:  # also refuses nan
-        raise InputError(
-            f"--max-bins-per-sample must be positive, got {args.max_bins_per_sample}"
-        )
+        raise InputError(f"--max-bins-per-sample must be positive, got {args.max_bins_per_sample}")
     if not 0 <= args.skip < 1:
         raise InputError(f"--skip must be in [0, 1), got {args.skip}")
     return AnalysisOptions(

@@ -9,9 +9,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("directory", help="run directory holding fields.npz")
     p.add_argument("--d-lower", type=float, help="density drawn white (default 0)")
     p.add_argument("--d-upper", type=float, help="density drawn black, above --d-lower (30)")
-    p.add_argument(
-        "--v-limit", type=float, help="v - v_cm drawn white/black at +-v, positive (60)"
-    )
+    p.add_argument("--v-limit", type=float, help="v - v_cm drawn white/black at +-v, positive (60)")
 
 
 def run(args: argparse.Namespace) -> int:

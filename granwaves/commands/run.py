@@ -48,18 +48,24 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.output) if args.output else Path("runs") / Path(args.spec).stem
     if out.exists() and not out.is_dir():
         raise InputError(f"-o {out} exists and is not a directory")
-    with run_lock(out) as mine:  # the lock a sweep's point takes on its run directory
-        if not mine:
-            raise InputError(f"-o {out} is being written by another granwaves process")
-        manifest = run_scenario(
-            spec,
-            out,
-            args.engine,
-            quiet=args.quiet,
-            plot=not args.no_plot,
-            ranks=args.np,
-            overwrite=args.overwrite,
-        )
+    created, had_lock = not out.exists(), (out / ".lock").exists()
+    try:
+        with run_lock(out) as mine:  # the lock a sweep's point takes on its run directory
+            if not mine:
+                raise InputError(f"-o {out} is being written by another granwaves process")
+            manifest = run_scenario(
+                spec,
+                out,
+                args.engine,
+                quiet=args.quiet,
+                plot=not args.no_plot,
+                ranks=args.np,
+                overwrite=args.overwrite,
+            )
+    except InputError:
+        if not had_lock:  # refused before any work: leave nothing behind
+            _remove_lock(out, created)
+        raise
     if args.json:
         print(json.dumps({"directory": str(out), **manifest}))
     else:
@@ -69,3 +75,13 @@ def run(args: argparse.Namespace) -> int:
             f"({rate:,.0f} steps/s) with {manifest['engine']} -> {out}\n"
         )
     return 0
+
+
+def _remove_lock(out: Path, created: bool) -> None:
+    """Remove the lock file this command made, and ``out`` itself if it made it empty."""
+    (out / ".lock").unlink(missing_ok=True)
+    if created:
+        try:
+            out.rmdir()
+        except OSError:
+            pass

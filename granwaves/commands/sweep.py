@@ -181,6 +181,12 @@ def _collect(directory: Path, args: argparse.Namespace) -> int:
         spec = load(directory / "spec.toml")
         if not finalize_plain_run(directory, spec):
             raise InputError(f"{directory}: the run has not finished (log.lammps incomplete)")
+        from granwaves.sweep.results import read_json
+
+        manifest = read_json(directory / "manifest.json") or {}
+        if manifest.get("status") != "ok":
+            sys.stderr.write(f"granwaves sweep: {directory} failed: {manifest.get('error')}\n")
+            return 1
         analyze_run(directory)
         sys.stderr.write(f"granwaves sweep: collected {directory}\n")
         return 0
