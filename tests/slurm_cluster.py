@@ -62,7 +62,9 @@ class SlurmCluster:
     def start(self, timeout: float = 60.0) -> None:
         for tool in ("munged", "mungekey", "slurmctld", "slurmd", "sbatch"):
             if shutil.which(tool) is None and not Path(f"/usr/sbin/{tool}").exists():
-                raise RuntimeError(f"{tool} missing: apt-get install slurm-wlm munge")
+                raise RuntimeError(
+                    f"{tool} missing: run scripts/setup.sh (apt-get install slurm-wlm munge)"
+                )
         r = self.root
         for sub in ("munge", "state", "spool", "run"):
             (r / sub).mkdir(parents=True, exist_ok=True)

@@ -286,3 +286,16 @@ def test_failure_marker_on_a_full_disk(tmp_path, monkeypatch):
     write_failure_marker(path, {"status": "failed", "error": "disk full", "spec_hash": "h"})
     got = json.loads(path.read_text())
     assert got == {"status": "failed", "error": "disk full", "spec_hash": "h"}
+
+
+# ---- item 13: one set-up script for the README and CI ----------------------------------
+
+
+def test_readme_and_ci_run_the_same_setup_script(repo_root):
+    command = "bash scripts/setup.sh && .venv/bin/pytest"
+    assert command in (repo_root / "README.md").read_text()
+    assert command in (repo_root / ".ci" / "run").read_text()
+    setup = (repo_root / "scripts" / "setup.sh").read_text()
+    assert "APT_PACKAGES=(slurm-wlm munge liggghts)" in setup
+    assert setup.count("apt-get update") == 1
+    assert '"$VENV/bin/pip" install -q ".[test]"' in setup
