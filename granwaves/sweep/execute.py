@@ -93,8 +93,9 @@ def _stop_worker(signum, frame) -> None:
 
 def _worker_init() -> None:
     """Worker initializer: SIGKILL when the sweep process dies (Linux prctl), and
-    SIGINT stops the worker's points (:func:`_stop_worker`)."""
+    SIGINT or SIGTERM stops the worker's points (:func:`_stop_worker`)."""
     signal.signal(signal.SIGINT, _stop_worker)
+    signal.signal(signal.SIGTERM, _stop_worker)  # scancel, kill: the same
     if sys.platform.startswith("linux"):
         import ctypes
 
