@@ -246,7 +246,7 @@ class Run:
 
     def plot_density(self, ax=None, d_lower: float | None = None, d_upper: float | None = None):
         """Space-time density like Fig. ``fig:mdtube`` on ``ax`` (new figure if None)."""
-        from granwaves.plot import draw_density
+        from granwaves.plot_axes import draw_density
 
         ax = _axes(ax)
         draw_density(ax, self.fields, d_lower, d_upper)
@@ -254,7 +254,8 @@ class Run:
 
     def plot_velocity(self, ax=None, v_limit: float | None = None):
         """Space-time v - v_cm like Fig. ``fig:mdtube`` on ``ax`` (new figure if None)."""
-        from granwaves.plot import DEFAULT_V_LIMIT, draw_velocity
+        from granwaves.plot import DEFAULT_V_LIMIT
+        from granwaves.plot_axes import draw_velocity
 
         ax = _axes(ax)
         draw_velocity(ax, self.fields, DEFAULT_V_LIMIT if v_limit is None else v_limit)

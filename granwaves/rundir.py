@@ -81,6 +81,90 @@ def _jsonable(obj: Any) -> Any:
     return obj
 
 
+#: files a run (and its analysis) leaves; a new run into the same directory removes them
+#: first, so no picture or result of an older run stays beside a new one
+RUN_OUTPUTS = (
+    MANIFEST_FILE,
+    SPEC_FILE,
+    DECK_FILE,
+    DATA_FILE,
+    LOG_FILE,
+    DUMP_FILE,
+    BINS_FILE,
+    OUTFLOW_FILE,
+    FIELDS_FILE,
+    "density.png",
+    "velocity.png",
+    "analysis.json",
+    "flux_density.csv",
+    "flux_density.png",
+    "wave_speeds.csv",
+    "wave_speeds.md",
+    "waves.png",
+)
+
+
+def claim_run_directory(directory: str | os.PathLike, spec_hash: str, overwrite: bool) -> None:
+    """Refuse (InputError) a directory that holds something other than this scenario's run.
+
+    Accepted: a missing or empty directory (hidden files such as ``.lock`` aside), one
+    whose ``manifest.json`` is of the same scenario (``spec_hash``: a rerun or a resume),
+    or anything when ``overwrite`` is true.
+    """
+    from granwaves.errors import InputError
+
+    directory = Path(directory)
+    if directory.exists() and not directory.is_dir():
+        raise InputError(f"output {directory} exists and is not a directory")
+    if overwrite or not directory.is_dir():
+        return
+    visible = [p.name for p in directory.iterdir() if not p.name.startswith(".")]
+    if not visible:
+        return
+    try:
+        manifest = json.loads((directory / MANIFEST_FILE).read_text())
+    except (OSError, ValueError):
+        manifest = None
+    if isinstance(manifest, dict) and manifest.get("spec_hash") == spec_hash:
+        return
+    what = "another scenario's run" if isinstance(manifest, dict) else f"{len(visible)} files"
+    raise InputError(
+        f"output {directory} is not empty (it holds {what}); choose another -o, "
+        "or pass --overwrite to replace it"
+    )
+
+
+def clear_stale_outputs(directory: str | os.PathLike) -> None:
+    """Remove every file of :data:`RUN_OUTPUTS` (and half-written temporaries)."""
+    directory = Path(directory)
+    for name in RUN_OUTPUTS:
+        (directory / name).unlink(missing_ok=True)
+    for tmp in directory.glob(".*.tmp"):
+        tmp.unlink(missing_ok=True)
+
+
+def write_failure_marker(path: str | os.PathLike, manifest: dict) -> None:
+    """Record a failed run's manifest even on a full disk.
+
+    First atomically; if that cannot be written (no space for a new file), the existing
+    ``manifest.json`` is overwritten in place with the short ``{"status": "failed",
+    "error": ...}``, which fits in the blocks the ``running`` manifest already holds.
+    """
+    try:
+        atomic_write_json(path, manifest)
+        return
+    except OSError:
+        pass
+    short = {"status": "failed", "error": manifest.get("error", "failed")}
+    short.update({k: manifest[k] for k in ("engine", "spec_hash") if k in manifest})
+    data = (json.dumps(short) + "\n").encode()
+    with open(path, "r+b" if os.path.exists(path) else "wb") as fh:
+        fh.write(data)
+        fh.truncate()
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
 class RunDir:
     """One run directory: every file's path, the manifest and its status transitions.
 
@@ -139,7 +223,7 @@ class RunDir:
         return self.path / MANIFEST_FILE
 
     #: the outputs of a run (removed before a new run writes into the directory)
-    OUTPUTS = (MANIFEST_FILE, FIELDS_FILE, BINS_FILE, DUMP_FILE)
+    OUTPUTS = RUN_OUTPUTS
 
     # ---- the manifest and its status ------------------------------------------
     def read_manifest(self) -> dict[str, Any]:
@@ -170,10 +254,20 @@ class RunDir:
         return self.manifest
 
     def fail(self, reason: str, **facts: Any) -> dict[str, Any]:
-        """Status ``failed``, ``error`` = ``reason``, ``facts`` added; returns the manifest."""
+        """Status ``failed``, ``error`` = ``reason``, ``facts`` added; returns the manifest.
+
+        Written even on a full disk (:func:`write_failure_marker`)."""
         self.manifest.update(status=FAILED, error=reason, **facts)
-        self.write_manifest()
+        write_failure_marker(self.manifest_path, self.manifest)
         return self.manifest
+
+    def claim(self, spec_hash: str, overwrite: bool = False) -> None:
+        """Refuse a directory holding another run (:func:`claim_run_directory`)."""
+        claim_run_directory(self.path, spec_hash, overwrite)
+
+    def clear_stale_outputs(self) -> None:
+        """Remove the outputs of an earlier run (:data:`RUN_OUTPUTS`)."""
+        clear_stale_outputs(self.path)
 
     # ---- contents -------------------------------------------------------------
     def write_text(self, name: str, text: str) -> Path:

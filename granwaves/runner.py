@@ -19,11 +19,34 @@ from granwaves import __version__
 from granwaves.errors import InputError, RunFailed
 from granwaves.rundir import RunDir
 
+#: without a terminal (a SLURM log, nohup), a progress line every this many percent
+PROGRESS_LINE_PERCENT = 5
+
+
+def _progress_lines(total: int):
+    """``granwaves run: 35% (35000/100000 steps, 1.2 s)`` lines for logs, every few percent."""
+    t0 = time.perf_counter()
+    state = {"next": PROGRESS_LINE_PERCENT}
+
+    def update(done: int) -> None:
+        percent = 100 * done // total
+        if percent >= state["next"]:
+            sys.stderr.write(
+                f"granwaves run: {percent}% ({done}/{total} steps, "
+                f"{time.perf_counter() - t0:.1f} s)\n"
+            )
+            sys.stderr.flush()
+            state["next"] = (percent // PROGRESS_LINE_PERCENT + 1) * PROGRESS_LINE_PERCENT
+
+    return update, (lambda: None)
+
 
 def _progress_bar(total: int, quiet: bool):
-    """A tqdm bar on a terminal, a no-op callback otherwise."""
-    if quiet or not sys.stderr.isatty() or total <= 0:
+    """A tqdm bar on a terminal, progress lines in a log, nothing when ``quiet``."""
+    if quiet or total <= 0:
         return (lambda done: None), (lambda: None)
+    if not sys.stderr.isatty():
+        return _progress_lines(total)
     from tqdm import tqdm
 
     bar = tqdm(total=total, unit="step", unit_scale=True, file=sys.stderr, leave=False)
@@ -89,36 +112,52 @@ def run_scenario(
     quiet: bool = False,
     plot: bool = True,
     ranks: int = 1,
+    overwrite: bool = False,
 ) -> dict:
     """Run ``spec`` into ``directory``; return the final manifest.
 
-    Raises InputError before writing anything for a bad scenario, RunFailed
-    (after writing a ``failed`` manifest) when the engine fails.
+    Raises InputError before writing anything for a bad scenario or a directory that
+    holds another run (unless ``overwrite``), RunFailed (after writing a ``failed``
+    manifest) when the run fails after starting: the engine, a damaged output, a
+    file that cannot be written.
     """
+    prepared = prepare(spec, engine_name, ranks)
+    run = RunDir(directory)
+    manifest = manifest_base(prepared.spec, engine_name, prepared.deck)
+    run.claim(manifest["spec_hash"], overwrite)
+    run.path.mkdir(parents=True, exist_ok=True)
+    run.clear_stale_outputs()
+    run.start(manifest)
+    t0 = time.perf_counter()
+    try:
+        return _run_started(prepared, run, quiet, plot)
+    except (RunFailed, InputError, OSError) as exc:
+        reason = str(exc) if not isinstance(exc, OSError) else _os_reason(exc)
+        run.fail(reason, wall_s=time.perf_counter() - t0)
+        raise RunFailed(reason) from None
+    except KeyboardInterrupt:
+        run.fail("interrupted", wall_s=time.perf_counter() - t0)
+        raise
+
+
+def _os_reason(exc: OSError) -> str:
+    """``cannot write PATH: No space left on device`` for an OSError of a started run."""
+    return f"cannot write {exc.filename or 'an output file'}: {exc.strerror or exc}"
+
+
+def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> dict:
+    """The part of :func:`run_scenario` after the ``running`` manifest is written."""
     import numpy as np
 
     from granwaves.fields import fields_from_chunks
     from granwaves.scenario import to_toml
 
-    prepared = prepare(spec, engine_name, ranks)
     engine, deck, spec = prepared.engine, prepared.deck, prepared.spec
-    run = RunDir(directory)
-    if run.path.exists() and not run.path.is_dir():
-        raise InputError(f"output {run.path} exists and is not a directory")
-    run.path.mkdir(parents=True, exist_ok=True)
-    for stale in RunDir.OUTPUTS:
-        (run / stale).unlink(missing_ok=True)
-    run.start(manifest_base(spec, engine_name, deck))
     run.write_text(run.spec.name, to_toml(spec))
     deck.write(run.path)
-
     update, close = _progress_bar(deck.model.run.steps, quiet)
-    t0 = time.perf_counter()
     try:
         result = engine.run(run.path, deck, update)
-    except RunFailed as exc:
-        run.fail(str(exc), wall_s=time.perf_counter() - t0)
-        raise
     finally:
         close()
     fields = fields_from_chunks(run.bins, spec)

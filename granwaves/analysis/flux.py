@@ -67,9 +67,10 @@ def running_mean(a: np.ndarray, window: int) -> np.ndarray:
 def residence_window(fields: Fields) -> int:
     """Samples a particle spends in a bin, dy / (|<vy>| dt), clipped to [3, 51]."""
     v = abs(fields.mean_vy())
-    if not np.isfinite(v) or v == 0:
+    samples = fields.dy / (v * fields.dt) if v > 0 else math.nan
+    if not np.isfinite(samples):  # no flow, or one sample (no dt)
         return 3
-    return int(np.clip(round(fields.dy / (v * fields.dt)), 3, 51))
+    return int(np.clip(round(samples), 3, 51))
 
 
 def steady_mask(fields: Fields, r: float, window: int = 1) -> np.ndarray | None:
@@ -80,7 +81,7 @@ def steady_mask(fields: Fields, r: float, window: int = 1) -> np.ndarray | None:
     of exactly ``m g``, on the threshold itself when r = 1. The mask is then eroded by
     the same window.
     """
-    if not fields.has_forces:
+    if not fields.has_forces or not fields.gravity:  # gravity 0: no weight to compare with
         return None
     weight = running_mean(fields.mass * fields.gravity, window)  # type: ignore[operator]
     wall = running_mean(fields.wall_fy, window)  # type: ignore[arg-type]
@@ -361,7 +362,10 @@ def flux_density_curve(
     keep = good & np.isfinite(err) & (err > 0)
     notes = []
     if not all(s.filter_applied for s in samples):
-        notes.append("no wall-force data (wall_fy, mass, gravity): steady-state filter not applied")
+        notes.append(
+            "no wall-force data (wall_fy, mass, gravity) or gravity = 0: "
+            "steady-state filter not applied"
+        )
     per_run = []
     for s, (c, j, n) in zip(samples, sums, strict=True):
         c1, j1, n1 = c.sum(axis=0), j.sum(axis=0), n.sum(axis=0)
