@@ -79,6 +79,7 @@ class Scenario:
         table: Mapping[str, Any] | None = None,
         overrides: Mapping[str, Any] | None = None,
         source: Path | None = None,
+        origin: str = "overrides",
     ) -> None:
         self._table = copy.deepcopy(dict(table or {}))
         self._overrides = _flat_overrides(overrides)
@@ -91,7 +92,8 @@ class Scenario:
         _scenario.merge(spec, self._table, where)
         for dotted, value in self._overrides.items():
             section, name = dotted.split(".")
-            _scenario.merge(spec, {section: {name: value}}, f"overrides[{dotted!r}]")
+            label = f"--set {dotted}" if origin == "--set" else f"{origin}[{dotted!r}]"
+            _scenario.merge(spec, {section: {name: value}}, label)
         _scenario.finalize(spec)
         self._spec = spec
 
@@ -149,16 +151,20 @@ class Scenario:
 
 
 def load_scenario(
-    path: PathLike | None = None, overrides: Mapping[str, Any] | None = None
+    path: PathLike | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    *,
+    origin: str = "overrides",
 ) -> Scenario:
     """Read a scenario file (None: the defaults, the paper's tube) and apply ``overrides``.
 
     ``overrides`` maps dotted keys to values, as ``--set`` does on the command line:
     ``{"run.steps": 20000, "particles.count": 337}``. A relative ``particles.init_file``
-    is taken relative to the file. Errors name the file or the key (InputError).
+    is taken relative to the file. Errors name the file or the key (InputError);
+    ``origin`` is how errors name the overrides (the CLI says ``--set``).
     """
     if path is None:
-        return Scenario({}, overrides)
+        return Scenario({}, overrides, origin=origin)
     file = _path(path, "the scenario path")
     table = _scenario.read_toml(file)
     particles = table.get("particles")
@@ -166,7 +172,7 @@ def load_scenario(
         init = particles["init_file"]
         if init and not Path(init).is_absolute():
             particles["init_file"] = str((file.parent / init).resolve())
-    return Scenario(table, overrides, file)
+    return Scenario(table, overrides, file, origin)
 
 
 def _as_scenario(value: Any) -> Scenario:
@@ -288,24 +294,62 @@ def run(
     progress: bool = True,
     *,
     plot: bool = True,
+    overwrite: bool = False,
+    oversubscribe: bool = False,
 ) -> Run:
     """Run ``scenario`` into ``directory`` with ``engine`` (``lammps`` | ``numpy``).
 
-    ``ranks`` > 1 runs ``mpiexec -n ranks lmp -in deck.lmp`` on the same deck;
-    ``progress`` shows a bar on a terminal; ``plot`` draws ``density.png`` /
-    ``velocity.png``. Bad input raises InputError before anything is written; an
-    engine failure writes a ``failed`` manifest and raises RunFailed.
+    ``ranks`` > 1 runs ``mpiexec -n ranks lmp -in deck.lmp`` on the same deck (at most
+    the cores here unless ``oversubscribe``); ``progress`` shows a bar on a terminal
+    and progress lines in a log; ``plot`` draws ``density.png`` / ``velocity.png``.
+    The run takes the directory's lock (the one a sweep's point takes) and refuses a
+    directory holding another scenario's run unless ``overwrite``. Bad input raises
+    InputError before anything is written; an engine failure writes a ``failed``
+    manifest and raises RunFailed. ``granwaves run`` is this call.
     """
+    from granwaves.engines import ENGINES
+    from granwaves.engines.lammps_engine import check_ranks
+    from granwaves.rundir import run_lock
     from granwaves.runner import run_scenario
 
+    if isinstance(ranks, bool) or not isinstance(ranks, int):
+        raise InputError(f"ranks must be a positive integer, got {ranks!r}")
+    check_ranks(ranks, oversubscribe, flag="ranks")
+    if engine not in ENGINES:
+        raise InputError(f"unknown engine {engine!r}; choose one of: {', '.join(ENGINES)}")
     s = _as_scenario(scenario)
     out = _path(directory, "the run directory")
-    if not isinstance(engine, str):
-        raise InputError(f"engine must be 'lammps' or 'numpy', got {engine!r}")
-    if isinstance(ranks, bool) or not isinstance(ranks, int) or ranks < 1:
-        raise InputError(f"ranks must be a positive integer, got {ranks!r}")
-    run_scenario(s.spec, out, engine, quiet=not progress, plot=bool(plot), ranks=ranks)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"output {out} exists and is not a directory")
+    created, had_lock = not out.exists(), (out / ".lock").exists()
+    try:
+        with run_lock(out) as mine:  # the lock a sweep's point takes on its run directory
+            if not mine:
+                raise InputError(f"output {out} is being written by another granwaves process")
+            run_scenario(
+                s.spec,
+                out,
+                engine,
+                quiet=not progress,
+                plot=bool(plot),
+                ranks=ranks,
+                overwrite=overwrite,
+            )
+    except InputError:
+        if not had_lock:  # refused before any work: leave nothing behind
+            _remove_lock(out, created)
+        raise
     return Run(out)
+
+
+def _remove_lock(out: Path, created: bool) -> None:
+    """Remove the lock file this call made, and ``out`` itself if it made it empty."""
+    (out / ".lock").unlink(missing_ok=True)
+    if created:
+        try:
+            out.rmdir()
+        except OSError:
+            pass
 
 
 def open_run(directory: PathLike) -> Run:

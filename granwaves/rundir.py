@@ -8,6 +8,8 @@ names of a run directory are defined here once (docs/design.md, "The run directo
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import os
 import tempfile
@@ -163,6 +165,27 @@ def write_failure_marker(path: str | os.PathLike, manifest: dict) -> None:
         fh.truncate()
         fh.flush()
         os.fsync(fh.fileno())
+
+
+#: the lock file a running point (or ``granwaves run``) holds in its directory
+LOCK_FILE = ".lock"
+
+
+@contextlib.contextmanager
+def run_lock(run_dir: Path):
+    """Exclusive, non-blocking lock on a run directory; yields False if another holds it."""
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    with open(run_dir / LOCK_FILE, "w") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            yield False
+            return
+        try:
+            yield True
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 class RunDir:

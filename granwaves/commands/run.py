@@ -32,35 +32,27 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """``granwaves run`` is :func:`granwaves.api.run` on :func:`granwaves.api.load_scenario`."""
+    from granwaves.api import load_scenario
+    from granwaves.api import run as run_api
     from granwaves.engines.lammps_engine import check_ranks
-    from granwaves.errors import InputError
-    from granwaves.runner import run_scenario
-    from granwaves.scenario import load
-    from granwaves.sweep.results import run_lock
+    from granwaves.scenario import parse_set
 
-    check_ranks(args.np, args.oversubscribe)
-    spec = load(args.spec, args.sets)
+    check_ranks(args.np, args.oversubscribe)  # before the scenario is even read
+    overrides = dict(parse_set(a) for a in args.sets)
+    scenario = load_scenario(args.spec, overrides, origin="--set")
     out = Path(args.output) if args.output else Path("runs") / Path(args.spec).stem
-    if out.exists() and not out.is_dir():
-        raise InputError(f"-o {out} exists and is not a directory")
-    created, had_lock = not out.exists(), (out / ".lock").exists()
-    try:
-        with run_lock(out) as mine:  # the lock a sweep's point takes on its run directory
-            if not mine:
-                raise InputError(f"-o {out} is being written by another granwaves process")
-            manifest = run_scenario(
-                spec,
-                out,
-                args.engine,
-                quiet=args.quiet,
-                plot=not args.no_plot,
-                ranks=args.np,
-                overwrite=args.overwrite,
-            )
-    except InputError:
-        if not had_lock:  # refused before any work: leave nothing behind
-            _remove_lock(out, created)
-        raise
+    result = run_api(
+        scenario,
+        out,
+        args.engine,
+        args.np,
+        progress=not args.quiet,
+        plot=not args.no_plot,
+        overwrite=args.overwrite,
+        oversubscribe=args.oversubscribe,
+    )
+    manifest = result.manifest
     if args.json:
         print(json.dumps({"directory": str(out), **manifest}))
     else:
@@ -70,13 +62,3 @@ def run(args: argparse.Namespace) -> int:
             f"({rate:,.0f} steps/s) with {manifest['engine']} -> {out}\n"
         )
     return 0
-
-
-def _remove_lock(out: Path, created: bool) -> None:
-    """Remove the lock file this command made, and ``out`` itself if it made it empty."""
-    (out / ".lock").unlink(missing_ok=True)
-    if created:
-        try:
-            out.rmdir()
-        except OSError:
-            pass

@@ -92,16 +92,18 @@ def available_cores() -> int:
         return os.cpu_count() or 1
 
 
-def check_ranks(np: int, oversubscribe: bool = False) -> None:
-    """Refuse ``--np`` below 1, or above the cores unless ``oversubscribe``
-    (ranks sharing a core busy-wait on each other: 80 steps/s instead of 30 000)."""
+def check_ranks(np: int, oversubscribe: bool = False, flag: str = "--np") -> None:
+    """Refuse ``np`` ranks below 1, or above the cores unless ``oversubscribe``
+    (ranks sharing a core busy-wait on each other: 80 steps/s instead of 30 000);
+    ``flag`` names the setting in the message (the API says ``ranks``)."""
     if np < 1:
-        raise InputError(f"--np must be at least 1, got {np}")
+        raise InputError(f"{flag} must be at least 1, got {np}")
     cores = available_cores()
     if np > cores and not oversubscribe:
+        how = "--oversubscribe" if flag == "--np" else "oversubscribe=True"
         raise InputError(
-            f"--np {np} is more than the {cores} cores here; ranks sharing a core run "
-            f"hundreds of times slower. Use --np {cores} or less, or --oversubscribe"
+            f"{flag} {np} is more than the {cores} cores here; ranks sharing a core run "
+            f"hundreds of times slower. Use {flag} {cores} or less, or {how}"
         )
 
 

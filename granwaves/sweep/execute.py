@@ -14,8 +14,9 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from granwaves.errors import InputError, RunFailed
+from granwaves.rundir import run_lock
 from granwaves.sweep.plan import Point
-from granwaves.sweep.results import is_finished, run_lock, summarize_run
+from granwaves.sweep.results import is_finished, summarize_run
 
 #: set in a worker once it was interrupted: it then starts no further point
 _STOPPING = False

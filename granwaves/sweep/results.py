@@ -7,15 +7,13 @@ none twice: the table is a pure function of what the run directories hold.
 
 from __future__ import annotations
 
-import contextlib
-import fcntl
 import io
 import json
 import math
 from pathlib import Path
 from typing import Any
 
-from granwaves.rundir import FIELDS_FILE, MANIFEST_FILE, atomic_write_text
+from granwaves.rundir import FIELDS_FILE, MANIFEST_FILE, atomic_write_text, run_lock  # noqa: F401
 from granwaves.sweep.plan import Point
 
 RESULTS_FILE = "results.csv"
@@ -92,22 +90,6 @@ def is_finished(run_dir: Path, point: Point) -> bool:
         and manifest.get("spec_hash") == spec_hash(point.spec)
         and (run_dir / FIELDS_FILE).is_file()
     )
-
-
-@contextlib.contextmanager
-def run_lock(run_dir: Path):
-    """Exclusive, non-blocking lock on a run directory; yields False if another holds it."""
-    run_dir.mkdir(parents=True, exist_ok=True)
-    with open(run_dir / ".lock", "w") as fh:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            yield False
-            return
-        try:
-            yield True
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def build_table(sweep_dir: Path, keys: list[str], points: list[Point]):
