@@ -123,11 +123,27 @@ class Geometry:
         return np.minimum(left, right)
 
 
-def disc_mass(radius: np.ndarray, density: float) -> np.ndarray:
-    """Mass of 2-D discs, ``density * pi * r**2``.
+#: ``particles.mass``: how a particle's mass follows from its radius and ``density``.
+MASS_CONVENTIONS = ("disc", "sphere")
 
-    Mirrors ``set ... density/disc`` (src/set.cpp: ``rmass = MY_PI * r * r * density``
-    in 2-d), evaluated in the same order so the masses agree bit for bit.
+
+def particle_mass(radius: np.ndarray, density: float, convention: str = "disc") -> np.ndarray:
+    """Mass of each particle: the one place granwaves computes it (``particles.mass``).
+
+    ``"disc"``: ``density * pi r**2`` (areal density), as ``set ... density/disc``
+    (src/set.cpp: ``rmass = MY_PI * r * r * density``). ``"sphere"``: ``4/3 pi r**3 *
+    density`` (volume density), as ``set ... density`` even with ``dimension 2``
+    (``rmass = 4.0 * MY_PI / 3.0 * r * r * r * density``). Both are evaluated in
+    LAMMPS's order, so the masses agree bit for bit.
     """
     r = np.asarray(radius, dtype=float)
-    return math.pi * r * r * density
+    if convention == "disc":
+        return math.pi * r * r * density
+    if convention == "sphere":
+        return 4.0 * math.pi / 3.0 * r * r * r * density
+    raise ValueError(f"unknown mass convention {convention!r}; known: {MASS_CONVENTIONS}")
+
+
+def disc_mass(radius: np.ndarray, density: float) -> np.ndarray:
+    """Mass of 2-D discs, ``density * pi * r**2``: :func:`particle_mass` of ``"disc"``."""
+    return particle_mass(radius, density, "disc")
