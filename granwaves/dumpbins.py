@@ -3,8 +3,9 @@
 :class:`DumpFields` is an MDAnalysis ``AnalysisBase``: ``_prepare`` allocates,
 ``_single_frame`` bins one frame with ``np.bincount`` into ``count``, mean ``vy``,
 the summed wall force ``wall_fy`` (the per-atom ``fix wall/gran ... contacts``
-y column, ``f_walls[3]``) and the summed ``mass`` (discs of areal density rho:
-m = rho pi r^2 from the ``radius`` column), ``_conclude`` turns sums into means.
+y column, ``f_walls[3]``) and the summed ``mass`` (from the ``radius`` column by
+``particles.mass``: rho pi r^2 or 4/3 rho pi r^3, :func:`granwaves.geometry.particle_mass`),
+``_conclude`` turns sums into means.
 It cross-checks the in-run bins and is the fallback for a run without
 ``fields.npz``. MDAnalysis stores coordinates in float32 and shifts them so the
 box starts at 0; y starts at 0 in granwaves boxes, so y is unchanged, and a disc
@@ -21,7 +22,7 @@ from MDAnalysis.analysis.base import AnalysisBase
 
 from granwaves.errors import InputError
 from granwaves.fields import Fields, validate
-from granwaves.geometry import disc_mass
+from granwaves.geometry import particle_mass
 
 
 def open_dump(path: str | Path, dt: float | None = None):
@@ -59,6 +60,7 @@ class DumpFields(AnalysisBase):
         periodic: bool,
         areal_density: float = 1.0,
         wall_column: str | None = None,
+        mass_convention: str = "disc",
         **kwargs: Any,
     ):
         super().__init__(universe.trajectory, **kwargs)
@@ -67,6 +69,7 @@ class DumpFields(AnalysisBase):
         self.periodic = bool(periodic)
         self.areal_density = float(areal_density)
         self.wall_column = wall_column
+        self.mass_convention = mass_convention  # particles.mass
 
     def _prepare(self) -> None:
         shape = (self.n_frames, self.edges.size - 1)
@@ -96,7 +99,7 @@ class DumpFields(AnalysisBase):
         if radius is None:
             self._has_radius = False
         else:
-            m = disc_mass(np.asarray(radius)[keep], self.areal_density)
+            m = particle_mass(np.asarray(radius)[keep], self.areal_density, self.mass_convention)
             self._mass[i] = np.bincount(b, weights=m, minlength=nb)
         self._step[i] = ts.data.get("step", ts.frame)
 
@@ -159,6 +162,7 @@ def fields_from_dump(path: str | Path, spec: dict[str, Any]) -> Fields:
         edges = geom.bin_edges(run["bin_height"])
         dt, every = float(run["dt"]), int(run["sample_every"])
         density = float(spec.get("particles", {}).get("density", 1.0))
+        convention = spec.get("particles", {}).get("mass", "disc")  # older runs: discs
         gravity = run.get("gravity")
     except (KeyError, TypeError) as exc:
         raise InputError(f"{path}: spec.toml lacks what binning the dump needs: {exc}") from None
@@ -166,7 +170,13 @@ def fields_from_dump(path: str | Path, spec: dict[str, Any]) -> Fields:
     check_dump_complete(path, universe.atoms.n_atoms, expected_frames(spec))
     try:
         binning = DumpFields(
-            universe, edges, geom.length, geom.periodic, density, _wall_column(universe)
+            universe,
+            edges,
+            geom.length,
+            geom.periodic,
+            density,
+            _wall_column(universe),
+            mass_convention=convention,
         ).run()
     except (ValueError, EOFError, IndexError, KeyError) as exc:
         raise InputError(f"{path}: unreadable or truncated dump: {exc}") from None

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from granwaves.errors import InputError
-from granwaves.geometry import Geometry, disc_mass
+from granwaves.geometry import Geometry, particle_mass
 from granwaves.scenario import radius_bounds
 
 #: Initial clearance between neighbours and to walls, as a fraction of the mean radius.
@@ -33,6 +33,7 @@ class Packing:
     v: np.ndarray
     radius: np.ndarray
     density: float
+    mass_convention: str = "disc"  # particles.mass
 
     @property
     def count(self) -> int:
@@ -40,8 +41,8 @@ class Packing:
 
     @property
     def mass(self) -> np.ndarray:
-        """2-D discs: mass = areal density * pi r^2 (:func:`granwaves.geometry.disc_mass`)."""
-        return disc_mass(self.radius, self.density)
+        """Masses by ``particles.mass`` (:func:`granwaves.geometry.particle_mass`)."""
+        return particle_mass(self.radius, self.density, self.mass_convention)
 
 
 def draw_radii(rng: np.random.Generator, n: int, mean: float, sd: float) -> np.ndarray:
@@ -60,7 +61,9 @@ def make_packing(spec: dict, geom: Geometry | None = None) -> Packing:
     p = spec["particles"]
     geom = geom or Geometry.from_spec(spec)
     if p["init"] == "file":
-        return read_packing_csv(Path(p["init_file"]), geom, p["density"])
+        packing = read_packing_csv(Path(p["init_file"]), geom, p["density"])
+        packing.mass_convention = p.get("mass", "disc")
+        return packing
     rng = np.random.default_rng(p["seed"])
     radii = draw_radii(rng, p["count"], p["radius_mean"], p["radius_sd"])
     if p["init"] == "spaced":
@@ -68,7 +71,9 @@ def make_packing(spec: dict, geom: Geometry | None = None) -> Packing:
     else:
         x = lattice_positions(geom, radii, 2.0 * p["radius_mean"])
     v = initial_velocities(np.random.default_rng([p["seed"], 1]), len(radii), p)
-    return Packing(x=x, v=v, radius=radii, density=p["density"])
+    return Packing(
+        x=x, v=v, radius=radii, density=p["density"], mass_convention=p.get("mass", "disc")
+    )
 
 
 def initial_velocities(rng: np.random.Generator, n: int, particles: dict) -> np.ndarray:

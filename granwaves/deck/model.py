@@ -29,7 +29,7 @@ from granwaves.contact import (
     radius_classes,
 )
 from granwaves.errors import InputError
-from granwaves.geometry import Geometry
+from granwaves.geometry import Geometry, particle_mass
 from granwaves.packing import Packing
 from granwaves.rundir import BINS_FILE, DUMP_FILE, OUTFLOW_FILE
 
@@ -49,6 +49,11 @@ PARK_TOP_ROWS = 4
 LAMMPS_EQUAL_FORMAT = ".15g"
 #: ``Input::substitute`` prints immediate ``$(...)`` variables with this format.
 LAMMPS_IMMEDIATE_FORMAT = "%.20g"
+
+#: ``particles.mass`` -> the ``set`` keyword giving LAMMPS the same masses (measured on
+#: LAMMPS 22 Jul 2025, tests/test_mass_convention.py): ``density/disc`` sets pi r^2 rho,
+#: ``density`` sets 4/3 pi r^3 rho for finite-size spheres, also with ``dimension 2``.
+LAMMPS_MASS_KEYWORD = {"disc": "density/disc", "sphere": "density"}
 
 #: the dump's columns (before ``colname``) and their ``format line``
 DUMP_FORMAT = "%d %d %.10g %.10g %.1g %.8g %.8g %.1g %.8g %.8g %.8g"
@@ -76,24 +81,37 @@ class Box:
 
 @dataclass(frozen=True, eq=False)
 class Particles:
-    """The discs of ``particles.data`` in id order: positions, velocities, radii, types."""
+    """The discs of ``particles.data`` in id order: positions, velocities, radii, types;
+    ``density`` and ``mass_convention`` (``particles.mass``) give their masses."""
 
     x: np.ndarray
     v: np.ndarray
     radius: np.ndarray
-    density: float  # areal: mass = density * pi r^2 (set ... density/disc)
+    density: float  # disc: areal, m = density pi r^2; sphere: m = 4/3 density pi r^3
     types: np.ndarray
     ntypes: int
+    mass_convention: str = "disc"
 
     @property
     def count(self) -> int:
         return len(self.radius)
 
+    @property
+    def mass(self) -> np.ndarray:
+        """The masses LAMMPS sets (:data:`LAMMPS_MASS_KEYWORD`), by :func:`particle_mass`."""
+        return particle_mass(self.radius, self.density, self.mass_convention)
+
+    @property
+    def set_keyword(self) -> str:
+        """The deck's ``set group all <keyword> ${density}``."""
+        return LAMMPS_MASS_KEYWORD[self.mass_convention]
+
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Particles):
             return NotImplemented
         same = [np.array_equal(a, b) for a, b in zip(self._arrays(), other._arrays(), strict=True)]
-        return all(same) and (self.density, self.ntypes) == (other.density, other.ntypes)
+        scalars = (self.density, self.ntypes, self.mass_convention)
+        return all(same) and scalars == (other.density, other.ntypes, other.mass_convention)
 
     def _arrays(self) -> tuple[np.ndarray, ...]:
         return (self.x, self.v, self.radius, self.types)
@@ -339,6 +357,7 @@ def build_model(spec: dict, packing: Packing, geom: Geometry | None = None) -> D
         packing.density,
         types,
         1 if classes is None else classes.k,
+        packing.mass_convention,
     )
     return DeckModel(
         name=f"scenario {spec.get('_name', '')} N={packing.count}".strip(),

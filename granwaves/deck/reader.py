@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from granwaves.deck.model import Bins, Box, Dump, Parking, Walls, lammps_equal
+from granwaves.deck.model import LAMMPS_MASS_KEYWORD, Bins, Box, Dump, Parking, Walls, lammps_equal
 from granwaves.errors import RunFailed
 
 _AVE_CHUNK_KEYWORDS = {
@@ -417,6 +417,20 @@ class ParsedDeck:
     types: np.ndarray
     pair_k_N: tuple[tuple[float, ...], ...] | None
     wall_k_N: tuple[float, ...] | None
+    mass_convention: str = "disc"  # from ``set group all <keyword> ${density}``
+    density: float = 1.0
+
+
+def deck_masses(input_text: str) -> tuple[str, float]:
+    """(``particles.mass``, density) of the deck's ``set group all KEYWORD ${density}``."""
+    lines = logical_lines(input_text)
+    var = deck_variables(lines)
+    by_keyword = {kw: name for name, kw in LAMMPS_MASS_KEYWORD.items()}
+    for ln in lines:
+        m = re.match(r"^set\s+group\s+all\s+(density(?:/disc)?)\s+(\S+)\s*$", ln)
+        if m:
+            return by_keyword[m.group(1)], float(_subst(m.group(2), var))
+    raise RunFailed("deck.lmp: no 'set group all density[/disc]' line")
 
 
 def parse(input_text: str, data_text: str) -> ParsedDeck:
@@ -424,6 +438,7 @@ def parse(input_text: str, data_text: str) -> ParsedDeck:
     out = DeckOutputs.parse(input_text)
     box = data_box(data_text)
     typed = deck_type_coefficients(input_text)
+    mass_convention, density = deck_masses(input_text)
     if out.walls[0] == "xplane":
         walls = Walls("xplane", lo=out.walls[1], hi=out.walls[2], fixes=out.wall_fixes)
     else:
@@ -470,6 +485,8 @@ def parse(input_text: str, data_text: str) -> ParsedDeck:
         types=data_types(data_text),
         pair_k_N=None if typed is None else tuple(tuple(r) for r in typed.pair_k_N.tolist()),
         wall_k_N=None if typed is None else tuple(typed.wall_k_N.tolist()),
+        mass_convention=mass_convention,
+        density=density,
     )
 
 

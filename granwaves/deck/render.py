@@ -31,6 +31,17 @@ from granwaves.rundir import DATA_FILE, DECK_FILE, atomic_write_text
 
 DATA_FILE_NAME = DATA_FILE
 
+#: ``particles.mass`` -> how the deck's comments and the data file's title say it
+MASS_NOTE = {"disc": "density*pi*r^2", "sphere": "4/3*density*pi*r^3"}
+DENSITY_COMMENT = {
+    "disc": "areal density: mass = density*pi*r^2",
+    "sphere": "volume density: mass = 4/3*density*pi*r^3",
+}
+MASS_COMMENT = {
+    "disc": "2-d discs: m = density*pi*r^2",
+    "sphere": "spheres, also in 2-d: m = 4/3*density*pi*r^3",
+}
+
 
 @dataclass(frozen=True)
 class Deck:
@@ -258,6 +269,9 @@ def render(model: DeckModel) -> Deck:
         "header": model.name,
         "datafile": DATA_FILE_NAME,
         "density": _num(model.particles.density),
+        "density_comment": DENSITY_COMMENT[model.particles.mass_convention],
+        "mass_keyword": model.particles.set_keyword,
+        "mass_comment": MASS_COMMENT[model.particles.mass_convention],
         "steps": run.steps,
         "dt": _num(run.dt),
         "gravity": _num(run.gravity),
@@ -301,7 +315,7 @@ def data_file_text(model: DeckModel) -> str:
     the box of ``model.box`` (:func:`granwaves.deck.model.data_box`)."""
     p, box = model.particles, model.box
     lines = [
-        "granwaves particles (2-d discs; mass set in the deck as density*pi*r^2)",
+        f"granwaves particles (2-d discs; mass set in the deck as {MASS_NOTE[p.mass_convention]})",
         "",
         f"{p.count} atoms",
         f"{p.ntypes} atom types",

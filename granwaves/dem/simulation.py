@@ -42,23 +42,23 @@ ExternalForce = Callable[["ReferenceDEM"], np.ndarray] | np.ndarray | None
 class ReferenceDEM:
     """Discs in 2-D between straight walls, periodic (or open) along y, under gravity along -y.
 
-    Parameters: particle arrays ``x`` (N, 2), ``v``, ``radius`` (and ``mass`` or the areal
-    ``density``); geometry: ``width`` (tube walls at x = 0 and W) or ``walls``;
-    ``periodic_length`` L (y periodic in [0, L)) or None; ``pair_contact`` and
-    ``wall_contact`` from :func:`granwaves.contact.map_to_lammps`; ``gravity`` g
-    (cm/s^2, along -y); ``dt``; ``integrator`` ``"verlet"`` (LAMMPS ``fix nve``) or
-    ``"gear5"``; ``skin`` and ``neigh_every`` as LAMMPS ``neighbor`` / ``neigh_modify``;
-    ``list_skin`` (>= skin): a larger skin to build the pair list with, so that it is
-    searched less often, with bit for bit the same forces (see ``VerletList``);
-    ``outflow_below``: with y not periodic, particles below this height are removed at
-    re-neighbouring (LAMMPS loses atoms leaving a fixed boundary then) and recorded in
-    :attr:`removed`; ``remove_if`` a further hook ``f(dem) -> bool mask`` called then;
-    ``external_force`` an (N, 2) array or ``f(dem) -> (N, 2)`` added after gravity
-    (as ``fix addforce``; use the callable form when particles can be removed).
-    Radius classes: ``types`` (N, LAMMPS atom types >= 1), ``pair_k_N`` (K, K) the Hertz
-    k_N of each type pair and ``wall_k_N`` (K,) that of each type at a wall (indexed by
-    type - 1), in place of the one k_N of ``pair_contact`` / ``wall_contact`` (whose
-    other coefficients all types share).
+    Parameters: particle arrays ``x`` (N, 2), ``v``, ``radius`` (and ``mass`` or the
+    ``density`` with ``mass_convention``, "disc" or "sphere": ``particles.mass``); geometry:
+    ``width`` (tube walls at x = 0 and W) or ``walls``; ``periodic_length`` L (y periodic in
+    [0, L)) or None; ``pair_contact`` and ``wall_contact`` from
+    :func:`granwaves.contact.map_to_lammps`; ``gravity`` g (cm/s^2, along -y); ``dt``;
+    ``integrator`` ``"verlet"`` (LAMMPS ``fix nve``) or ``"gear5"``; ``skin`` and
+    ``neigh_every`` as LAMMPS ``neighbor`` / ``neigh_modify``; ``list_skin`` (>= skin): a
+    larger skin to build the pair list with, so that it is searched less often, with bit for
+    bit the same forces (see ``VerletList``); ``outflow_below``: with y not periodic,
+    particles below this height are removed at re-neighbouring (LAMMPS loses atoms leaving a
+    fixed boundary then) and recorded in :attr:`removed`; ``remove_if`` a further hook
+    ``f(dem) -> bool mask`` called then; ``external_force`` an (N, 2) array or ``f(dem) ->
+    (N, 2)`` added after gravity (as ``fix addforce``; use the callable form when particles
+    can be removed). Radius classes: ``types`` (N, LAMMPS atom types >= 1), ``pair_k_N`` (K,
+    K) the Hertz k_N of each type pair and ``wall_k_N`` (K,) that of each type at a wall
+    (indexed by type - 1), in place of the one k_N of ``pair_contact`` / ``wall_contact``
+    (whose other coefficients all types share).
 
     After :meth:`run`: :attr:`positions`, :attr:`velocities`, :attr:`forces` (total per
     atom, the f of the last half kick), :attr:`wall_forces` (per atom, all walls) and
@@ -92,8 +92,11 @@ class ReferenceDEM:
         types: np.ndarray | None = None,
         pair_k_N: np.ndarray | None = None,
         wall_k_N: np.ndarray | None = None,
+        mass_convention: str = "disc",
     ) -> None:
-        self.state = ParticleState.from_arrays(x, v, radius, mass, density, ids, types)
+        self.state = ParticleState.from_arrays(
+            x, v, radius, mass, density, ids, types, mass_convention
+        )
         self.pair_k_N = None if pair_k_N is None else np.asarray(pair_k_N, dtype=float)
         self.wall_k_N = None if wall_k_N is None else np.asarray(wall_k_N, dtype=float)
         ntypes = int(self.state.types.max()) if self.state.n else 1

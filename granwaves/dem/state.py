@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from granwaves.geometry import disc_mass  # noqa: F401  (re-exported: one place)
+from granwaves.geometry import disc_mass, particle_mass  # noqa: F401  (re-exported: one place)
 
 
 @dataclass
@@ -39,8 +39,10 @@ class ParticleState:
         density: float = 1.0,
         ids: np.ndarray | None = None,
         types: np.ndarray | None = None,
+        mass_convention: str = "disc",
     ) -> ParticleState:
-        """Copy and validate arrays; ``mass`` defaults to :func:`disc_mass`, ``types`` to 1."""
+        """Copy and validate arrays; ``mass`` defaults to :func:`particle_mass` of ``density``
+        and ``mass_convention`` (``particles.mass``: disc or sphere), ``types`` to 1."""
         x = np.array(x, dtype=float, copy=True).reshape(-1, 2)
         n = len(x)
         v = np.zeros((n, 2)) if v is None else np.array(v, dtype=float, copy=True).reshape(n, 2)
@@ -48,7 +50,7 @@ class ParticleState:
         if np.any(radius <= 0):
             raise ValueError("radii must be positive")
         if mass is None:
-            mass = disc_mass(radius, density)
+            mass = particle_mass(radius, density, mass_convention)
         mass = np.array(mass, dtype=float, copy=True).reshape(n)
         if np.any(mass <= 0):
             raise ValueError("masses must be positive")

@@ -10,10 +10,11 @@ the only differences to LAMMPS are the order of floating-point sums (round-off).
 
 The model holds every number as LAMMPS evaluates it (:mod:`granwaves.deck.model`):
 k_N and x_gammat substituted with ``%.15g``, per-type k_N of radius classes, masses
-``pi r r density`` as ``set ... density/disc``, radii, positions and velocities as
-the data file writes them, the neighbour skin and check interval, the wall planes,
-the open bottom's parking rule, the bins and the dump. The files are written by
-:mod:`granwaves.engines.lammps_files` as LAMMPS writes them.
+``pi r r density`` as ``set ... density/disc`` or ``4/3 pi r r r density`` as ``set ...
+density`` (``particles.mass``, :func:`granwaves.geometry.particle_mass`), radii,
+positions and velocities as the data file writes them, the neighbour skin and check
+interval, the wall planes, the open bottom's parking rule, the bins and the dump. The
+files are written by :mod:`granwaves.engines.lammps_files` as LAMMPS writes them.
 
 Not mirrored (the capabilities): ``run.rotation = true`` (``nve/sphere``) and the
 periodic hopper with theta > 0, whose top is closed by a block-region lid the DEM has
@@ -82,7 +83,8 @@ def build_dem(
         gravity=run.gravity,
         dt=run.dt,
         integrator=run.integrator,
-        density=p.density,  # mass = pi r r density, as set ... density/disc
+        density=p.density,  # masses as the deck's set ... density[/disc] (particles.mass)
+        mass_convention=p.mass_convention,
         skin=run.skin,  # deck: neighbor ${skin} bin
         neigh_every=run.neigh_every,
         list_skin=_list_skin(run.skin, model.r_mean, p.radius, model.box.y[1]),

@@ -99,10 +99,11 @@ def _write_csv(path: Path, rows: list[tuple[float, ...]]) -> Path:
     return path
 
 
-def _disc_mass(r: float, density: float = 1.0) -> float:
-    from granwaves.dem.state import disc_mass
+def _mass(r: float, particles: dict) -> float:
+    """Mass of a particle of radius ``r`` by the scenario's ``particles.mass``."""
+    from granwaves.geometry import particle_mass
 
-    return float(disc_mass(np.array([r]), density)[0])
+    return float(particle_mass(np.array([r]), particles["density"], particles["mass"])[0])
 
 
 def _engine_set(gear: bool) -> dict[str, tuple[str, str]]:
@@ -112,9 +113,12 @@ def _engine_set(gear: bool) -> dict[str, tuple[str, str]]:
 # ---- two-body contacts against the contact ODE -------------------------------------
 
 
-def _collision_spec(csv: Path, length: float, r: float, dt: float, steps: int) -> dict:
+def _collision_spec(
+    csv: Path, length: float, r: float, dt: float, steps: int, mass: str = "disc"
+) -> dict:
     return _load(
         [
+            f'particles.mass="{mass}"',
             f"geometry.length={length!r}",
             'particles.init="file"',
             f'particles.init_file="{csv}"',
@@ -152,26 +156,29 @@ def collision(
     gear: bool = True,
     tol: float = COLLISION_TOL,
     labels: tuple[str, ...] | None = None,
+    mass: str = "disc",
 ) -> dict:
     """Head-on collision of two mean discs (``kind="pair"``) or a mean disc on a side wall
     (``"wall"``), no gravity, every engine (or those in ``labels``) against the contact
     ODE of the paper's law
     ``m_eff d'' = -kn d**1.5 - gamma_n m_eff d'`` (mean discs: R_eff = R_ref, so the
-    mapped ``k_N sqrt(R_eff)`` must equal the paper's ``kn``)."""
+    mapped ``k_N sqrt(R_eff)`` must equal the paper's ``kn``); ``mass``: ``particles.mass``
+    of the discs and of the ODE's m_eff."""
     from granwaves.dem.reference import normal_collision
     from granwaves.scenario import default_spec
 
     t_start = time.perf_counter()
     base = default_spec()
+    base["particles"]["mass"] = mass
     r = base["particles"]["radius_mean"]
     side = base["contact"] if kind == "pair" else base["wall"]
-    m = _disc_mass(r, base["particles"]["density"])
+    m = _mass(r, base["particles"])
     m_eff = m / 2.0 if kind == "pair" else m
     ref = normal_collision(side["kn"], side["gamma_n"], 1.0, m_eff, v_impact)
     gap = 50 * dt * v_impact  # touch after ~50 steps
     steps = math.ceil((gap / v_impact + 1.4 * ref.contact_time) / dt)
     length = 2.0
-    work = Path(workdir) / f"collision_{kind}_{dt:g}"
+    work = Path(workdir) / f"collision_{kind}_{dt:g}{'' if mass == 'disc' else '_' + mass}"
     work.mkdir(parents=True, exist_ok=True)
     if kind == "pair":
         rows = [
@@ -180,7 +187,7 @@ def collision(
         ]
     else:
         rows = [(r + gap, 1.0, -v_impact, 0.0, r)]
-    spec = _collision_spec(_write_csv(work / "start.csv", rows), length, r, dt, steps)
+    spec = _collision_spec(_write_csv(work / "start.csv", rows), length, r, dt, steps, mass)
     engines = {}
     passed = True
     chosen = _engine_set(True) if labels else _engine_set(gear)
@@ -267,7 +274,7 @@ def friction(workdir: Path, kind: str = "sticking", gear: bool = True) -> dict:
     r = spec["particles"]["radius_mean"]
     g = spec["run"]["gravity"]
     k_t = spec["wall"]["kt"]
-    m = _disc_mass(r, spec["particles"]["density"])
+    m = _mass(r, spec["particles"])
     load = (4.0 if kind == "sticking" else 0.5) * m * g / mu
     _, wall = contact_mapping(spec)
     # at rest at the overlap where LAMMPS's hertz force equals the load (R_eff = r)
