@@ -37,6 +37,9 @@ def _specs():
         )
         hopper = scenario.load(WORKFLOWS / "hopper.toml", [f"run.radius_classes={k}"])
         yield f"hopper_classes{k}", hopper
+    sphere = ['particles.mass="sphere"', "particles.density=2.5", "run.dt=2e-5"]
+    yield "tube_sphere", scenario.load(WORKFLOWS / "tube.toml", sphere)
+    yield "open_hopper_sphere", scenario.load(WORKFLOWS / "open_hopper.toml", sphere)
 
 
 CASES = dict(_specs())
@@ -56,6 +59,8 @@ def test_reader_finds_the_model_in_its_rendering(name):
     assert np.array_equal(got.types, model.particles.types)
     assert got.pair_k_N == model.contacts.pair_k_N
     assert got.wall_k_N == model.contacts.wall_k_N
+    assert got.mass_convention == model.particles.mass_convention == spec["particles"]["mass"]
+    assert got.density == model.particles.density
 
 
 def test_prepare_does_not_change_the_spec(tmp_path):
