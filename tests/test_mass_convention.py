@@ -221,3 +221,23 @@ def test_bad_mass_convention_exits_2_naming_the_key(tmp_path, tube_spec_file, ho
     assert "particles.mass" in proc.stderr and "'disc', 'sphere'" in proc.stderr
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def test_sphere_masses_full_precision_snapshots_agree_with_lammps(tmp_path):
+    """The same deck in a LAMMPS session and in the numpy engine, snapshots of the full
+    doubles (no printing) every 50 steps for 1000 steps: measured bit for bit equal
+    positions, velocities and wall forces with sphere masses."""
+    from granwaves.validate.drivers import lammps_trajectory, numpy_trajectory
+
+    spec = scenario.load(None, [SPHERE, SPHERE_DT, "run.steps=1000", "run.dump=false"])
+    prepared = prepare(spec, "numpy")
+    deck = prepared.deck
+    a = lammps_trajectory(spec, deck, 1000, 50, workdir=tmp_path).arrays()
+    b = numpy_trajectory(spec, deck, prepared.packing, 1000, 50, engine=NumpyEngine()).arrays()
+    assert np.array_equal(a["x"], b["x"]) and np.array_equal(a["v"], b["v"])
+    assert np.array_equal(a["fwall"], b["fwall"])
+    assert (a["fwall"] != 0).any()  # wall contacts happened
+    # the same start with disc masses parts from the sphere-mass trajectory
+    disc = prepare(scenario.load(None, [SPHERE_DT, "run.steps=1000", "run.dump=false"]), "numpy")
+    c = numpy_trajectory(spec, disc.deck, disc.packing, 1000, 50, engine=NumpyEngine()).arrays()
+    assert np.abs(c["v"][-1] - b["v"][-1]).max() > 1.0
