@@ -90,7 +90,7 @@ def prepare(spec: dict, engine_name: str, ranks: int = 1) -> Prepared:
 
 
 def manifest_base(spec: dict, engine_name: str, deck) -> dict:
-    from granwaves.scenario import spec_hash
+    from granwaves.scenario import mean_particle_mass, spec_hash
 
     return {
         "status": "running",
@@ -100,6 +100,10 @@ def manifest_base(spec: dict, engine_name: str, deck) -> dict:
         "versions": {"granwaves": __version__, "python": platform.python_version()},
         "lammps_coefficients": {"pair": deck.pair.as_dict(), "wall": deck.wall.as_dict()},
         "contact_classes": deck.contact_classes,  # run.radius_classes: largest force errors
+        "particle_mass": {  # particles.mass: the convention and a mean particle's mass (g)
+            "convention": deck.model.particles.mass_convention,
+            "mean_particle": mean_particle_mass(spec),
+        },
         "command": " ".join(sys.argv),
         "started": datetime.now(UTC).isoformat(timespec="seconds"),
     }

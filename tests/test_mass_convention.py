@@ -8,6 +8,7 @@ sphere-mass discs against the damped Hertz ODE with those masses, and the dt che
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import subprocess
@@ -141,6 +142,11 @@ def test_bins_and_dump_binner_carry_the_sphere_masses(sphere_tube_runs):
     run = sphere_tube_runs / "lammps"
     spec = read_spec(run)
     assert spec["particles"]["mass"] == "sphere"  # the resolved spec carries the key
+    manifest = json.loads((run / "manifest.json").read_text())
+    assert manifest["particle_mass"] == {
+        "convention": "sphere",
+        "mean_particle": pytest.approx(4.0 / 3.0 * math.pi * 0.1**3, rel=1e-15),
+    }
     prepared = prepare(scenario.load(run / "spec.toml"), "lammps")
     sphere_total = particle_mass(prepared.packing.radius, 1.0, "sphere").sum()
     in_run = Fields.load(run / "fields.npz")
