@@ -121,7 +121,7 @@ def test_speed_and_slope_agree_over_seeds(tmp_path):
         f, _ = _kinetic_fields(seed=200 + seed)
         run = load_run(write_run(tmp_path / f"s{seed}", f))
         a = analyze_runs([run], AnalysisOptions(flux=FluxOptions(n_boot=200), r_scan=()))
-        agree.append(a["speed_vs_slope"]["agree"])
+        agree.append(a.to_json()["speed_vs_slope"]["agree"])
     assert np.mean(agree) >= 0.7, agree
 
 

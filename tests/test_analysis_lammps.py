@@ -55,3 +55,29 @@ def test_analyze_a_real_run(tmp_path, tube_spec_file):
     if a["wave_status"] == "ok":
         assert math.isfinite(a["wave_speed"]) and a["verdict"] is not None
     assert (run / "flux_density.png").exists() and (run / "waves.png").exists()
+
+
+def test_three_seeds_of_the_n337_tube_give_one_upward_branch(tmp_path, tube_spec_file):
+    """Issue 11's real-run test: three seeds of the N = 337 tube (100 000 steps, LAMMPS)
+    analysed together give an upward branch found in all three runs, its error the
+    scatter between the seeds, and the same branch list in analyze --json."""
+    dirs = []
+    for seed in (1, 2, 3):
+        run = tmp_path / f"seed{seed}"
+        sets = ["particles.count=337", f"particles.seed={seed}", "run.steps=100000"]
+        sets += ["run.dump=false"]
+        args = [a for s in sets for a in ("--set", s)]
+        proc = gw("run", tube_spec_file, "-o", run, "--quiet", "--no-plot", *args)
+        assert proc.returncode == 0, proc.stderr
+        dirs.append(run)
+    proc = gw("analyze", *dirs, "-o", tmp_path / "point", "--json", "--no-figures")
+    assert proc.returncode == 0, proc.stderr
+    a = json.loads(proc.stdout)
+    up = [b for b in a["branches"] if b["direction"] == "up" and not b["weak_only"]]
+    assert up, a["branches"]
+    lead = up[0]
+    assert lead["n_runs"] == 3 and lead["speed"] > 0
+    assert lead["speed_err_is_between_runs"] and lead["speed_err"] > 0
+    assert len(lead["run_speeds"]) == 3 and len(set(lead["runs"])) == 3
+    assert lead["verdict"] in ("kinetic", "dynamic", "advected", "undetermined")
+    assert all(r["valid"] for r in a["runs"])

@@ -15,5 +15,15 @@ Modules (matplotlib is imported only by figures; dumps are binned by granwaves.d
 * :mod:`.character`  kinetic or dynamic (correlation, contrast growth)
 * fields from a LAMMPS dump: :class:`granwaves.dumpbins.DumpFields`, an MDAnalysis ``AnalysisBase``
 * :mod:`.figures`    matplotlib figures (Agg)
-* :mod:`.report`     ``analysis.json``, ``flux_density.csv``, the wave-speed table
+* :mod:`.validity`   invalid runs: Hertz overlap at the impact speeds reached
+* :mod:`.regimes`    steady / accelerating / static from v_cm(t) with its error
+* :mod:`.kinetic`    tangent and chord slopes, kinetic / dynamic / advected verdicts
+* :mod:`.branches`   waves grouped into branches across runs (seeds, replicas)
+* :mod:`.pipeline`   runs -> :class:`.result.Analysis` (``analyze_runs``, ``analyze_point``)
+* :mod:`.result`     the typed result and its one ``to_json``
+* :mod:`.tables`     ``branches.csv``, ``wave_speeds.csv``, ``flux_density.csv``, sweep columns
+* statistics shared with the report and validate: :mod:`granwaves.stats`
 """
+
+#: fraction of the record dropped as transient, by ``analyze`` and ``waves`` alike
+DEFAULT_SKIP = 0.1

@@ -5,7 +5,12 @@ Section "Waves with static friction" finds three behaviours as mu_wp changes:
 they "constantly increase their speeds" (no steady state within the run); (3) in
 between, a steady state "where density waves travel with almost constant
 velocities". :func:`flow_regime` makes that call from the centre-of-mass velocity
-v_cm(t) of the fields; :func:`stagnant_zones` finds dense bins at near-zero velocity
+v_cm(t) of the fields and its acceleration with an error (residuals' autocorrelation
+time, :mod:`granwaves.stats`): *steady* only when dv/dt is zero within 3 errors and
+the error is small enough to tell (3 sigma below ``accel_fraction`` g), *accelerating*
+when it is significantly non-zero, *static* when the column has stopped, otherwise
+*undetermined*; a run whose contacts are meaningless (:mod:`.validity`) is *invalid*;
+:func:`stagnant_zones` finds dense bins at near-zero velocity
 (the zones of eq. ``eq:tubesep``) and measures their spacing.
 """
 
@@ -21,6 +26,9 @@ from granwaves.analysis.fieldsio import Fields
 STATIC = "static column"
 ACCELERATING = "accelerating"
 STEADY = "steady waves"
+INVALID = "invalid"
+UNDETERMINED = "undetermined"
+REGIMES = (STEADY, ACCELERATING, STATIC, INVALID, UNDETERMINED)
 
 
 @dataclass(frozen=True)
@@ -30,7 +38,7 @@ class RegimeOptions:
     tail: float = 0.5  # the acceleration is measured over this last fraction of the run
     blocks: int = 8  # block errors of the acceleration
     z: float = 3.0  # significance of the acceleration
-    accel_fraction: float = 0.02  # and at least this fraction of g to count as accelerating
+    accel_fraction: float = 0.05  # steady needs 3 errors below this fraction of g
     dense_factor: float = 1.5  # stagnant bin: density above this times the mean ...
     slow_fraction: float = 0.2  # ... and |vy| below this times |v_cm| (or stop_speed)
 
@@ -43,24 +51,24 @@ def centre_of_mass_velocity(fields: Fields) -> np.ndarray:
         return np.where(total > 0, vsum / total, np.nan)
 
 
-def _acceleration(t: np.ndarray, v: np.ndarray, blocks: int) -> tuple[float, float]:
-    """Slope dv/dt over the record with the standard error of per-block slopes."""
-    slope = float(np.polyfit(t, v, 1)[0])
-    per_block = [
-        float(np.polyfit(tb, vb, 1)[0])
-        for tb, vb in zip(np.array_split(t, blocks), np.array_split(v, blocks), strict=True)
-        if len(tb) >= 3
-    ]
-    err = (
-        float(np.std(per_block, ddof=1) / math.sqrt(len(per_block)))
-        if len(per_block) > 1
-        else math.inf
-    )
-    return slope, err
+def _acceleration(t: np.ndarray, v: np.ndarray) -> tuple[float, float]:
+    """Least-squares slope dv/dt and its error, the residuals' correlation included:
+    the OLS error times sqrt(2 tau) (tau of the residuals, in samples)."""
+    from granwaves.stats import autocorrelation_time
+
+    coef = np.polyfit(t, v, 1)
+    resid = v - np.polyval(coef, t)
+    n = len(t)
+    sxx = float(((t - t.mean()) ** 2).sum())
+    if n < 3 or sxx == 0:
+        return float(coef[0]), math.inf
+    s2 = float(resid @ resid) / (n - 2)
+    tau = autocorrelation_time(resid)
+    return float(coef[0]), math.sqrt(s2 / sxx * 2.0 * tau)
 
 
 def flow_regime(fields: Fields, opts: RegimeOptions | None = None) -> dict:
-    """ "static column", "accelerating" or "steady waves", with the figures behind the call."""
+    """ "static column", "accelerating", "steady waves" or "undetermined", with the figures."""
     opts = opts or RegimeOptions()
     v = centre_of_mass_velocity(fields)
     ok = np.isfinite(v)
@@ -71,7 +79,7 @@ def flow_regime(fields: Fields, opts: RegimeOptions | None = None) -> dict:
     end = float(np.mean(np.abs(v[-max(1, len(v) // 10) :])))
     g = fields.gravity if fields.gravity else 981.0
     start = int(len(v) * (1 - opts.tail))
-    accel, accel_err = _acceleration(t[start:], v[start:], opts.blocks)
+    accel, accel_err = _acceleration(t[start:], v[start:])
     speeding_up = accel * np.mean(v[start:]) > 0
     out = {
         "peak_speed": peak,
@@ -79,16 +87,29 @@ def flow_regime(fields: Fields, opts: RegimeOptions | None = None) -> dict:
         "acceleration": accel,
         "acceleration_err": accel_err,
         "acceleration_over_g": accel / g,
+        "acceleration_over_g_err": accel_err / g,
     }
+    resolution = opts.accel_fraction * g
     if end < max(opts.stop_speed, opts.stop_fraction * peak):
         out.update(regime=STATIC, reason=f"final speed {end:.3g} cm/s of peak {peak:.3g}")
-    elif speeding_up and abs(accel) > opts.z * accel_err and abs(accel) > opts.accel_fraction * g:
+    elif abs(accel) > opts.z * accel_err:
+        how = "still grows" if speeding_up else "falls"
         out.update(
             regime=ACCELERATING,
-            reason=f"|v_cm| still grows at {abs(accel):.3g} cm/s^2 = {abs(accel) / g:.2f} g",
+            reason=f"|v_cm| {how} at {abs(accel):.3g} +- {accel_err:.2g} cm/s^2 = "
+            f"{abs(accel) / g:.3f} g",
+        )
+    elif opts.z * accel_err < resolution:
+        out.update(
+            regime=STEADY,
+            reason=f"dv/dt = {accel:.3g} +- {accel_err:.2g} cm/s^2: zero within errors",
         )
     else:
-        out.update(regime=STEADY, reason=f"|dv/dt| = {abs(accel):.3g} +- {accel_err:.2g} cm/s^2")
+        out.update(
+            regime=UNDETERMINED,
+            reason=f"dv/dt = {accel:.3g} +- {accel_err:.2g} cm/s^2: too uncertain to call "
+            f"steady (3 errors above {opts.accel_fraction:g} g)",
+        )
     return out
 
 

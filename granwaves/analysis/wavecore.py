@@ -67,6 +67,35 @@ def density_fluctuations(fields: Fields) -> tuple[np.ndarray, str]:
     return x, "bin mean and linear trend, standardised"
 
 
+def pattern_tau(x: np.ndarray, modes: int = 3) -> float:
+    """Lifetime (samples) of the density pattern: the integrated autocorrelation time of
+    the amplitudes |dn_k(t)| of the ``modes`` strongest spatial Fourier modes (k > 0),
+    weighted by their power. Clusters that live long keep their amplitude long; the
+    phase (the pattern moving) does not enter."""
+    from granwaves.stats import autocorrelation_time
+
+    if x.shape[1] < 2:
+        return 0.5
+    amp = np.abs(np.fft.rfft(x, axis=1)[:, 1:])
+    power = (amp**2).mean(axis=0)
+    if not np.any(power > 0):
+        return 0.5
+    top = np.argsort(power)[::-1][:modes]
+    taus = [autocorrelation_time(amp[:, k]) for k in top]
+    return float(np.average(taus, weights=power[top]))
+
+
+def merge_blocks(estimates: list[float], group: int) -> list[float]:
+    """Means of ``group`` consecutive block estimates (NaN-aware): longer blocks."""
+    if group <= 1:
+        return list(estimates)
+    out = []
+    for i in range(0, len(estimates) - group + 1, group):
+        seg = [e for e in estimates[i : i + group] if np.isfinite(e)]
+        out.append(float(np.mean(seg)) if seg else math.nan)
+    return out
+
+
 def block_bounds(nt: int, n_blocks: int, min_block: int) -> list[tuple[int, int]]:
     """Up to ``n_blocks`` equal consecutive blocks of at least ``min_block`` samples."""
     nb = min(n_blocks, nt // min_block)

@@ -8,7 +8,10 @@
 
 Both detect all significant waves on the whole record, then measure each in
 ``n_blocks`` consecutive time blocks: the speed is the block mean and its error the
-standard error of the block estimates (block statistics). Speeds are lab frame,
+standard error of the block estimates (block statistics), on blocks at least two
+autocorrelation times tau of the pattern long (consecutive blocks merged when tau is
+long; :mod:`granwaves.stats`), scaled by Student's t. A record shorter than ten tau
+gives speeds without an error ("record shorter than 10 tau" in the notes). Speeds are lab frame,
 positive upward (DESIGN.md). A wave that moves more than ``max_bins_per_sample`` bins
 between samples cannot be resolved by the Fourier method (its high-k modes fold over
 the temporal Nyquist frequency) and is flagged ``aliased`` with no speed; the paper's
@@ -32,6 +35,8 @@ from granwaves.analysis.wavecore import (  # noqa: F401 (re-exported)
     density_fluctuations,
     fan_bands,
     fan_filter,
+    merge_blocks,
+    pattern_tau,
 )
 from granwaves.analysis.xcorr import (  # noqa: F401 (re-exported)
     CorrelationMap,
@@ -40,6 +45,7 @@ from granwaves.analysis.xcorr import (  # noqa: F401 (re-exported)
     xcorr_detect,
 )
 from granwaves.errors import InputError
+from granwaves.stats import BLOCK_TAUS, MIN_BLOCKS, block_error, short_record_note
 
 
 @dataclass
@@ -82,6 +88,7 @@ class WaveResult:
     dy: float = math.nan
     n_samples: int = 0
     detrend: str = ""
+    tau: float = math.nan  # samples: lifetime of the pattern (blocks >= 2 tau)
 
     def dominant(self) -> dict | None:
         return self.waves[0] if self.waves else None
@@ -106,6 +113,8 @@ class WaveResult:
                 "n_samples": self.n_samples,
                 "detrend": self.detrend,
                 "max_resolvable_speed": self.dy / self.dt,
+                "pattern_tau_samples": self.tau,
+                "pattern_tau_s": self.tau * self.dt,
             },
         }
         return out
@@ -146,6 +155,7 @@ def _measure(
     periodic: bool,
     base_window: list[float],
     opts: WaveOptions,
+    tau: float = 0.5,
 ) -> list[Wave]:
     """Block statistics for each candidate; keeps those found in enough blocks.
 
@@ -180,9 +190,19 @@ def _measure(
         good = [e for e in est if np.isfinite(e)]
         bps = abs(cand.speed) * dt / dy
         note = ""
+        length = min(len(b) for b in blocks) if blocks else 0
+        group = max(1, math.ceil(BLOCK_TAUS * tau / max(length, 1)))
         if len(good) >= 3:
             speed = float(np.mean(good))
-            stderr = float(np.std(good, ddof=1) / math.sqrt(len(good)))
+            merged = merge_blocks(est, group)
+            n_samples = sum(len(b) for b in blocks)
+            stderr = block_error(merged) if len(merged) >= MIN_BLOCKS else None
+            stderr = math.nan if stderr is None else stderr
+            if short_record_note(n_samples, tau):
+                stderr = math.nan
+                note = short_record_note(n_samples, tau)
+            elif not np.isfinite(stderr):
+                note = f"fewer than {MIN_BLOCKS} blocks of 2 tau ({tau:.3g} samples): no error"
         else:
             speed, stderr = cand.speed, math.nan
             note = f"found in only {len(good)} of {len(blocks)} blocks: no block error"
@@ -300,8 +320,13 @@ def minimum_samples(opts: WaveOptions) -> int:
     return 4 * opts.min_block
 
 
-def measure_waves(fields: Fields, opts: WaveOptions | None = None) -> WaveResult:
+def measure_waves(
+    fields: Fields, opts: WaveOptions | None = None, fields_tau: float = 0.5
+) -> WaveResult:
     """All significant density waves of ``fields`` by both methods, dominant first.
+
+    ``fields_tau``: a further correlation time (samples) the blocks must exceed, e.g.
+    the flow velocity's; the pattern's own lifetime (:func:`pattern_tau`) is measured.
 
     Raises InputError if the record is too short (fewer than 4 blocks of
     ``opts.min_block`` samples) or the bins are unequal.
@@ -343,10 +368,13 @@ def measure_waves(fields: Fields, opts: WaveOptions | None = None) -> WaveResult
     ]
     base_x = [max(b, 4.0 * dy / (lag_b * dt)) for b in base_x]
     base_f = [math.inf for _ in fc]  # fourier_block_speed limits itself to +-3 bins
-    result.xcorr = _measure("xcorr", xc, blocks, dt, dy, periodic, base_x, opts)
-    result.fourier = _measure(
-        "fourier", fc, _fourier_blocks(x, fc, dt, dy, opts), dt, dy, periodic, base_f, opts
-    )
+    tau = max(pattern_tau(x), fields_tau)
+    result.tau = tau
+    result.xcorr = _measure("xcorr", xc, blocks, dt, dy, periodic, base_x, opts, tau)
+    fblocks = _fourier_blocks(x, fc, dt, dy, opts)
+    result.fourier = _measure("fourier", fc, fblocks, dt, dy, periodic, base_f, opts, tau)
+    if short_record_note(fields.nt, tau):
+        result.notes.append(short_record_note(fields.nt, tau))
     result.waves = _pair(result.xcorr, result.fourier)
     if not result.waves:
         result.status = "no significant wave"

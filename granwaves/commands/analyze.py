@@ -1,11 +1,13 @@
 """``granwaves analyze DIR [DIR ...] [-o OUT] [--json]``: a run's evidence for the paper.
 
-Writes ``analysis.json`` (wave speeds, the flux-density slope at the mean density with
-its error, density-velocity correlation, contrast growth, kinetic/dynamic verdict),
-``flux_density.csv``, ``wave_speeds.csv`` / ``wave_speeds.md`` (Table table:vdense)
-and the figures ``flux_density.png``, ``waves.png`` (one per run when pooling).
-Several DIRs pool the flux-density curve (as the paper pools N = 150 ... 337); their
-outputs go to ``-o OUT``. Exit 2 for bad input or a run too short for a wave speed.
+Writes ``analysis.json`` (:meth:`granwaves.analysis.result.Analysis.to_json`: wave
+``branches`` across the runs with between-run errors and kinetic / dynamic / advected
+verdicts, validity, regimes, per-run waves, flux-density curves), ``branches.csv`` /
+``branches.md``, ``flux_density.csv``, ``wave_speeds.csv`` / ``wave_speeds.md`` (one row
+per run) and the figures ``flux_density.png``, ``waves.png`` (one per run when
+several). Several DIRs (seeds of one point, or the paper's N = 150 ... 337) are
+analysed together; their outputs go to ``-o OUT``. Exit 2 for bad input or a run too
+short for a wave speed.
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ import argparse
 import json
 import math
 import sys
+
+from granwaves.analysis import DEFAULT_SKIP
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -28,7 +32,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="samples over which wall force and weight are averaged before the r test "
         "(default: the particles' residence time in a bin; 1 = instantaneous)",
     )
-    p.add_argument("--skip", type=float, default=0.1, help="transient fraction dropped (0.1)")
+    p.add_argument(
+        "--skip",
+        type=float,
+        default=DEFAULT_SKIP,
+        help=f"transient fraction dropped ({DEFAULT_SKIP})",
+    )
     p.add_argument("--blocks", type=int, default=8, help="time blocks for wave-speed errors (8)")
     p.add_argument("--bootstrap", type=int, default=400, help="bootstrap replicates (400)")
     p.add_argument("--degree", type=int, default=None, help="fit degree (default: AICc, 1-4)")
@@ -39,7 +48,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _options(args: argparse.Namespace):
     from granwaves.analysis.character import CharacterOptions
     from granwaves.analysis.flux import FluxOptions
-    from granwaves.analysis.report import AnalysisOptions
+    from granwaves.analysis.pipeline import AnalysisOptions
     from granwaves.analysis.waves import WaveOptions
     from granwaves.errors import InputError
 
@@ -53,6 +62,8 @@ def _options(args: argparse.Namespace):
         raise InputError(f"--degree must be between 1 and 6, got {args.degree}")
     if args.force_window is not None and args.force_window < 1:
         raise InputError(f"--force-window must be at least 1, got {args.force_window}")
+    if not args.max_bins_per_sample > 0:
+        raise InputError(f"--max-bins-per-sample must be positive, got {args.max_bins_per_sample}")
     if not 0 <= args.skip < 1:
         raise InputError(f"--skip must be in [0, 1), got {args.skip}")
     return AnalysisOptions(
@@ -69,42 +80,54 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from granwaves.analysis.fieldsio import load_run
-    from granwaves.analysis.report import analyze_runs, table_rows, write_outputs
+    from granwaves.analysis.pipeline import analyze_runs, write_outputs
+    from granwaves.analysis.tables import run_rows
     from granwaves.errors import InputError
 
     if len(args.directories) > 1 and not args.output:
-        raise InputError("several run directories are pooled: give an output folder with -o")
+        raise InputError("several run directories are analysed together: give -o OUT")
     opts = _options(args)
     runs = [load_run(d) for d in args.directories]
     out = Path(args.output) if args.output else Path(args.directories[0])
     analysis = analyze_runs(runs, opts)
-    clean = write_outputs(analysis, runs, out, figures=not args.no_figures)
-    short = [r for r in analysis["runs"] if str(r.get("wave_status", "")).startswith("not enough")]
+    data = write_outputs(analysis, out, figures=not args.no_figures)
+    short = [r for r in analysis.runs if r.wave_status.startswith("not enough")]
     if args.json:
-        print(json.dumps(clean))
+        print(json.dumps(data))
     else:
-        for r in table_rows(analysis):
-            sys.stdout.write(_summary_line(r) + "\n")
+        for row in run_rows(analysis):
+            sys.stdout.write(_summary_line(row) + "\n")
+        for b in analysis.branches:
+            sys.stdout.write(_branch_line(b) + "\n")
         sys.stdout.write(f"wrote {out / 'analysis.json'}\n")
     if short:
         sys.stderr.write(
-            "granwaves analyze: "
-            + "; ".join(f"{r['run']}: {r['wave_status']}" for r in short)
-            + "\n"
+            "granwaves analyze: " + "; ".join(f"{r.path}: {r.wave_status}" for r in short) + "\n"
         )
         return 2
     return 0
 
 
-def _summary_line(r: dict) -> str:
-    def pm(v, e):
-        if v is None or not math.isfinite(v):
-            return "n/a"
-        return f"{v:+.4g}" + (f" ± {e:.2g}" if e is not None and math.isfinite(e) else "")
+def _pm(v, e) -> str:
+    if v is None or not math.isfinite(v):
+        return "n/a"
+    return f"{v:+.4g}" + (f" ± {e:.2g}" if e is not None and math.isfinite(e) else "")
 
-    wave = pm(r["wave_speed"], r["wave_speed_err"])
+
+def _summary_line(r: dict) -> str:
+    wave = _pm(r["wave_speed"], r["wave_speed_err"])
+    valid = "" if r["valid"] else "  INVALID"
     return (
         f"{r['run']}: N={r['N']:g} <n>={r['mean_density']:.4g}  wave {wave} "
-        f"cm/s ({r['method']})  dj/dn {pm(r['flux_slope'], r['flux_slope_err'])} cm/s  "
-        f"agree={r['speed_slope_agree']}  verdict={r['verdict']}  [{r['status']}]"
+        f"cm/s ({r['method']})  dj/dn {_pm(r['flux_slope'], r['flux_slope_err'])} cm/s  "
+        f"agree={r['speed_slope_agree']}  verdict={r['verdict']}  regime={r['regime']}  "
+        f"[{r['status']}]{valid}"
+    )
+
+
+def _branch_line(b) -> str:
+    weak = " (weak)" if b.weak_only else ""
+    return (
+        f"branch {b.direction}{weak}: {_pm(b.speed.mean, b.speed.err)} cm/s in "
+        f"{b.n_runs}/{b.n_runs_total} runs  verdict={b.verdict}"
     )

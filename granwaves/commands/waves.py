@@ -10,13 +10,18 @@ from __future__ import annotations
 import argparse
 import json
 
+from granwaves.analysis import DEFAULT_SKIP
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("fields", help="fields.npz (DESIGN.md keys)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--blocks", type=int, default=8, help="time blocks for the errors (8)")
     p.add_argument(
-        "--skip", type=float, default=0.0, help="fraction of the record dropped first (0)"
+        "--skip",
+        type=float,
+        default=DEFAULT_SKIP,
+        help=f"fraction of the record dropped first, as in analyze ({DEFAULT_SKIP})",
     )
     p.add_argument(
         "--max-bins-per-sample",
@@ -34,6 +39,8 @@ def _options(args: argparse.Namespace):
         raise InputError(f"--blocks must be at least 4, got {args.blocks}")
     if not args.max_bins_per_sample > 0:
         raise InputError("--max-bins-per-sample must be positive")
+    if not 0 <= args.skip < 1:
+        raise InputError(f"--skip must be in [0, 1), got {args.skip}")
     return WaveOptions(n_blocks=args.blocks, max_bins_per_sample=args.max_bins_per_sample)
 
 
@@ -63,12 +70,16 @@ def _describe(result: dict) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from granwaves.analysis.fieldsio import load_fields
+    from granwaves.analysis.regimes import centre_of_mass_velocity
     from granwaves.analysis.waves import measure_waves
     from granwaves.rundir import _jsonable
+    from granwaves.stats import autocorrelation_time
 
     opts = _options(args)
     fields = load_fields(args.fields).skip_transient(args.skip)
-    result = measure_waves(fields, opts).as_dict()
+    # the same blocks as analyze: at least 2 tau of the pattern and of the flow velocity
+    tau_flow = autocorrelation_time(centre_of_mass_velocity(fields))
+    result = measure_waves(fields, opts, fields_tau=tau_flow).as_dict()
     result["file"] = str(args.fields)
     result["steady_state_filter"] = {
         "applied": False,

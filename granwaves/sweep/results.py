@@ -123,8 +123,33 @@ def build_table(sweep_dir: Path, keys: list[str], points: list[Point]):
             row[col] = summary.pop(col, None)
         row.update(summary)
         rows.append(row)
+    add_regime_fractions(rows, [k for k in keys if k != "particles.seed"])
     table = pd.DataFrame(rows)
     return table
+
+
+#: the regimes counted per point (granwaves.analysis.regimes; failed runs count as invalid)
+REGIME_COLUMNS = ("steady waves", "accelerating", "static column", "invalid", "undetermined")
+
+
+def add_regime_fractions(rows: list[dict[str, Any]], point_keys: list[str]) -> None:
+    """Add, to every row, the fraction of its point's seeds in each regime
+    (``regime_fraction.<regime>``) and ``seeds`` (runs finished or failed at that point)."""
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for row in rows:
+        key = json.dumps([row.get(k) for k in point_keys], default=str)
+        groups.setdefault(key, []).append(row)
+    for members in groups.values():
+        done = [r for r in members if r.get("status") in ("ok", "failed")]
+        regimes = [
+            "invalid" if r.get("status") == "failed" or r.get("valid") is False else r.get("regime")
+            for r in done
+        ]
+        for row in members:
+            row["seeds"] = len(done)
+            for name in REGIME_COLUMNS:
+                count = sum(1 for x in regimes if x == name)
+                row[f"regime_fraction.{name}"] = count / len(done) if done else None
 
 
 def _lookup(spec: dict, dotted: str) -> Any:

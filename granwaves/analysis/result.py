@@ -1,0 +1,357 @@
+"""The typed result of an analysis: runs, wave branches, flux-density curves, regimes.
+
+:class:`Analysis` is what :func:`granwaves.analysis.pipeline.analyze_runs` returns and
+what ``analysis.json`` is written from (:meth:`Analysis.to_json`, the only place its
+keys are spelled). Live objects (fields, curves, wave results) are plain attributes
+used by the figures and tables; ``to_json`` writes only numbers and text.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from granwaves.analysis.branches import Branch
+from granwaves.analysis.fieldsio import Fields
+from granwaves.analysis.flux import FluxDensityCurve
+from granwaves.analysis.kinetic import Comparison
+from granwaves.analysis.validity import Validity
+from granwaves.analysis.waves import WaveResult
+from granwaves.stats import BlockEstimate, RunMean
+
+#: format version of analysis.json
+SCHEMA = 2
+PAPER = 'J. Lee, "Density waves in the flows of granular media"'
+
+
+@dataclass
+class WaveTest:
+    """One wave of one run, with the kinetic / dynamic / advected test of :mod:`.kinetic`."""
+
+    direction: str
+    speed: float
+    speed_err: float | None
+    method: str
+    strength: float
+    weak: bool  # a weak single-method candidate (no block error)
+    fourier_speed: float | None
+    fourier_speed_err: float | None
+    methods_agree: bool | None
+    vs_flow: Comparison
+    vs_tangent: Comparison
+    vs_chord: Comparison
+    dilute_density: float | None
+    dense_density: float | None
+    growth_rate: float | None
+    growth_rate_err: float | None
+    correlation: float | None  # supporting evidence
+    correlation_err: float | None
+    verdict: str
+    reasons: list[str] = field(default_factory=list)
+    character: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        return {
+            "direction": self.direction,
+            "speed": self.speed,
+            "speed_err": self.speed_err,
+            "method": self.method,
+            "strength": self.strength,
+            "weak": self.weak,
+            "fourier_speed": self.fourier_speed,
+            "fourier_speed_err": self.fourier_speed_err,
+            "methods_agree": self.methods_agree,
+            "mean_flow": self.vs_flow.to_json(),
+            "tangent": self.vs_tangent.to_json(),
+            "chord": self.vs_chord.to_json(),
+            "dilute_density": self.dilute_density,
+            "dense_density": self.dense_density,
+            "growth_rate": self.growth_rate,
+            "growth_rate_err": self.growth_rate_err,
+            "correlation": self.correlation,
+            "correlation_err": self.correlation_err,
+            "verdict": self.verdict,
+            "reasons": self.reasons,
+            "character": self.character,
+        }
+
+
+@dataclass
+class RunAnalysis:
+    """One run (after the transient): validity, regime, mean flow, waves and their tests."""
+
+    label: str
+    path: str
+    fields_origin: str
+    engine: str | None
+    N: float
+    skip: float
+    fields: Fields
+    validity: Validity
+    mean_flow: BlockEstimate  # centre-of-mass velocity (cm/s)
+    tau_density: float | None  # samples: lifetime of the density pattern
+    regime: dict[str, Any]
+    stagnant_zones: dict[str, Any] | None
+    density_contrast: float
+    wave_status: str
+    wave_status_reason: str
+    waves: WaveResult | None
+    tests: list[WaveTest]
+    curve: FluxDensityCurve | None  # the run's own flux-density curve
+    flux_slope: float | None = None
+    flux_slope_err: float | None = None
+    flux_slope_pooled: float | None = None
+    flux_slope_pooled_err: float | None = None
+    slopes_by_degree: dict[int, list[float]] = field(default_factory=dict)
+
+    @property
+    def valid(self) -> bool:
+        return self.validity.valid
+
+    @property
+    def mean_density(self) -> float:
+        return self.fields.mean_density()
+
+    @property
+    def record_s(self) -> float:
+        return self.fields.nt * self.fields.dt
+
+    @property
+    def dominant(self) -> WaveTest | None:
+        strong = [t for t in self.tests if not t.weak]
+        return strong[0] if strong else None
+
+    def speed_vs_slope(self) -> Comparison:
+        from granwaves.analysis.kinetic import compare
+
+        d = self.dominant
+        return compare(
+            d.speed if d else None, d.speed_err if d else None, self.flux_slope, self.flux_slope_err
+        )
+
+    def to_json(self) -> dict:
+        d = self.dominant
+        vs = self.speed_vs_slope()
+        out = {
+            "run": self.path,
+            "label": self.label,
+            "fields_origin": self.fields_origin,
+            "engine": self.engine,
+            "N": self.N,
+            "skip_fraction": self.skip,
+            "n_samples": self.fields.nt,
+            "record_s": self.record_s,
+            "mean_density": self.mean_density,
+            "mean_vy": self.mean_flow.mean,
+            "mean_vy_err": self.mean_flow.err,
+            "mean_flow": self.mean_flow.to_json(),
+            "tau_density_samples": self.tau_density,
+            "steady_state_filter_data": self.fields.has_forces,
+            **self.validity.to_json(),
+            "regime": self.regime,
+            "stagnant_zones": self.stagnant_zones,
+            "density_contrast": self.density_contrast,
+            "wave_status": self.wave_status,
+            "wave_status_reason": self.wave_status_reason,
+            "wave_speed": d.speed if d else None,
+            "wave_speed_err": d.speed_err if d else None,
+            "wave_method": d.method if d else None,
+            "wave_direction": d.direction if d else None,
+            "methods_agree": d.methods_agree if d else None,
+            "verdict": d.verdict if d else None,
+            "correlation": d.correlation if d else None,
+            "correlation_err": d.correlation_err if d else None,
+            "contrast_growth_rate": d.growth_rate if d else None,
+            "contrast_growth_rate_err": d.growth_rate_err if d else None,
+            "flux_slope": self.flux_slope,
+            "flux_slope_err": self.flux_slope_err,
+            "flux_slope_by_degree": self.slopes_by_degree,
+            "speed_vs_slope": {**vs.to_json(), "combined_err": vs.difference_err},
+            "wave_tests": [t.to_json() for t in self.tests],
+            "waves": self.waves.as_dict() if self.waves is not None else None,
+        }
+        if self.flux_slope_pooled is not None:
+            out["flux_slope_pooled"] = self.flux_slope_pooled
+            out["flux_slope_pooled_err"] = self.flux_slope_pooled_err
+        return out
+
+
+def _curve_json(curve: FluxDensityCurve | None, opts) -> dict[str, Any]:
+    if curve is None:
+        return {"status": "not enough data"}
+    fit = curve.fit
+    return {
+        "status": "ok" if fit is not None else "no fit",
+        "r": opts.r,
+        "filter_applied": curve.filter_applied,
+        "kept_fraction": curve.kept_fraction,
+        "block_length_samples": curve.block_length,
+        "n_bootstrap": opts.n_boot,
+        "groups": int(curve.n.size),
+        "fit": None
+        if fit is None
+        else {
+            "kind": "weighted polynomial",
+            "degree": fit.degree,
+            "chosen_by": "fixed" if opts.degree else "AICc",
+            "centre": fit.centre,
+            "coefficients": fit.coef.tolist(),
+            "chi2_dof": fit.chi2_dof,
+            "error_scale": fit.scale,
+        },
+    }
+
+
+@dataclass
+class FluxDensity:
+    """The pooled flux-density curve, each run's own, and whether they are one curve."""
+
+    pooled: FluxDensityCurve | None
+    own: list[FluxDensityCurve | None]
+    labels: list[str]
+    options: Any  # FluxOptions
+    notes: list[str] = field(default_factory=list)
+    pooling: dict[str, Any] | None = None  # chi2 of the runs against the pooled curve
+    r_sensitivity: list[dict] = field(default_factory=list)
+    force_window_samples: list[int] = field(default_factory=list)
+
+    @property
+    def one_curve(self) -> bool | None:
+        """True when the runs' curves agree with the pooled one (chi2/dof < CONSISTENT)."""
+        if self.pooling is None or self.pooling.get("chi2_dof") is None:
+            return None
+        return bool(self.pooling["chi2_dof"] < CONSISTENT_CHI2_DOF)
+
+    def to_json(self) -> dict:
+        out = _curve_json(self.pooled, self.options)
+        out["notes"] = self.notes + (self.pooled.notes if self.pooled is not None else [])
+        out["per_run"] = [
+            {"label": label, **_curve_json(c, self.options)}
+            for label, c in zip(self.labels, self.own, strict=True)
+        ]
+        out["r_sensitivity"] = self.r_sensitivity
+        out["force_window_samples"] = self.force_window_samples
+        if self.pooling is not None:
+            out["pooling"] = self.pooling
+            out["one_curve"] = self.one_curve
+        return out
+
+
+#: the runs share one j(n) when chi2/dof of their groups against the pooled curve is below
+#: this (3: the 99.9 % point of chi2/dof for ~20 groups is about 2.4)
+CONSISTENT_CHI2_DOF = 3.0
+
+
+@dataclass
+class Analysis:
+    """Everything measured on the runs of one point (or several pooled points)."""
+
+    runs: list[RunAnalysis]
+    branches: list[Branch]
+    flux_density: FluxDensity
+    mean_flow: RunMean  # centre-of-mass velocity over the valid runs, between-run error
+    regime_fractions: dict[str, float]
+    timing: dict[str, float] = field(default_factory=dict)
+    figures: list[str] = field(default_factory=list)
+    outputs: list[str] = field(default_factory=list)
+
+    @property
+    def valid_runs(self) -> list[RunAnalysis]:
+        return [r for r in self.runs if r.valid]
+
+    @property
+    def n_invalid(self) -> int:
+        return len(self.runs) - len(self.valid_runs)
+
+    @property
+    def leading_branch(self) -> Branch | None:
+        """The branch found in most runs (ties: the stronger), not a weak one."""
+        strong = [b for b in self.branches if not b.weak_only]
+        return strong[0] if strong else None
+
+    @property
+    def verdict(self) -> str | None:
+        """The leading branch's verdict (kinetic / dynamic / advected / undetermined)."""
+        b = self.leading_branch
+        return b.verdict if b is not None else None
+
+    def branch(self, direction: str, verdict: str | None = None) -> Branch | None:
+        """The leading branch moving ``direction`` (and with ``verdict``, if given)."""
+        for b in self.branches:
+            if b.direction == direction and not b.weak_only and verdict in (None, b.verdict):
+                return b
+        return None
+
+    def growth_rates(self) -> RunMean:
+        """The leading branch's contrast growth rate over its runs (1/s)."""
+        b = self.leading_branch
+        return b.growth if b is not None else RunMean(None, None, 0, (), (), None, False)
+
+    def plot_flux_density(self, ax=None):
+        """Per-run flux-density curves with bands and the pooled fit (matplotlib axes)."""
+        from granwaves.analysis.figures import plot_flux_density
+
+        return plot_flux_density(self, ax=ax)
+
+    def plot_waves(self, ax=None, run: int = 0):
+        """Space-time correlation of one run's density with its waves' ridges."""
+        from granwaves.analysis.figures import plot_waves
+
+        return plot_waves(self.runs[run], ax=ax)
+
+    def summary(self) -> dict[str, Any]:
+        """Flat scalars of a single-run analysis (the sweep table's columns)."""
+        from granwaves.analysis.tables import summary
+
+        return summary(self)
+
+    def to_json(self) -> dict:
+        from granwaves.rundir import _jsonable
+
+        out: dict[str, Any] = {
+            "schema": SCHEMA,
+            "paper": PAPER,
+            "branches": [b.to_json() for b in self.branches],
+            "verdict": self.verdict,
+            "mean_flow": self.mean_flow.to_json(),
+            "regime_fractions": self.regime_fractions,
+            "n_runs": len(self.runs),
+            "n_invalid": self.n_invalid,
+            "flux_density": self.flux_density.to_json(),
+            "runs": [r.to_json() for r in self.runs],
+            "timing": self.timing,
+            "figures": self.figures,
+            "outputs": self.outputs,
+        }
+        if len(self.runs) == 1:
+            run = out["runs"][0]
+            for key in SINGLE_RUN_KEYS:  # one run: its results at the top level too
+                out[key] = run.get(key)
+            out["summary"] = self.summary()
+        return _jsonable(out)
+
+
+#: a single run's results repeated at the top level of analysis.json
+SINGLE_RUN_KEYS = (
+    "wave_speed",
+    "wave_speed_err",
+    "wave_method",
+    "wave_status",
+    "mean_vy",
+    "mean_density",
+    "N",
+    "valid",
+    "invalid_reason",
+    "flux_slope",
+    "flux_slope_err",
+    "speed_vs_slope",
+    "correlation",
+    "correlation_err",
+    "contrast_growth_rate",
+    "contrast_growth_rate_err",
+)
+
+
+def finite(v: float | None) -> bool:
+    return v is not None and math.isfinite(v)

@@ -1,0 +1,120 @@
+"""Is a run physically meaningful? The Hertz overlap at the impact speeds it reached.
+
+The paper's normal law ``F = kn delta^1.5 + ...`` (eq. ``eq:fnormal``) is a small-strain
+contact law. Two discs of effective mass ``m_eff = m / 2`` meeting at relative speed v
+compress, in the undamped limit (energy conservation of ``m_eff delta'' = -kn
+delta^1.5``), to
+
+    delta_max(v) = (5 m_eff v^2 / (4 kn))^(2/5)        (granwaves.contact.hertz_max_overlap)
+
+and damping only lowers it. The model stops describing a granular contact network when
+overlaps reach the scale of the discs: in a chain compressed by delta per contact, a
+disc touches its next-nearest neighbour when delta = d / 2 (d the mean diameter), and a
+disc whose centre passes another's rim is lost (LAMMPS "Lost atoms"). With the paper's
+polydispersity (radius sd 20 % of the mean) and a factor 2 of safety, a run is
+**invalid** when ``delta_max > MAX_OVERLAP_FRACTION * d`` with MAX_OVERLAP_FRACTION =
+0.25. For the paper's discs (r = 0.1 cm, areal density 1, kn = 1e6) that is an impact
+speed of about 170 cm/s; the frictionless tube's fastest collisions (gaps at -115 cm/s
+falling on clusters at -20) stay near 95 cm/s (delta_max ~ 0.16 d), a free-falling
+frictional tube at 600 cm/s reaches 0.7 d.
+
+The impact speed is measured from the fields, as a robust maximum (99.9th percentile over
+samples and bins; bins are averages, so single discs can be faster) of
+
+* the approach speed of adjacent bins, ``vy(lower) - vy(upper)`` when positive (the
+  upper bin falls onto the lower one; across the seam too when periodic);
+* the speed relative to the container, when the walls have static friction
+  (``wall.mu > 0``): a disc can then stick to a wall (the paper's static columns) and
+  be hit at the full speed of the flow; without wall friction, only the component
+  normal to an inclined wall, ``|vy| sin theta``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from granwaves.analysis.fieldsio import Fields
+
+#: invalid when the undamped Hertz overlap at the impact speed exceeds this x mean diameter
+MAX_OVERLAP_FRACTION = 0.25
+#: percentile of the bins' approach speeds taken as the impact speed
+IMPACT_PERCENTILE = 99.9
+
+
+@dataclass(frozen=True)
+class Validity:
+    valid: bool
+    invalid_reason: str | None
+    impact_speed: float | None  # cm/s
+    max_overlap: float | None  # cm
+    overlap_over_diameter: float | None
+    threshold: float = MAX_OVERLAP_FRACTION
+    note: str = ""
+
+    def to_json(self) -> dict:
+        return {
+            "valid": self.valid,
+            "invalid_reason": self.invalid_reason,
+            "impact_speed": self.impact_speed,
+            "max_hertz_overlap": self.max_overlap,
+            "overlap_over_diameter": self.overlap_over_diameter,
+            "max_overlap_fraction": self.threshold,
+            "note": self.note,
+        }
+
+
+def container_speed(fields: Fields, spec: dict) -> float:
+    """Robust largest speed at which a disc can hit a disc held by the walls (cm/s)."""
+    vy = np.abs(fields.vy[(fields.count > 0) & np.isfinite(fields.vy)])
+    if vy.size == 0:
+        return 0.0
+    v = float(np.percentile(vy, IMPACT_PERCENTILE))
+    wall_mu = float(spec.get("wall", {}).get("mu", 0.0) or 0.0)
+    theta = float(spec.get("geometry", {}).get("half_angle_deg", 0.0) or 0.0)
+    return v if wall_mu > 0 else v * math.sin(math.radians(theta))
+
+
+def impact_speed(fields: Fields) -> float:
+    """Robust largest approach speed of adjacent bins (cm/s, 0 if none approach)."""
+    vy = np.where(fields.count > 0, fields.vy, np.nan)
+    lower, upper = vy[:, :-1], vy[:, 1:]
+    approach = [lower - upper]
+    if fields.periodic and vy.shape[1] > 1:
+        approach.append((vy[:, -1] - vy[:, 0])[:, None])  # bin 0 sits above the top bin
+    a = np.concatenate(approach, axis=1).ravel()
+    a = a[np.isfinite(a)]
+    if a.size == 0:
+        return 0.0
+    return float(max(0.0, np.percentile(a, IMPACT_PERCENTILE)))
+
+
+def hertz_overlap(kn: float, m_eff: float, v: float) -> float:
+    """Undamped Hertz overlap at impact speed v (granwaves.contact.hertz_max_overlap)."""
+    from granwaves.contact import hertz_max_overlap
+
+    return hertz_max_overlap(kn, m_eff, v) if v > 0 else 0.0
+
+
+def check_validity(fields: Fields, spec: dict | None) -> Validity:
+    """Valid unless the Hertz overlap at the measured impact speed exceeds the threshold."""
+    try:
+        kn = float(spec["contact"]["kn"])  # type: ignore[index]
+        r = float(spec["particles"]["radius_mean"])  # type: ignore[index]
+        rho = float(spec["particles"]["density"])  # type: ignore[index]
+    except (TypeError, KeyError, ValueError):
+        return Validity(True, None, None, None, None, note="no spec.toml: validity not checked")
+    v = max(impact_speed(fields), container_speed(fields, spec))  # type: ignore[arg-type]
+    m_eff = 0.5 * rho * math.pi * r * r
+    delta = hertz_overlap(kn, m_eff, v)
+    frac = delta / (2.0 * r)
+    if frac > MAX_OVERLAP_FRACTION:
+        reason = (
+            f"impact speed {v:.0f} cm/s gives a Hertz overlap of {delta:.3g} cm = "
+            f"{frac:.2f} mean diameters (> {MAX_OVERLAP_FRACTION:g}): the contact model "
+            "is meaningless at these speeds"
+        )
+        return Validity(False, reason, v, delta, frac)
+    return Validity(True, None, v, delta, frac)
