@@ -56,8 +56,8 @@ def test_agreement_rule_and_replica_means():
     assert agree(10.0, 1.0, 12.0, 1.0)[0]  # 1.4 sigma
     assert not agree(10.0, 1.0, 14.0, 1.0)[0]  # 2.8 sigma
     assert not agree(None, None, 1.0, 1.0)[0]
-    v, e = mean_of_runs([(1.0, 0.1), (3.0, 0.1)])
-    assert v == 2.0 and e == pytest.approx(1.0)  # the scatter dominates
+    m = mean_of_runs([(1.0, 0.1), (3.0, 0.1)])
+    assert m.mean == 2.0 and m.err == pytest.approx(1.0)  # the error between runs
 
 
 def test_markdown_table_escapes_pipes():

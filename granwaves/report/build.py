@@ -13,8 +13,9 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from granwaves import __version__
+from granwaves.report.common import Context, Section
 from granwaves.report.markdown import render
-from granwaves.report.studies import STUDIES, Context, Section
+from granwaves.report.studies import STUDIES
 from granwaves.rundir import atomic_write_json, atomic_write_text
 
 

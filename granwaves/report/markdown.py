@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from granwaves.report.studies import Section
+from granwaves.report.common import Section
 
 
 def _cell(value) -> str:
@@ -30,7 +30,9 @@ def render(sections: list[Section], header: dict) -> str:
         f"{header['run_minutes']:.1f} core-minutes of simulation); mode: **{header['mode']}**. "
         "Every run lives under `runs/`; each section names the command that made it. Two "
         "numbers *agree* when they differ by less than two combined standard errors; a "
-        "contrast grows when its growth rate exceeds three.",
+        "contrast grows when its growth rate exceeds three. Waves are followed as *branches* "
+        "through the seeds of a point, with errors *between seeds*; runs whose contacts "
+        "overlap by more than a quarter diameter are *invalid* and excluded.",
         "",
         "## Summary",
         "",

@@ -100,12 +100,3 @@ def run_workflow(name: str, out_root: Path, jobs: int, quick: bool) -> WorkflowR
     """Run the sweep file ``workflows/<name>.toml`` for the report."""
     source = workflow_file(name)
     return run_points(name, source, load_plan(source), out_root, jobs, quick)
-
-
-def run_sweep_text(name: str, text: str, out_root: Path, jobs: int, quick: bool) -> WorkflowRuns:
-    """Run a sweep given as TOML text (the open questions); the file is kept in OUT."""
-    directory = out_root / "runs" / name
-    directory.mkdir(parents=True, exist_ok=True)
-    source = directory / "sweep.toml"
-    source.write_text(text)
-    return run_points(name, source, load_plan(source), out_root, jobs, quick)

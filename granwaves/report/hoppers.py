@@ -1,0 +1,226 @@
+"""Hoppers: Fig. mdhop (upward and downward branches), Table vhop (only dynamic waves),
+Fig. dhopper (contrast against gamma_n), Fig. mdohop (open hoppers, with friction)."""
+
+from __future__ import annotations
+
+from granwaves.report import paper
+from granwaves.report.common import (
+    Context,
+    PointGroup,
+    Section,
+    agree,
+    mean_of_runs,
+    pm,
+    point_groups,
+)
+from granwaves.report.runs import run_workflow
+
+
+def _contrast(g: PointGroup) -> tuple[float | None, float | None]:
+    m = mean_of_runs([(r.density_contrast, None) for r in g.analysis.valid_runs])
+    return m.mean, m.err
+
+
+def _branch_text(b) -> str:
+    return (
+        f"{b.direction} {pm(b.speed.mean, b.speed.err)} ({b.n_runs}/{b.n_runs_total} seeds, "
+        f"growth {pm(b.growth.mean, b.growth.err, 3)}, {b.verdict})"
+    )
+
+
+def _fig_mdhop(ctx: Context) -> Section:
+    wf = run_workflow("fig_mdhop", ctx.out, ctx.jobs, ctx.quick)
+    rows, figs = [], []
+    up1 = down1 = tube_up = None
+    for g in sorted(point_groups(wf), key=lambda g: g.spec["geometry"]["half_angle_deg"]):
+        theta = g.spec["geometry"]["half_angle_deg"]
+        a = g.analysis
+        for d in ("up", "down"):
+            b = a.branch(d)
+            if b is None:
+                continue
+            rows.append(
+                {
+                    "theta": theta,
+                    "direction": d,
+                    "speed": pm(b.speed.mean, b.speed.err),
+                    "seeds": f"{b.n_runs}/{b.n_runs_total}",
+                    "v_cm": pm(b.vs_flow.reference, b.vs_flow.reference_err),
+                    "growth (1/s)": pm(b.growth.mean, b.growth.err, 3),
+                    "correlation (supporting)": pm(b.correlation.mean, b.correlation.err, 2),
+                    "verdict": b.verdict,
+                }
+            )
+        if theta == 1.0:
+            up1, down1 = a.branch("up"), a.branch("down")
+        if theta == 0.0:
+            tube_up = a.branch("up")
+        for n in ("density.png", "velocity.png"):
+            f = ctx.figure(wf.run_dir(g.point) / n, f"mdhop_theta{theta:g}_{n}")
+            figs += [f] if f else []
+    ok, z = agree(
+        up1.speed.mean if up1 else None, up1.speed.err if up1 else None, *paper.HOPPER_UPWARD
+    )
+    kinetic_up = up1 is not None and up1.verdict == "kinetic"
+    dynamic_down = down1 is not None and down1.verdict == "dynamic"
+    return Section(
+        "fig_mdhop",
+        "Fig. mdhop — hoppers theta = 0, 1, 4 deg: upward and downward waves",
+        "theta = 1: an upward wave (113 ± 4, correlated with velocity: kinetic) and a downward "
+        "one (no correlation, growing: dynamic); tube reference 93 ± 10",
+        f"theta = 1: {_branch_text(up1) if up1 else 'no upward branch'}; "
+        f"{_branch_text(down1) if down1 else 'no downward branch'}; tube (theta = 0): "
+        f"{_branch_text(tube_up) if tube_up else 'no upward branch'}",
+        "agrees" if ok and kinetic_up and dynamic_down else "differs",
+        f"upward speed z = {z:.1f} against the paper; upward branch "
+        f"{up1.verdict if up1 else 'missing'}, downward branch "
+        f"{down1.verdict if down1 else 'missing'} (the paper: kinetic and dynamic)",
+        figs,
+        wf.command(),
+        rows,
+    )
+
+
+def _table_vhop(ctx: Context) -> Section:
+    wf = run_workflow("table_vhop", ctx.out, ctx.jobs, ctx.quick)
+    rows, n_agree, n_dynamic = [], 0, 0
+    for g in sorted(point_groups(wf), key=lambda g: g.spec["geometry"]["half_angle_deg"]):
+        theta = g.spec["geometry"]["half_angle_deg"]
+        vp, ep = paper.TABLE_VHOP[theta]
+        dyn = g.analysis.branch("down", "dynamic")
+        down = g.analysis.branch("down")
+        if dyn is not None:
+            n_dynamic += 1
+            ok, z = agree(dyn.speed.mean, dyn.speed.err, vp, ep)
+            n_agree += ok
+            ours, verdict = pm(dyn.speed.mean, dyn.speed.err), "agrees" if ok else "differs"
+        else:
+            ours, z, verdict = "no dynamic wave found", float("nan"), "no dynamic wave"
+        rows.append(
+            {
+                "theta": theta,
+                "paper": pm(vp, ep),
+                "ours (dynamic downward branch)": ours,
+                "strongest downward branch": _branch_text(down) if down else "none",
+                "v_cm": pm(g.analysis.mean_flow.mean, g.analysis.mean_flow.err),
+                "z": round(z, 1) if z == z else "n/a",
+                "verdict": verdict,
+            }
+        )
+    return Section(
+        "table_vhop",
+        "Table vhop — downward dynamic wave speed against theta",
+        "-49 ± 3, -40 ± 5, -26 ± 4, -21 ± 5, -18 ± 4 for theta = 1, 2, 4, 6, 8: the magnitude "
+        "falls as theta grows",
+        ", ".join(f"{r['theta']:g}°: {r['ours (dynamic downward branch)']}" for r in rows),
+        "agrees" if n_agree == len(rows) else "differs",
+        f"a dynamic (growing) downward branch at {n_dynamic} of {len(rows)} angles, "
+        f"{n_agree} agreeing with the paper; the other downward branches do not grow "
+        "(growth rates in the table) and are not the paper's dynamic waves",
+        [],
+        wf.command(),
+        rows,
+    )
+
+
+def _fig_dhopper(ctx: Context) -> Section:
+    wf = run_workflow("fig_dhopper", ctx.out, ctx.jobs, ctx.quick)
+    rows, figs = [], []
+    for g in sorted(point_groups(wf), key=lambda g: g.spec["contact"]["gamma_n"]):
+        gamma = g.spec["contact"]["gamma_n"]
+        c, ce = _contrast(g)
+        lead = g.analysis.leading_branch
+        rows.append(
+            {
+                "gamma_n": gamma,
+                "seeds": len(g.analysis.runs),
+                "density contrast": pm(c, ce, 3),
+                "leading branch": _branch_text(lead) if lead else "none",
+                "_c": (c, ce),
+            }
+        )
+        f = ctx.figure(wf.run_dir(g.point) / "density.png", f"dhopper_gamma{gamma:g}.png")
+        figs += [f] if f else []
+    larger = all(
+        a["_c"][0] is not None
+        and b["_c"][0] is not None
+        and b["_c"][0] - a["_c"][0] > 2.0 * ((a["_c"][1] or 0) ** 2 + (b["_c"][1] or 0) ** 2) ** 0.5
+        for a, b in zip(rows[:-1], rows[1:], strict=True)
+    )
+    for r in rows:
+        r.pop("_c")
+    return Section(
+        "fig_dhopper",
+        "Fig. dhopper — theta = 1 deg hopper at gamma_n = 1e3, 2e3",
+        "waves form earlier and their density contrast is larger for larger gamma_n",
+        ", ".join(f"gamma_n={r['gamma_n']:g}: contrast {r['density contrast']}" for r in rows),
+        "agrees" if larger else "differs",
+        "the contrast grows with gamma_n beyond the scatter between seeds"
+        if larger
+        else "the contrast does not grow with gamma_n beyond the scatter between seeds",
+        figs,
+        wf.command(),
+        rows,
+    )
+
+
+def _fig_mdohop(ctx: Context) -> Section:
+    wf = run_workflow("fig_mdohop", ctx.out, ctx.jobs, ctx.quick)
+    rows, figs = [], []
+    for g in point_groups(wf):
+        theta, mu = g.spec["geometry"]["half_angle_deg"], g.spec["contact"]["mu"]
+        c, ce = _contrast(g)
+        up = g.analysis.branch("up")
+        rows.append(
+            {
+                "theta": theta,
+                "mu": mu,
+                "seeds": len(g.analysis.runs),
+                "density contrast": pm(c, ce, 3),
+                "upward branch": _branch_text(up) if up else "none",
+                "_c": c,
+                "_kinetic_up": up is not None and up.verdict == "kinetic",
+            }
+        )
+        for n in ("density.png", "velocity.png"):
+            f = ctx.figure(wf.run_dir(g.point) / n, f"mdohop_theta{theta:g}_mu{mu:g}_{n}")
+            figs += [f] if f else []
+    no_fric = [r for r in rows if r["mu"] == 0]
+    fric = [r for r in rows if r["mu"] > 0]
+    raises = bool(no_fric and fric) and all(
+        f["_c"] is not None and n["_c"] is not None and f["_c"] > n["_c"]
+        for f in fric
+        for n in no_fric
+    )
+    kinetic = bool(fric) and all(r["_kinetic_up"] for r in fric)
+    for r in rows:
+        r.pop("_c"), r.pop("_kinetic_up")
+    return Section(
+        "fig_mdohop",
+        "Fig. mdohop — open hoppers with and without static friction",
+        "without friction hardly any density fluctuation; with mu = 0.5 upward kinetic waves",
+        "; ".join(
+            f"theta={r['theta']:g}, mu={r['mu']:g}: contrast {r['density contrast']}, "
+            f"up {r['upward branch']}"
+            for r in rows
+        ),
+        "agrees" if raises and kinetic else "differs",
+        (
+            "friction raises the density contrast"
+            if raises
+            else "friction does not raise the contrast"
+        )
+        + "; "
+        + (
+            "upward kinetic branches with friction"
+            if kinetic
+            else "no upward kinetic branch in every frictional hopper"
+        ),
+        figs,
+        wf.command(),
+        rows,
+    )
+
+
+def hopper_sections(ctx: Context) -> list[Section]:
+    return [_fig_mdhop(ctx), _table_vhop(ctx), _fig_dhopper(ctx), _fig_mdohop(ctx)]
