@@ -301,3 +301,18 @@ def test_analyze_directory_for_the_sweep(tmp_path):
     short = write_run(tmp_path / "short", synthetic_fields([Bump(10.0, 10.0)], nt=100, seed=0))
     s = analyze_directory(short, figures=False)["summary"]
     assert s["wave_speed"] is None and s["wave_status"].startswith("not enough data")
+
+
+def test_one_sample_run_is_not_enough_data_not_a_crash(bad_dir):
+    """Issue 13 item 1: a one-sample run (run.steps = 50) gave NaN -> int in
+    flux.residence_window; now it says "not enough data" (exit 2) and writes the JSON."""
+    d = write_run(bad_dir / "onesample", synthetic_fields([Bump(10.0, 5.0)], nt=1, seed=0))
+    proc = gw("analyze", d, "--json", "--no-figures")
+    _bad(proc, "not enough data")
+    assert json.loads(proc.stdout)["wave_speed"] is None
+
+
+def test_analyze_checks_max_bins_per_sample(kinetic_run):
+    d, _ = kinetic_run
+    for bad in ("0", "-1"):
+        _bad(gw("analyze", d, "--max-bins-per-sample", bad), "--max-bins-per-sample")

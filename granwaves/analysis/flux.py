@@ -67,9 +67,12 @@ def running_mean(a: np.ndarray, window: int) -> np.ndarray:
 def residence_window(fields: Fields) -> int:
     """Samples a particle spends in a bin, dy / (|<vy>| dt), clipped to [3, 51]."""
     v = abs(fields.mean_vy())
-    if not np.isfinite(v) or v == 0:
+    if not np.isfinite(v) or v == 0 or fields.nt < 2:
         return 3
-    return int(np.clip(round(fields.dy / (v * fields.dt)), 3, 51))
+    samples = fields.dy / (v * fields.dt)
+    if not np.isfinite(samples):  # e.g. one sample: no sampling interval
+        return 3
+    return int(np.clip(round(samples), 3, 51))
 
 
 def steady_mask(fields: Fields, r: float, window: int = 1) -> np.ndarray | None:

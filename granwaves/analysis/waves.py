@@ -315,6 +315,28 @@ def _significant(
     return keep, weak
 
 
+#: an open system (hopper, open tube) holds a wave only while it holds this fraction of
+#: its largest load
+POPULATED_FRACTION = 0.1
+
+
+def populated_part(fields: Fields) -> tuple[Fields, str]:
+    """An open system's record up to the last sample that holds POPULATED_FRACTION of
+    its largest load, and a note when it emptied earlier ('' otherwise)."""
+    if fields.periodic or fields.nt == 0:
+        return fields, ""
+    total = fields.count.sum(axis=1)
+    full = np.flatnonzero(total >= POPULATED_FRACTION * total.max()) if total.max() > 0 else []
+    last = int(full[-1]) + 1 if len(full) else 0
+    if last >= fields.nt:
+        return fields, ""
+    note = (
+        f"the open system emptied: only the first {last} of {fields.nt} samples hold "
+        f"{POPULATED_FRACTION:.0%} of its largest load; waves are measured on those"
+    )
+    return fields.select(0, last), note
+
+
 def minimum_samples(opts: WaveOptions) -> int:
     """Samples needed for a wave speed with a block error: 4 blocks of ``min_block``."""
     return 4 * opts.min_block
@@ -332,6 +354,11 @@ def measure_waves(
     ``opts.min_block`` samples) or the bins are unequal.
     """
     opts = opts or WaveOptions()
+    fields, emptied = populated_part(fields)
+    if emptied and fields.nt < minimum_samples(opts):
+        result = WaveResult([], [], [], "no significant wave", dt=fields.dt, dy=fields.dy)
+        result.notes.append(emptied)
+        return result
     if fields.nt < minimum_samples(opts):
         raise NotEnoughData(
             f"{fields.source}: not enough data for a wave speed: {fields.nt} samples, "
@@ -344,6 +371,8 @@ def measure_waves(
     x, detrend = density_fluctuations(fields)
     dt, dy, periodic = fields.dt, fields.dy, fields.periodic
     result = WaveResult([], [], [], "ok", dt=dt, dy=dy, n_samples=fields.nt, detrend=detrend)
+    if emptied:
+        result.notes.append(emptied)
     if not np.any(x.std(axis=0) > 0):
         result.status = "no significant wave"
         result.notes.append("the density does not fluctuate")
