@@ -71,7 +71,8 @@ def pattern_tau(x: np.ndarray, modes: int = 3) -> float:
     """Lifetime (samples) of the density pattern: the integrated autocorrelation time of
     the amplitudes |dn_k(t)| of the ``modes`` strongest spatial Fourier modes (k > 0),
     weighted by their power. Clusters that live long keep their amplitude long; the
-    phase (the pattern moving) does not enter."""
+    phase (the pattern moving) does not enter. The log amplitudes are detrended
+    linearly first: a growing (or decaying) contrast is a trend, not a correlation."""
     from granwaves.stats import autocorrelation_time
 
     if x.shape[1] < 2:
@@ -81,7 +82,13 @@ def pattern_tau(x: np.ndarray, modes: int = 3) -> float:
     if not np.any(power > 0):
         return 0.5
     top = np.argsort(power)[::-1][:modes]
-    taus = [autocorrelation_time(amp[:, k]) for k in top]
+    t = np.arange(amp.shape[0], dtype=float)
+    taus = []
+    for k in top:
+        y = np.log(amp[:, k] + 1e-12 * amp[:, k].max() + 1e-300)
+        if y.size > 2:
+            y = y - np.polyval(np.polyfit(t, y, 1), t)
+        taus.append(autocorrelation_time(y))
     return float(np.average(taus, weights=power[top]))
 
 
