@@ -50,7 +50,7 @@ _LAZY: dict[str, str] = {
     "open_run": "granwaves.api:open_run",
     "sweep": "granwaves.api:sweep",
     "collect_sweep": "granwaves.api:collect_sweep",
-    "Analysis": "granwaves.api_analysis:Analysis",
+    "Analysis": "granwaves.analysis.result:Analysis",
     "analyze": "granwaves.api_analysis:analyze",
     # the theory (granwaves.theory), as it is
     "PowerLaw": "granwaves.theory.laws:PowerLaw",

@@ -29,11 +29,12 @@ from typing import TYPE_CHECKING, Any
 
 from granwaves import scenario as _scenario
 from granwaves.errors import InputError, RunFailed
+from granwaves.rundir import DUMP_FILE, FIELDS_FILE, MANIFEST_FILE, SPEC_FILE
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas
 
-    from granwaves.api_analysis import Analysis
+    from granwaves.analysis.result import Analysis
     from granwaves.fields import Fields
 
 PathLike = str | os.PathLike
@@ -215,7 +216,7 @@ class Run:
         spec = read_spec(self.path)
         if spec is None:
             raise InputError(f"{self.path}: no spec.toml")
-        return Scenario(spec, source=self.path / "spec.toml")
+        return Scenario(spec, source=self.path / SPEC_FILE)
 
     def _require_ok(self) -> None:
         manifest = self.manifest
@@ -245,7 +246,7 @@ class Run:
         spec = read_spec(self.path)
         if spec is None:
             raise InputError(f"{self.path}: no spec.toml (the dump's sampling interval)")
-        dump = self.path / "dump.lammpstrj"
+        dump = self.path / DUMP_FILE
         if not dump.is_file():
             raise InputError(f"{self.path}: no dump.lammpstrj (run.dump = false?)")
         return open_dump(dump, dt=spec["run"]["dt"] * spec["run"]["sample_every"])
@@ -357,7 +358,7 @@ def open_run(directory: PathLike) -> Run:
     path = _path(directory, "the run directory")
     if not path.is_dir():
         raise InputError(f"run directory {path} does not exist or is not a directory")
-    if not any((path / f).is_file() for f in ("manifest.json", "fields.npz")):
+    if not any((path / f).is_file() for f in (MANIFEST_FILE, FIELDS_FILE)):
         raise InputError(f"{path} is not a run directory: no manifest.json or fields.npz")
     return Run(path)
 
@@ -402,7 +403,7 @@ def sweep(
     """
     from granwaves.engines import get_engine
     from granwaves.sweep.plan import load_plan, swept_keys, write_plan
-    from granwaves.sweep.results import write_table
+    from granwaves.sweep.table import write_table
 
     out = _path(directory, "the sweep directory")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
@@ -464,7 +465,8 @@ def collect_sweep(directory: PathLike) -> pandas.DataFrame:
     from granwaves.bundle import finalize_plain_run
     from granwaves.sweep.execute import analyze_run
     from granwaves.sweep.plan import read_plan
-    from granwaves.sweep.results import is_finished, write_table
+    from granwaves.sweep.results import is_finished
+    from granwaves.sweep.table import write_table
 
     out = _path(directory, "the sweep directory")
     keys, points = read_plan(out)

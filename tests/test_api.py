@@ -15,7 +15,7 @@ from conftest import granwaves
 
 import granwaves as gw
 from granwaves import scenario as scenario_module
-from granwaves.api_analysis import _branch
+from granwaves.stats import mean_over_runs
 
 TUBE = Path(__file__).resolve().parent.parent / "workflows" / "tube.toml"
 
@@ -32,21 +32,17 @@ def test_the_issue_example_prints_a_branch_speed(api_run, capsys):
     print(api_run.status, a.verdict, [(b["direction"], b["speed"]) for b in a.branches])
     out = capsys.readouterr().out
     assert out.startswith("ok ")
-    assert a.branches, a.runs[0]["wave_status"]
-    # the branches are the waves the analysis measured, dominant first
-    waves = a.runs[0]["waves"]["waves"]
-    dom = a.branches[0]
-    assert (dom["direction"], dom["speed"], dom["speed_err"]) == (
-        waves[0]["direction"],
-        waves[0]["speed"],
-        waves[0]["stderr"],
-    )
-    assert dom["n_runs"] == 1 and dom["speed_err"] > 0
+    run = a.runs[0]
+    assert a.branches, run.wave_status
+    # one run: the leading branch is the run's dominant wave, with the run's own error
+    dom, wave = a.leading_branch, run.dominant
+    assert (dom["direction"], dom["n_runs"]) == (wave.direction, 1)
+    assert dom["speed"] == pytest.approx(wave.speed)
+    assert dom["speed_err_is_between_runs"] is False
     assert dom["direction"] == ("up" if dom["speed"] > 0 else "down")
     # slower than one bin per sample (the aliasing guard), as a measured speed must be
-    sampling = a.runs[0]["waves"]["sampling"]
-    assert abs(dom["speed"]) < sampling["max_resolvable_speed"]
-    assert a.verdict == a.runs[0]["verdict"] == dom["verdict"]
+    assert abs(dom["speed"]) < run.fields.dy / run.fields.dt
+    assert a.verdict == dom["verdict"] == dom.verdict
 
 
 def test_run_fields_conserve_particles_and_match_the_trajectory(api_run):
@@ -84,14 +80,14 @@ def test_plots_draw_on_the_given_axes(api_run):
 
 def test_analysis_to_json_and_write(api_run, tmp_path):
     a = gw.analyze(api_run, bootstrap=50)
-    data = json.loads(a.to_json())
-    assert data["branches"] == json.loads(json.dumps(a.branches))
-    assert data["runs"][0]["wave_speed"] == a.runs[0]["wave_speed"]
-    curve = a.flux_density
+    data = json.loads(json.dumps(a.to_json()))
+    assert data["branches"] == json.loads(json.dumps([b.to_json() for b in a.branches]))
+    assert data["runs"][0]["wave_speed"] == pytest.approx(a.runs[0].dominant.speed)
+    curve = a.runs[0].curve
     assert curve is not None and curve.n.size == curve.j.size == curve.err.size
     written = a.write(tmp_path / "out", figures=False)
     assert (tmp_path / "out" / "analysis.json").is_file()
-    assert written["summary"]["wave_speed"] == a.runs[0]["wave_speed"]
+    assert written["runs"][0]["wave_speed"] == data["runs"][0]["wave_speed"]
 
 
 def test_open_run_reads_what_the_cli_wrote(short_tube_run):
@@ -104,27 +100,24 @@ def test_replicas_pool_into_one_branch_with_the_scatter_between_seeds(api_run, t
     s = api_run.scenario.with_overrides({"particles.seed": 2})
     r2 = gw.run(s, tmp_path / "seed2", progress=False, plot=False)
     a = gw.analyze([api_run, r2])
-    single = [gw.analyze(r).branches for r in (api_run, r2)]
+    assert len(a.runs) == 2 and a.branches
     for b in a.branches:
-        speeds = [x["speed"] for bs in single for x in bs if x["direction"] == b["direction"]]
-        speeds = [v for v in speeds if v is not None]
-        assert b["n_runs"] == len(speeds)
+        speeds = b["run_speeds"]
+        assert b["n_runs"] == len(speeds) <= 2
         if len(speeds) == 2:
             assert b["speed"] == pytest.approx(np.mean(speeds))
             assert b["speed_err"] == pytest.approx(np.std(speeds, ddof=1) / math.sqrt(2))
-            assert b["error"] == "between runs"
+            assert b["speed_err_is_between_runs"] is True
 
 
 def test_between_seed_error_bar_covers_the_truth_on_synthetic_speeds():
     # 8 replicas of a wave of known speed 10 with seed scatter 3: the mean +- 1 standard
-    # error covers 10 in P(|t_7| < 1) = 0.649 of the experiments
+    # error between runs covers 10 in P(|t_7| < 1) = 0.649 of the experiments
     rng = np.random.default_rng(5)
     hits, trials = 0, 2000
     for _ in range(trials):
-        speeds = rng.normal(10.0, 3.0, 8)
-        waves = [("r", {"speed": v, "stderr": 0.01, "verdict": "kinetic"}) for v in speeds]
-        b = _branch("up", waves)
-        hits += abs(b["speed"] - 10.0) <= b["speed_err"]
+        m = mean_over_runs(rng.normal(10.0, 3.0, 8), [0.01] * 8)
+        hits += abs(m.mean - 10.0) <= m.err
     assert abs(hits / trials - 0.649) < 0.035  # 3.3 binomial sigmas
 
 

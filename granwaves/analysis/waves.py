@@ -8,7 +8,10 @@
 
 Both detect all significant waves on the whole record, then measure each in
 ``n_blocks`` consecutive time blocks: the speed is the block mean and its error the
-standard error of the block estimates (block statistics). Speeds are lab frame,
+standard error of the block estimates (block statistics), on blocks at least two
+autocorrelation times tau of the pattern long (consecutive blocks merged when tau is
+long; :mod:`granwaves.stats`), scaled by Student's t. A record shorter than ten tau
+gives speeds without an error ("record shorter than 10 tau" in the notes). Speeds are lab frame,
 positive upward (docs/design.md). A wave that moves more than ``max_bins_per_sample`` bins
 between samples cannot be resolved by the Fourier method (its high-k modes fold over
 the temporal Nyquist frequency) and is flagged ``aliased`` with no speed; the paper's
@@ -32,6 +35,8 @@ from granwaves.analysis.wavecore import (  # noqa: F401 (re-exported)
     density_fluctuations,
     fan_bands,
     fan_filter,
+    merge_blocks,
+    pattern_tau,
 )
 from granwaves.analysis.xcorr import (  # noqa: F401 (re-exported)
     CorrelationMap,
@@ -40,6 +45,7 @@ from granwaves.analysis.xcorr import (  # noqa: F401 (re-exported)
     xcorr_detect,
 )
 from granwaves.errors import InputError
+from granwaves.stats import BLOCK_TAUS, MIN_BLOCKS, block_error, short_record_note
 
 
 @dataclass
@@ -82,6 +88,7 @@ class WaveResult:
     dy: float = math.nan
     n_samples: int = 0
     detrend: str = ""
+    tau: float = math.nan  # samples: lifetime of the pattern (blocks >= 2 tau)
 
     def dominant(self) -> dict | None:
         return self.waves[0] if self.waves else None
@@ -106,6 +113,8 @@ class WaveResult:
                 "n_samples": self.n_samples,
                 "detrend": self.detrend,
                 "max_resolvable_speed": self.dy / self.dt,
+                "pattern_tau_samples": self.tau,
+                "pattern_tau_s": self.tau * self.dt,
             },
         }
         return out
@@ -146,6 +155,7 @@ def _measure(
     periodic: bool,
     base_window: list[float],
     opts: WaveOptions,
+    tau: float = 0.5,
 ) -> list[Wave]:
     """Block statistics for each candidate; keeps those found in enough blocks.
 
@@ -180,9 +190,19 @@ def _measure(
         good = [e for e in est if np.isfinite(e)]
         bps = abs(cand.speed) * dt / dy
         note = ""
+        length = min(len(b) for b in blocks) if blocks else 0
+        group = max(1, math.ceil(BLOCK_TAUS * tau / max(length, 1)))
         if len(good) >= 3:
             speed = float(np.mean(good))
-            stderr = float(np.std(good, ddof=1) / math.sqrt(len(good)))
+            merged = merge_blocks(est, group)
+            n_samples = sum(len(b) for b in blocks)
+            stderr = block_error(merged) if len(merged) >= MIN_BLOCKS else None
+            stderr = math.nan if stderr is None else stderr
+            if short_record_note(n_samples, tau):
+                stderr = math.nan
+                note = short_record_note(n_samples, tau)
+            elif not np.isfinite(stderr):
+                note = f"fewer than {MIN_BLOCKS} blocks of 2 tau ({tau:.3g} samples): no error"
         else:
             speed, stderr = cand.speed, math.nan
             note = f"found in only {len(good)} of {len(blocks)} blocks: no block error"
@@ -295,18 +315,50 @@ def _significant(
     return keep, weak
 
 
+#: an open system (hopper, open tube) holds a wave only while it holds this fraction of
+#: its largest load
+POPULATED_FRACTION = 0.1
+
+
+def populated_part(fields: Fields) -> tuple[Fields, str]:
+    """An open system's record up to the last sample that holds POPULATED_FRACTION of
+    its largest load, and a note when it emptied earlier ('' otherwise)."""
+    if fields.periodic or fields.nt == 0:
+        return fields, ""
+    total = fields.count.sum(axis=1)
+    full = np.flatnonzero(total >= POPULATED_FRACTION * total.max()) if total.max() > 0 else []
+    last = int(full[-1]) + 1 if len(full) else 0
+    if last >= fields.nt:
+        return fields, ""
+    note = (
+        f"the open system emptied: only the first {last} of {fields.nt} samples hold "
+        f"{POPULATED_FRACTION:.0%} of its largest load; waves are measured on those"
+    )
+    return fields.select(0, last), note
+
+
 def minimum_samples(opts: WaveOptions) -> int:
     """Samples needed for a wave speed with a block error: 4 blocks of ``min_block``."""
     return 4 * opts.min_block
 
 
-def measure_waves(fields: Fields, opts: WaveOptions | None = None) -> WaveResult:
+def measure_waves(
+    fields: Fields, opts: WaveOptions | None = None, fields_tau: float = 0.5
+) -> WaveResult:
     """All significant density waves of ``fields`` by both methods, dominant first.
+
+    ``fields_tau``: a further correlation time (samples) the blocks must exceed, e.g.
+    the flow velocity's; the pattern's own lifetime (:func:`pattern_tau`) is measured.
 
     Raises InputError if the record is too short (fewer than 4 blocks of
     ``opts.min_block`` samples) or the bins are unequal.
     """
     opts = opts or WaveOptions()
+    fields, emptied = populated_part(fields)
+    if emptied and fields.nt < minimum_samples(opts):
+        result = WaveResult([], [], [], "no significant wave", dt=fields.dt, dy=fields.dy)
+        result.notes.append(emptied)
+        return result
     if fields.nt < minimum_samples(opts):
         raise NotEnoughData(
             f"{fields.source}: not enough data for a wave speed: {fields.nt} samples, "
@@ -319,6 +371,8 @@ def measure_waves(fields: Fields, opts: WaveOptions | None = None) -> WaveResult
     x, detrend = density_fluctuations(fields)
     dt, dy, periodic = fields.dt, fields.dy, fields.periodic
     result = WaveResult([], [], [], "ok", dt=dt, dy=dy, n_samples=fields.nt, detrend=detrend)
+    if emptied:
+        result.notes.append(emptied)
     if not np.any(x.std(axis=0) > 0):
         result.status = "no significant wave"
         result.notes.append("the density does not fluctuate")
@@ -343,10 +397,13 @@ def measure_waves(fields: Fields, opts: WaveOptions | None = None) -> WaveResult
     ]
     base_x = [max(b, 4.0 * dy / (lag_b * dt)) for b in base_x]
     base_f = [math.inf for _ in fc]  # fourier_block_speed limits itself to +-3 bins
-    result.xcorr = _measure("xcorr", xc, blocks, dt, dy, periodic, base_x, opts)
-    result.fourier = _measure(
-        "fourier", fc, _fourier_blocks(x, fc, dt, dy, opts), dt, dy, periodic, base_f, opts
-    )
+    tau = max(pattern_tau(x), fields_tau)
+    result.tau = tau
+    result.xcorr = _measure("xcorr", xc, blocks, dt, dy, periodic, base_x, opts, tau)
+    fblocks = _fourier_blocks(x, fc, dt, dy, opts)
+    result.fourier = _measure("fourier", fc, fblocks, dt, dy, periodic, base_f, opts, tau)
+    if short_record_note(fields.nt, tau):
+        result.notes.append(short_record_note(fields.nt, tau))
     result.waves = _pair(result.xcorr, result.fourier)
     if not result.waves:
         result.status = "no significant wave"

@@ -169,6 +169,7 @@ def _collect(directory: Path, args: argparse.Namespace) -> int:
     """Results from what runs left: granwaves runs, or plain-lmp runs of a bundle."""
     from granwaves.bundle import finalize_plain_run
     from granwaves.errors import InputError
+    from granwaves.rundir import MANIFEST_FILE, SPEC_FILE
     from granwaves.scenario import load
     from granwaves.sweep.execute import analyze_run
     from granwaves.sweep.plan import read_plan
@@ -177,13 +178,13 @@ def _collect(directory: Path, args: argparse.Namespace) -> int:
 
     if not directory.is_dir():
         raise InputError(f"--collect {directory}: no such directory")
-    if not (directory / "sweep_plan.json").is_file() and (directory / "spec.toml").is_file():
-        spec = load(directory / "spec.toml")
+    if not (directory / "sweep_plan.json").is_file() and (directory / SPEC_FILE).is_file():
+        spec = load(directory / SPEC_FILE)
         if not finalize_plain_run(directory, spec):
             raise InputError(f"{directory}: the run has not finished (log.lammps incomplete)")
         from granwaves.sweep.results import read_json
 
-        manifest = read_json(directory / "manifest.json") or {}
+        manifest = read_json(directory / MANIFEST_FILE) or {}
         if manifest.get("status") != "ok":
             sys.stderr.write(f"granwaves sweep: {directory} failed: {manifest.get('error')}\n")
             return 1

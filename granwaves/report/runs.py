@@ -82,7 +82,7 @@ def run_points(
     name: str, source: Path, points: list[Point], out_root: Path, jobs: int, quick: bool
 ) -> WorkflowRuns:
     from granwaves.sweep.execute import run_local
-    from granwaves.sweep.results import write_table
+    from granwaves.sweep.table import write_table
 
     if quick:
         points = [shorten(p, QUICK_SECONDS) for p in thin(points)]
@@ -99,13 +99,4 @@ def run_points(
 def run_workflow(name: str, out_root: Path, jobs: int, quick: bool) -> WorkflowRuns:
     """Run the sweep file ``workflows/<name>.toml`` for the report."""
     source = workflow_file(name)
-    return run_points(name, source, load_plan(source), out_root, jobs, quick)
-
-
-def run_sweep_text(name: str, text: str, out_root: Path, jobs: int, quick: bool) -> WorkflowRuns:
-    """Run a sweep given as TOML text (the open questions); the file is kept in OUT."""
-    directory = out_root / "runs" / name
-    directory.mkdir(parents=True, exist_ok=True)
-    source = directory / "sweep.toml"
-    source.write_text(text)
     return run_points(name, source, load_plan(source), out_root, jobs, quick)

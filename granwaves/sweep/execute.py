@@ -14,7 +14,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from granwaves.errors import InputError, RunFailed
-from granwaves.rundir import run_lock
+from granwaves.rundir import MANIFEST_FILE, run_lock
 from granwaves.sweep.plan import Point
 from granwaves.sweep.results import is_finished, summarize_run
 
@@ -67,7 +67,7 @@ def record_refused(run_dir: Path, point: Point, engine: str, reason: str) -> Non
         "seed": point.spec["particles"]["seed"],
         "error": f"refused before the run: {reason}",
     }
-    atomic_write_json(run_dir / "manifest.json", manifest)
+    atomic_write_json(run_dir / MANIFEST_FILE, manifest)
 
 
 def analyze_run(run_dir: Path) -> None:

@@ -7,9 +7,7 @@ none twice: the table is a pure function of what the run directories hold.
 
 from __future__ import annotations
 
-import io
 import json
-import math
 from pathlib import Path
 from typing import Any
 
@@ -92,39 +90,31 @@ def is_finished(run_dir: Path, point: Point) -> bool:
     )
 
 
-def build_table(sweep_dir: Path, keys: list[str], points: list[Point]):
-    """The results DataFrame: one row per planned run, in plan order."""
-    import pandas as pd
-
-    rows = []
-    for p in points:
-        row: dict[str, Any] = {"run_id": p.run_id}
-        row.update({k: p.values.get(k, _lookup(p.spec, k)) for k in keys})
-        summary = summarize_run(sweep_dir / "runs" / p.run_id)
-        for col in BASE_COLUMNS:
-            row[col] = summary.pop(col, None)
-        row.update(summary)
-        rows.append(row)
-    table = pd.DataFrame(rows)
-    return table
+#: the regimes counted per point (granwaves.analysis.regimes; failed runs count as invalid)
+REGIME_COLUMNS = ("steady waves", "accelerating", "static column", "invalid", "undetermined")
 
 
-def _lookup(spec: dict, dotted: str) -> Any:
+def add_regime_fractions(rows: list[dict[str, Any]], point_keys: list[str]) -> None:
+    """Add, to every row, the fraction of its point's seeds in each regime
+    (``regime_fraction.<regime>``) and ``seeds`` (runs finished or failed at that point)."""
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for row in rows:
+        key = json.dumps([row.get(k) for k in point_keys], default=str)
+        groups.setdefault(key, []).append(row)
+    for members in groups.values():
+        done = [r for r in members if r.get("status") in ("ok", "failed")]
+        regimes = [
+            "invalid" if r.get("status") == "failed" or r.get("valid") is False else r.get("regime")
+            for r in done
+        ]
+        for row in members:
+            row["seeds"] = len(done)
+            for name in REGIME_COLUMNS:
+                count = sum(1 for x in regimes if x == name)
+                row[f"regime_fraction.{name}"] = count / len(done) if done else None
+
+
+def lookup(spec: dict, dotted: str) -> Any:
+    """The value of ``section.key`` in a resolved spec."""
     section, name = dotted.split(".", 1)
     return spec[section][name]
-
-
-def write_table(sweep_dir: Path, keys: list[str], points: list[Point]):
-    """Rebuild and atomically write ``DIR/results.csv``; return the DataFrame."""
-    table = build_table(sweep_dir, keys, points)
-    buf = io.StringIO()
-    table.to_csv(buf, index=False)
-    atomic_write_text(sweep_dir / RESULTS_FILE, buf.getvalue())
-    return table
-
-
-def count_status(table) -> dict[str, int]:
-    counts = table["status"].value_counts().to_dict()
-    return {
-        str(k): int(v) for k, v in counts.items() if not (isinstance(k, float) and math.isnan(k))
-    }

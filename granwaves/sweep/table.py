@@ -1,5 +1,6 @@
-"""``results.csv`` without pandas: the same rows as :func:`granwaves.sweep.results.build_table`,
-written with the standard library (the sweep command imports no pandas)."""
+"""``results.csv``: one row per planned run, written with the standard library (the
+sweep command imports no pandas); :func:`build_table` / :func:`write_table` give the
+same rows as a pandas DataFrame (the API, the report)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,13 @@ from typing import Any
 
 from granwaves.rundir import atomic_write_text
 from granwaves.sweep.plan import Point
-from granwaves.sweep.results import BASE_COLUMNS, RESULTS_FILE, _lookup, summarize_run
+from granwaves.sweep.results import (
+    BASE_COLUMNS,
+    RESULTS_FILE,
+    add_regime_fractions,
+    lookup,
+    summarize_run,
+)
 
 
 def table_rows(sweep_dir: Path, keys: list[str], points: list[Point]) -> list[dict[str, Any]]:
@@ -19,12 +26,13 @@ def table_rows(sweep_dir: Path, keys: list[str], points: list[Point]) -> list[di
     rows = []
     for p in points:
         row: dict[str, Any] = {"run_id": p.run_id}
-        row.update({k: p.values.get(k, _lookup(p.spec, k)) for k in keys})
+        row.update({k: p.values.get(k, lookup(p.spec, k)) for k in keys})
         summary = summarize_run(Path(sweep_dir) / "runs" / p.run_id)
         for col in BASE_COLUMNS:
             row[col] = summary.pop(col, None)
         row.update(summary)
         rows.append(row)
+    add_regime_fractions(rows, [k for k in keys if k != "particles.seed"])
     return rows
 
 
@@ -56,3 +64,17 @@ def status_counts(rows: list[dict[str, Any]]) -> dict[str, int]:
         status = str(row.get("status") or "pending")
         counts[status] = counts.get(status, 0) + 1
     return counts
+
+
+def build_table(sweep_dir: Path, keys: list[str], points: list[Point]):
+    """The rows of :func:`table_rows` as a pandas DataFrame."""
+    import pandas as pd
+
+    return pd.DataFrame(table_rows(sweep_dir, keys, points))
+
+
+def write_table(sweep_dir: Path, keys: list[str], points: list[Point]):
+    """:func:`write_results`, returning the rows as a pandas DataFrame."""
+    import pandas as pd
+
+    return pd.DataFrame(write_results(sweep_dir, keys, points))
