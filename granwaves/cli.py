@@ -24,6 +24,7 @@ COMMANDS: dict[str, str] = {
     "analyze": "wave speeds, flux-density curve and figures of a run directory",
     "waves": "wave-speed extraction on a fields.npz file",
     "sweep": "run a batch of scenarios and build one results table",
+    "calibrate": "infer unstated parameters: chi2 of measured targets over a sweep",
     "theory": "the paper's 1-D continuum equations, dispersion relations, tube/hopper formulas",
     "validate": "cross-check LAMMPS against the reference numpy DEM",
     "report": "reproduce the paper's figures and tables, with a verdict for each",

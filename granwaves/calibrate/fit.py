@@ -1,0 +1,178 @@
+"""The chi2 table of a calibration (``calibration.csv``) and its best region (``best.json``).
+
+``calibration.csv`` has one row per parameter point: the parameters' values, the total
+``chi2``, ``complete`` (every target evaluated, its scenario point run), ``in_best_region``,
+then per target ``chi2_<name>``, the measured ``<name>`` with ``<name>_err`` and
+``<name>_runs`` (runs behind it) and ``<name>_status`` ("ok" or why it is missing).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from granwaves.calibrate.chi2 import (
+    DEFAULT_LEVEL,
+    best_region,
+    free_parameters,
+    parameter_interval,
+    target_chi2,
+)
+from granwaves.calibrate.observables import evaluate_point, observe
+from granwaves.calibrate.targets import Target
+from granwaves.rundir import atomic_write_json, atomic_write_text
+
+CSV_FILE = "calibration.csv"
+BEST_FILE = "best.json"
+
+
+def evaluate(
+    targets: list[Target],
+    found: dict[str, dict[tuple, list[Path]]],
+    params: list[str],
+    points: list[tuple],
+    evaluator=evaluate_point,
+) -> list[dict[str, Any]]:
+    """One row per parameter point: measured observables, chi2 per target and total."""
+    cache: dict[tuple, dict] = {}
+    rows = []
+    for pp in points:
+        row: dict[str, Any] = dict(zip(params, pp, strict=True))
+        total, complete, missing, failed = 0.0, True, 0, 0
+        for t in targets:
+            if t.name not in found:
+                continue
+            dirs = found[t.name].get(pp)
+            if dirs is None:
+                complete = False
+                row.update({f"chi2_{t.name}": None, f"{t.name}_status": "not in the sweep"})
+                continue
+            key = tuple(str(d) for d in dirs)
+            if key not in cache:
+                cache[key] = evaluator(dirs)
+                failed += cache[key].get("n_failed", 0)
+            m = observe(t, cache[key])
+            c = target_chi2(t.value, t.error, m)
+            if c is None:
+                c, missing = t.missing_chi2, missing + 1
+            total += c
+            row.update(
+                {
+                    f"chi2_{t.name}": c,
+                    t.name: m["value"],
+                    f"{t.name}_err": m["error"],
+                    f"{t.name}_runs": m["n_runs"],
+                    f"{t.name}_status": m["status"],
+                }
+            )
+        row["chi2"] = total if complete else math.nan
+        row["complete"] = complete
+        row["n_missing"] = missing
+        row["n_failed_runs"] = failed
+        rows.append(row)
+    return rows
+
+
+def _numeric(values: list[Any]) -> bool:
+    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+
+
+def summarize(
+    rows: list[dict[str, Any]], params: list[str], targets: list[Target], level: float
+) -> dict[str, Any]:
+    """The best region, per-parameter intervals and the targets at the best point."""
+    chi2 = np.array([r["chi2"] for r in rows], dtype=float)
+    values = {k: np.array([r[k] for r in rows], dtype=object) for k in params}
+    free = free_parameters(values)
+    region = best_region(chi2, len(free), level)
+    for i, r in enumerate(rows):
+        r["in_best_region"] = i in region["members"]
+    intervals: dict[str, Any] = {}
+    for k in free:
+        vals = values[k].tolist()
+        if _numeric(vals):
+            intervals[k] = parameter_interval(np.array(vals, dtype=float), chi2, level)
+        else:  # a categorical parameter (e.g. a mass convention): the values in the region
+            inside = sorted({str(vals[i]) for i in region["members"]})
+            best = vals[region["best"]] if region["best"] is not None else None
+            intervals[k] = {"best": best, "in_region": inside, "categorical": True}
+    out: dict[str, Any] = {
+        "parameters": params,
+        "free_parameters": free,
+        "level": level,
+        "region": {
+            **{k: v for k, v in region.items() if k != "members"},
+            "points": [{k: rows[i][k] for k in params} for i in region["members"]],
+        },
+        "intervals": intervals,
+    }
+    if region["best"] is not None:
+        best = rows[region["best"]]
+        n_used = sum(1 for t in targets if f"chi2_{t.name}" in best)
+        dof = n_used - len(free)
+        from scipy import stats
+
+        out["best"] = {k: best[k] for k in params}
+        out["goodness"] = {
+            "chi2_min": best["chi2"],
+            "n_targets": n_used,
+            "dof": dof,
+            "p_value": float(stats.chi2.sf(best["chi2"], dof)) if dof > 0 else None,
+        }
+        out["targets_at_best"] = [
+            {
+                "name": t.name,
+                "observable": t.observable,
+                "source": t.source,
+                "target": t.value,
+                "target_err": t.error,
+                "measured": best.get(t.name),
+                "measured_err": best.get(f"{t.name}_err"),
+                "runs": best.get(f"{t.name}_runs"),
+                "status": best.get(f"{t.name}_status"),
+                "chi2": best.get(f"chi2_{t.name}"),
+                "closest": closest(rows, t, params),
+            }
+            for t in targets
+            if f"chi2_{t.name}" in best
+        ]
+    return out
+
+
+def closest(rows: list[dict[str, Any]], t: Target, params: list[str]) -> dict[str, Any] | None:
+    """The parameter point where this target alone comes closest (its smallest chi2)."""
+    cands = [r for r in rows if r.get(f"{t.name}_status") == "ok"]
+    if not cands:
+        return None
+    r = min(cands, key=lambda r: r[f"chi2_{t.name}"])
+    return {
+        "measured": r[t.name],
+        "measured_err": r[f"{t.name}_err"],
+        "chi2": r[f"chi2_{t.name}"],
+        "at": {k: r[k] for k in params},
+    }
+
+
+def write_outputs(out: Path, rows: list[dict[str, Any]], summary: dict[str, Any]) -> None:
+    """``calibration.csv`` (rows in parameter order) and ``best.json``, atomically."""
+    import pandas as pd
+
+    buf = io.StringIO()
+    pd.DataFrame(rows).to_csv(buf, index=False)
+    atomic_write_text(out / CSV_FILE, buf.getvalue())
+    atomic_write_json(out / BEST_FILE, summary)
+
+
+def run_fit(
+    targets: list[Target],
+    found: dict[str, dict[tuple, list[Path]]],
+    params: list[str],
+    points: list[tuple],
+    level: float = DEFAULT_LEVEL,
+) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    rows = evaluate(targets, found, params, points)
+    return rows, summarize(rows, params, targets, level)

@@ -1,0 +1,210 @@
+"""The observables of one scenario point, from the runs (seeds) that share it.
+
+:func:`evaluate_point` is the one place that turns run directories into calibration
+observables; it reads what ``granwaves analyze`` wrote (``analysis.json``, the same
+analysis as the ``analyze`` command and the sweep) and combines the runs:
+
+* **wave branches**: in each run, the strongest resolved (not aliased) wave of each
+  direction; a branch is the set of runs that show a wave in that direction, reported
+  with the mean speed over those runs and the standard error *between* runs (the
+  scatter between seeds is the error that counts). With one run, the run's own block
+  error stands in and the branch says ``"between_runs": False``.
+* **mean flow velocity**: each run's count-weighted mean vy (transient skipped), mean
+  and between-run standard error.
+* **regime fractions**: the fraction of the runs in each regime of
+  :func:`granwaves.analysis.regimes.flow_regime`, with a binomial error.
+* **growth rates**: the density-contrast growth rate of each branch (and of each run's
+  dominant wave), mean and between-run error.
+
+Failed runs are counted (``n_failed``) and excluded.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from granwaves.calibrate.targets import REGIMES, Target
+
+
+def _read(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+
+
+def mean_and_error(values: list[float], errors: list[float] | None = None) -> dict[str, Any]:
+    """Mean over runs with its between-run standard error (std / sqrt(n), ddof = 1).
+
+    With one run the run's own error (``errors[0]``) stands in, flagged
+    ``between_runs = False``; with none the error is None.
+    """
+    x = np.asarray([v for v in values if v is not None and math.isfinite(v)], dtype=float)
+    if x.size == 0:
+        return {"value": None, "error": None, "n_runs": 0, "between_runs": False}
+    if x.size == 1:
+        own = errors[0] if errors else None
+        ok = own is not None and math.isfinite(own)
+        return {
+            "value": float(x[0]),
+            "error": float(own) if ok else None,
+            "n_runs": 1,
+            "between_runs": False,
+        }
+    return {
+        "value": float(x.mean()),
+        "error": float(x.std(ddof=1) / math.sqrt(x.size)),
+        "n_runs": int(x.size),
+        "between_runs": True,
+    }
+
+
+def _run_waves(run: dict) -> dict[str, dict[str, Any]]:
+    """direction -> the strongest resolved wave of one run (waves are listed strongest first)."""
+    waves = ((run.get("waves") or {}).get("waves")) or []
+    chars = {c.get("speed"): c for c in run.get("character") or []}
+    out: dict[str, dict[str, Any]] = {}
+    for w in waves:
+        d, s = w.get("direction"), w.get("speed")
+        if s is None or w.get("aliased") or d not in ("up", "down") or d in out:
+            continue
+        c = chars.get(s, {})
+        out[d] = {
+            "speed": float(s),
+            "stderr": w.get("stderr"),
+            "verdict": c.get("verdict"),
+            "growth_rate": c.get("growth_rate"),
+            "growth_rate_err": c.get("growth_rate_stderr"),
+        }
+    return out
+
+
+def branches(runs: list[dict]) -> list[dict[str, Any]]:
+    """Wave branches across runs: one per direction seen, mean and between-run error."""
+    per_run = [_run_waves(r) for r in runs]
+    out = []
+    for d in ("up", "down"):
+        members = [w[d] for w in per_run if d in w]
+        if not members:
+            continue
+        speed = mean_and_error([m["speed"] for m in members], [m["stderr"] for m in members])
+        growth = mean_and_error(
+            [m["growth_rate"] for m in members], [m["growth_rate_err"] for m in members]
+        )
+        verdicts = Counter(m["verdict"] for m in members if m["verdict"])
+        out.append(
+            {
+                "direction": d,
+                "speed": speed["value"],
+                "speed_err": speed["error"],
+                "n_runs": speed["n_runs"],
+                "between_runs": speed["between_runs"],
+                "verdict": verdicts.most_common(1)[0][0] if verdicts else None,
+                "growth_rate": growth["value"],
+                "growth_rate_err": growth["error"],
+            }
+        )
+    return out
+
+
+def regime_fractions(runs: list[dict]) -> dict[str, dict[str, Any]]:
+    """Fraction of the runs in each regime; error sqrt(p(1-p)/n) at p = (k+1/2)/(n+1).
+
+    The shifted p (Jeffreys-like) keeps the error of an all-or-nothing outcome from
+    vanishing: 0 of 4 runs is a fraction 0 +- 0.16, not 0 +- 0.
+    """
+    labels = [((r.get("regime") or {}).get("regime") or "") for r in runs]
+    n = len(labels)
+    out = {}
+    for name, prefix in REGIMES.items():
+        k = sum(1 for lab in labels if lab.startswith(prefix))
+        p_shift = (k + 0.5) / (n + 1)
+        out[name] = {
+            "value": k / n if n else None,
+            "error": math.sqrt(p_shift * (1 - p_shift) / n) if n else None,
+            "n_runs": n,
+            "between_runs": n > 1,
+        }
+    return out
+
+
+def evaluate_point(run_dirs: list[str | Path]) -> dict[str, Any]:
+    """Run directories of one scenario point (its seeds) -> its observables.
+
+    This is the calibration's only link to the analysis: a per-point analysis with
+    cross-run branch statistics can replace its body without touching the rest.
+    """
+    runs, failed = [], []
+    for d in run_dirs:
+        d = Path(d)
+        manifest = _read(d / "manifest.json") or {}
+        analysis = _read(d / "analysis.json")
+        if manifest.get("status") != "ok" or not analysis or len(analysis.get("runs", [])) != 1:
+            failed.append({"run": d.name, "status": manifest.get("status", "pending")})
+            continue
+        runs.append(analysis["runs"][0])
+    mean_vy = mean_and_error([r.get("mean_vy") for r in runs])
+    growth = mean_and_error(
+        [r.get("contrast_growth_rate") for r in runs],
+        [r.get("contrast_growth_rate_err") for r in runs],
+    )
+    return {
+        "n_runs": len(runs),
+        "n_failed": len(failed),
+        "failed": failed,
+        "branches": branches(runs),
+        "mean_vy": mean_vy,
+        "growth_rate": growth,
+        "regime_fractions": regime_fractions(runs),
+    }
+
+
+def choose_branch(target: Target, found: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """The branch a wave target refers to: its direction (and verdict, when it names one);
+    among several, the one seen in most runs (``branch = "most_runs"``, ties to the
+    nearer speed) or the nearest in speed (``branch = "nearest"``)."""
+    cands = [b for b in found if b["direction"] == target.direction and b["speed"] is not None]
+    if target.verdict:
+        cands = [b for b in cands if b.get("verdict") == target.verdict]
+    if not cands:
+        return None
+
+    def distance(b: dict) -> float:
+        return abs(b["speed"] - target.value)
+
+    if target.branch == "nearest":
+        return min(cands, key=distance)
+    return min(cands, key=lambda b: (-b["n_runs"], distance(b)))
+
+
+def observe(target: Target, obs: dict[str, Any]) -> dict[str, Any]:
+    """The target's observable at one point: ``value``, ``error`` (None: unknown),
+    ``n_runs`` and ``status`` ("ok", or why it is missing)."""
+    if obs["n_runs"] == 0:
+        return {"value": None, "error": None, "n_runs": 0, "status": "no successful run"}
+    if target.observable == "mean_vy":
+        m = obs["mean_vy"]
+    elif target.observable == "regime_fraction":
+        m = obs["regime_fractions"][target.regime]
+    elif target.observable == "growth_rate" and target.direction is None:
+        m = obs["growth_rate"]
+    else:
+        b = choose_branch(target, obs["branches"])
+        if b is None:
+            what = f"{target.direction} branch" + (
+                f" with verdict {target.verdict}" if target.verdict else ""
+            )
+            return {"value": None, "error": None, "n_runs": 0, "status": f"no {what}"}
+        if target.observable == "wave_speed":
+            m = {"value": b["speed"], "error": b["speed_err"], "n_runs": b["n_runs"]}
+        else:
+            m = {"value": b["growth_rate"], "error": b["growth_rate_err"], "n_runs": b["n_runs"]}
+    if m["value"] is None:
+        return {"value": None, "error": None, "n_runs": 0, "status": "not measured"}
+    return {"value": m["value"], "error": m["error"], "n_runs": m["n_runs"], "status": "ok"}

@@ -1,0 +1,121 @@
+"""``granwaves calibrate TARGETS SWEEP [SWEEP...] [-o DIR] [-j N] [--executor ...] [--quick]``."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("targets", help="targets file (TOML, [[target]] tables)")
+    p.add_argument("sweeps", nargs="+", help="sweep file(s) over the parameters to infer")
+    p.add_argument("-o", "--output", help="calibration directory (default: calibrations/<name>)")
+    p.add_argument("-j", "--jobs", type=int, default=os.cpu_count() or 1, help="worker processes")
+    p.add_argument("--executor", choices=("local", "slurm"), default="local")
+    p.add_argument("--engine", default="lammps", help="lammps (default) or numpy")
+    p.add_argument(
+        "--sbatch-arg", action="append", default=[], metavar="ARG", help="slurm: sbatch argument"
+    )
+    p.add_argument(
+        "--parameter",
+        action="append",
+        metavar="KEY",
+        help="a calibrated scenario key (repeatable; default: the keys the sweeps vary, "
+        "minus particles.seed and the targets' point keys)",
+    )
+    p.add_argument(
+        "--level", type=float, default=0.68, help="confidence level of the best region (0.68)"
+    )
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="one seed, runs 1/5 as long, <= 3 values per parameter (a few minutes; CI)",
+    )
+    p.add_argument("--collect", action="store_true", help="do not run: evaluate what the runs left")
+    p.add_argument(
+        "--skip-missing",
+        action="store_true",
+        help="drop (and list) targets whose point is in none of the sweeps instead of failing",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from granwaves.calibrate import figures, fit, workflow
+    from granwaves.calibrate.targets import load_targets
+    from granwaves.errors import InputError
+
+    if args.jobs < 1:
+        raise InputError(f"-j must be at least 1, got {args.jobs}")
+    if not 0 < args.level < 1:
+        raise InputError(f"--level must be in (0, 1), got {args.level}")
+    targets = load_targets(args.targets)
+    default = Path("calibrations") / (Path(args.sweeps[0]).stem + ("_quick" if args.quick else ""))
+    out = Path(args.output) if args.output else default
+    sweeps = workflow.load_sweeps(args.sweeps, out)
+    params = workflow.infer_parameters(sweeps, targets, args.parameter)
+    if args.quick:
+        for s in sweeps:
+            s.points = workflow.quick_points(s.points, params)
+    found, skipped = workflow.match_targets(targets, sweeps, params, args.skip_missing)
+    used = [t for t in targets if t.name in found]
+    from granwaves.engines import get_engine
+
+    engine = get_engine(args.engine)
+    for s in sweeps:
+        for p in s.points:
+            engine.check(p.spec)
+    n_runs = sum(len(s.points) for s in sweeps)
+    sys.stderr.write(
+        f"granwaves calibrate: {len(used)} targets, parameters {', '.join(params)}, "
+        f"{n_runs} runs in {len(sweeps)} sweep(s) -> {out}\n"
+    )
+    for name in skipped:
+        sys.stderr.write(f"  skipped target {name}: its point is in none of the sweeps\n")
+    out.mkdir(parents=True, exist_ok=True)
+    if not args.collect:
+        workflow.run_sweeps(sweeps, args.jobs, args.engine, args.executor, args.sbatch_arg)
+    points = workflow.parameter_points(sweeps, params)
+    rows, summary = fit.run_fit(used, found, params, points, args.level)
+    summary["skipped_targets"] = skipped
+    summary["quick"] = bool(args.quick)
+    summary["sweeps"] = [str(s.path) for s in sweeps]
+    drawn = figures.chi2_maps(rows, summary, out) if summary["region"]["best"] is not None else []
+    p = figures.measured_vs_target(summary, out)
+    summary["figures"] = [str(x) for x in drawn + ([p] if p else [])]
+    fit.write_outputs(out, rows, summary)
+    return _report(out, rows, summary)
+
+
+def _report(out: Path, rows: list[dict], summary: dict) -> int:
+    failed = sum(r["n_failed_runs"] for r in rows)
+    if summary.get("best") is None:
+        sys.stderr.write(
+            f"granwaves calibrate: no parameter point has every target evaluated "
+            f"({failed} failed or pending runs); see {out / fit_csv()}\n"
+        )
+        return 1
+    g = summary["goodness"]
+    best = ", ".join(f"{k} = {v}" for k, v in summary["best"].items())
+    sys.stderr.write(
+        f"granwaves calibrate: best {best}: chi2 = {g['chi2_min']:.4g} for "
+        f"{g['n_targets']} targets; {len(summary['region']['points'])} point(s) within "
+        f"delta-chi2 {summary['region']['delta']:.3g} -> {out / fit_csv()}, {out / 'best.json'}\n"
+    )
+    for k, iv in summary["intervals"].items():
+        if iv.get("categorical"):
+            sys.stderr.write(f"  {k}: best {iv['best']}, in region: {', '.join(iv['in_region'])}\n")
+        elif iv.get("low") is not None:
+            lo = ("<= " if iv["low_open"] else "") + f"{iv['low']:.4g}"
+            hi = ("> " if iv["high_open"] else "") + f"{iv['high']:.4g}"
+            sys.stderr.write(f"  {k}: {iv['best']:.4g}  [{lo}, {hi}] ({summary['level']:.0%})\n")
+    if failed:
+        sys.stderr.write(f"  {failed} runs failed or are pending (excluded; see the sweeps)\n")
+    return 0
+
+
+def fit_csv() -> str:
+    from granwaves.calibrate.fit import CSV_FILE
+
+    return CSV_FILE
