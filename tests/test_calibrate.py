@@ -12,7 +12,7 @@ import pytest
 from conftest import granwaves
 
 from granwaves.calibrate.chi2 import best_region, delta_chi2, parameter_interval
-from granwaves.calibrate.observables import evaluate_point, observe
+from granwaves.calibrate.observables import evaluate_point, mean_and_error, observe, t_scale
 from granwaves.calibrate.targets import parse_target
 from granwaves.calibrate.workflow import quick_points
 from granwaves.sweep.plan import load_plan
@@ -171,11 +171,12 @@ def test_branches_follow_a_direction_across_runs_whatever_dominates(tmp_path):
     up = next(b for b in obs["branches"] if b["direction"] == "up")
     assert up["n_runs"] == 3
     assert up["speed"] == pytest.approx(25.0)
-    assert up["speed_err"] == pytest.approx(np.std([20, 27, 28], ddof=1) / math.sqrt(3))
+    sem = np.std([20, 27, 28], ddof=1) / math.sqrt(3)
+    assert up["speed_err"] == pytest.approx(sem * t_scale(3)) and t_scale(3) > 1.3
     down = next(b for b in obs["branches"] if b["direction"] == "down")
     assert down["n_runs"] == 2 and down["speed"] == pytest.approx(-9.5)
     assert obs["mean_vy"]["value"] == pytest.approx(-32.0)
-    assert obs["mean_vy"]["error"] == pytest.approx(2.0 / math.sqrt(3))
+    assert obs["mean_vy"]["error"] == pytest.approx(2.0 / math.sqrt(3) * t_scale(3))
     steady = obs["regime_fractions"]["steady"]
     assert steady["value"] == pytest.approx(2 / 3)
     p = (2 + 0.5) / 4
@@ -204,6 +205,15 @@ def test_branches_follow_a_direction_across_runs_whatever_dominates(tmp_path):
         "f",
     )
     assert observe(dyn, obs)["status"] == "no up branch with verdict dynamic"
+
+
+def test_t_scaled_between_run_error_covers_68_percent_with_three_seeds():
+    rng = np.random.default_rng(3)
+    n, hits = 4000, 0
+    for _ in range(n):
+        m = mean_and_error(list(rng.normal(5.0, 2.0, 3)))
+        hits += abs(m["value"] - 5.0) <= m["error"]
+    assert abs(hits / n - 0.6827) < 3.5 * math.sqrt(0.68 * 0.32 / n), hits / n
 
 
 # ------------------------------------------------- chi2 machinery, known truth

@@ -7,7 +7,8 @@ analysis as the ``analyze`` command and the sweep) and combines the runs:
 * **wave branches**: in each run, the strongest resolved (not aliased) wave of each
   direction; a branch is the set of runs that show a wave in that direction, reported
   with the mean speed over those runs and the standard error *between* runs (the
-  scatter between seeds is the error that counts). With one run, the run's own block
+  scatter between seeds is the error that counts), scaled by a Student-t factor
+  (:func:`t_scale`) so that it covers 68 % with few seeds. With one run, the run's own block
   error stands in and the branch says ``"between_runs": False``.
 * **mean flow velocity**: each run's count-weighted mean vy (transient skipped), mean
   and between-run standard error.
@@ -31,6 +32,9 @@ import numpy as np
 
 from granwaves.calibrate.targets import REGIMES, Target
 
+#: the probability content of +- 1 sigma of a Gaussian
+ONE_SIGMA = 0.682689492
+
 
 def _read(path: Path) -> dict | None:
     try:
@@ -39,8 +43,18 @@ def _read(path: Path) -> dict | None:
         return None
 
 
+def t_scale(n: int) -> float:
+    """Student-t factor that makes std/sqrt(n) from n runs a 68 % interval (1.32 for
+    n = 3, 1.20 for 4, 1.09 for 8; 1 for many runs): a standard error estimated from a
+    few seeds is itself uncertain, and used as a Gaussian sigma it under-covers."""
+    from scipy import stats
+
+    return float(stats.t.ppf(0.5 + ONE_SIGMA / 2, n - 1) / stats.norm.ppf(0.5 + ONE_SIGMA / 2))
+
+
 def mean_and_error(values: list[float], errors: list[float] | None = None) -> dict[str, Any]:
-    """Mean over runs with its between-run standard error (std / sqrt(n), ddof = 1).
+    """Mean over runs with its between-run error: std / sqrt(n) (ddof = 1, ``sem``)
+    times :func:`t_scale` (``error``).
 
     With one run the run's own error (``errors[0]``) stands in, flagged
     ``between_runs = False``; with none the error is None.
@@ -57,9 +71,11 @@ def mean_and_error(values: list[float], errors: list[float] | None = None) -> di
             "n_runs": 1,
             "between_runs": False,
         }
+    sem = float(x.std(ddof=1) / math.sqrt(x.size))
     return {
         "value": float(x.mean()),
-        "error": float(x.std(ddof=1) / math.sqrt(x.size)),
+        "error": sem * t_scale(x.size),
+        "sem": sem,
         "n_runs": int(x.size),
         "between_runs": True,
     }

@@ -1,0 +1,63 @@
+"""The calibration recovers a parameter it did not see: a synthetic target made by the
+package itself (the N = 150 tube's mean flow at rho = 2.0, four seeds, with its
+between-seed error) is calibrated over a rho grid run with other seeds; the stated
+95 % interval must contain 2.0 and exclude the far end of the grid. (One deterministic
+realisation: a 68 % interval misses a third of such realisations by design, so the
+end-to-end check is made at 95 %; the 68 % coverage itself is tested on synthetic
+numbers in test_calibrate.py.)"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from conftest import granwaves
+
+from granwaves.calibrate.observables import evaluate_point
+
+TRUE_RHO = 2.0
+SHORT = """base = "{tube}"
+replicas = {replicas}
+[set]
+"particles.count" = 150
+"particles.seed" = {seed}
+"run.steps" = 30000
+"run.dump" = false
+"run.dt_from_contact" = true   # the same 1.5 s of flow at every rho
+[grid]
+"particles.density" = {grid}
+"""
+
+
+def test_synthetic_rho_is_recovered_within_its_uncertainty(tmp_path, tube_spec_file):
+    truth = tmp_path / "truth.toml"
+    truth.write_text(SHORT.format(tube=tube_spec_file, replicas=4, seed=11, grid=[TRUE_RHO]))
+    granwaves("sweep", truth, "-o", tmp_path / "truth", "-j", "1", "--quiet", check=True)
+    runs = sorted((tmp_path / "truth" / "runs").iterdir())
+    flow = evaluate_point(runs)["mean_vy"]
+    assert flow["n_runs"] == 4 and flow["between_runs"]
+    targets = tmp_path / "targets.toml"
+    targets.write_text(
+        "[[target]]\n"
+        'name = "flow150"\n'
+        'observable = "mean_vy"\n'
+        f"value = {flow['value']!r}\n"
+        f"error = {flow['error']!r}\n"
+        'point = { "particles.count" = 150 }\n'
+    )
+    grid = tmp_path / "grid.toml"
+    grid.write_text(
+        SHORT.format(tube=tube_spec_file, replicas=3, seed=1, grid=[0.25, 0.5, 1.0, 2.0, 4.0, 8.0])
+    )
+    out = tmp_path / "cal"
+    granwaves("calibrate", targets, grid, "-o", out, "-j", "1", "--level", "0.95", check=True)
+    best = json.loads((out / "best.json").read_text())
+    iv = best["intervals"]["particles.density"]
+    assert iv["low"] <= TRUE_RHO <= iv["high"], iv
+    assert iv["low"] > 0.25 and not iv["low_open"], iv  # the data constrain rho
+    region = [p["particles.density"] for p in best["region"]["points"]]
+    assert 0.25 not in region
+    for name in ("calibration.csv", "best_vs_targets.png", "chi2_profile_particles.density.png"):
+        assert (Path(out) / name).is_file()
+    header = (out / "calibration.csv").read_text().splitlines()[0].split(",")
+    assert {"particles.density", "chi2", "chi2_flow150", "in_best_region"} <= set(header)
