@@ -272,3 +272,47 @@ def test_interval_on_a_wrong_model_misses_and_at_the_edge_is_open():
     # a two-valleyed profile: the interval spans both valleys and says so
     iv = parameter_interval(grid, np.array([0.0, 5.0, 0.5, 9.0]))
     assert iv["disjoint"] and iv["low_open"] and iv["high"] > 2.0
+
+
+def test_fit_table_missing_branch_failed_point_and_closest(tmp_path):
+    from granwaves.calibrate.fit import run_fit
+
+    # three parameter points: a good one, one without an up branch, one whose runs failed
+    _fake_run(tmp_path / "p1a", -40.0, [("up", 100.0, 2.0)], "steady waves")
+    _fake_run(tmp_path / "p1b", -42.0, [("up", 110.0, 2.0)], "steady waves")
+    _fake_run(tmp_path / "p2a", -20.0, [("down", -5.0, 1.0)], "steady waves")
+    (tmp_path / "p3a").mkdir()
+    (tmp_path / "p3a" / "manifest.json").write_text(json.dumps({"status": "failed"}))
+    wave = parse_target(
+        {
+            "name": "w",
+            "observable": "wave_speed",
+            "value": 113.0,
+            "error": 4.0,
+            "point": {"particles.count": 337},
+        },
+        "f",
+    )
+    flow = parse_target(
+        {
+            "name": "v",
+            "observable": "mean_vy",
+            "value": -25.0,
+            "error": 5.0,
+            "point": {"particles.count": 337},
+        },
+        "f",
+    )
+    dirs = {(1.0,): ["p1a", "p1b"], (2.0,): ["p2a"], (3.0,): ["p3a"]}
+    found = {t.name: {k: [tmp_path / d for d in v] for k, v in dirs.items()} for t in (wave, flow)}
+    rows, summary = run_fit([wave, flow], found, ["particles.density"], sorted(dirs))
+    r1, r2, r3 = rows
+    err1 = np.std([100.0, 110.0], ddof=1) / math.sqrt(2) * t_scale(2)
+    assert r1["chi2_w"] == pytest.approx((105.0 - 113.0) ** 2 / (16.0 + err1**2))
+    assert r2["w_status"] == "no up branch" and r2["chi2_w"] == 25.0 and r2["n_missing"] == 1
+    assert r2["chi2_v"] == pytest.approx(1.0)  # one run: no between-run error, target's only
+    assert not r3["complete"] and math.isnan(r3["chi2"]) and not r3["in_best_region"]
+    assert summary["best"] == {"particles.density": 1.0}
+    at_best = {t["name"]: t for t in summary["targets_at_best"]}
+    assert at_best["v"]["closest"]["at"] == {"particles.density": 2.0}
+    assert at_best["w"]["verdict"] == "kinetic"

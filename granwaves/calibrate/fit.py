@@ -1,9 +1,11 @@
 """The chi2 table of a calibration (``calibration.csv``) and its best region (``best.json``).
 
 ``calibration.csv`` has one row per parameter point: the parameters' values, the total
-``chi2``, ``complete`` (every target evaluated, its scenario point run), ``in_best_region``,
+``chi2``, ``complete`` (every target evaluated: its scenario point in the sweeps, with at
+least one successful run; else ``chi2`` is empty), ``in_best_region``,
 then per target ``chi2_<name>``, the measured ``<name>`` with ``<name>_err`` and
-``<name>_runs`` (runs behind it) and ``<name>_status`` ("ok" or why it is missing).
+``<name>_runs`` (runs behind it), ``<name>_status`` ("ok" or why it is missing) and,
+for wave targets, the branch's ``<name>_verdict``.
 """
 
 from __future__ import annotations
@@ -57,9 +59,11 @@ def evaluate(
                 failed += cache[key].get("n_failed", 0)
             m = observe(t, cache[key])
             c = target_chi2(t.value, t.error, m)
-            if c is None:
+            if cache[key]["n_runs"] == 0:  # every run failed or is pending: not evaluated
+                complete = False
+            elif c is None:
                 c, missing = t.missing_chi2, missing + 1
-            total += c
+            total += c if c is not None else 0.0
             row.update(
                 {
                     f"chi2_{t.name}": c,
@@ -69,6 +73,8 @@ def evaluate(
                     f"{t.name}_status": m["status"],
                 }
             )
+            if "verdict" in m:
+                row[f"{t.name}_verdict"] = m["verdict"]
         row["chi2"] = total if complete else math.nan
         row["complete"] = complete
         row["n_missing"] = missing
@@ -134,6 +140,7 @@ def summarize(
                 "measured_err": best.get(f"{t.name}_err"),
                 "runs": best.get(f"{t.name}_runs"),
                 "status": best.get(f"{t.name}_status"),
+                "verdict": best.get(f"{t.name}_verdict"),
                 "chi2": best.get(f"chi2_{t.name}"),
                 "closest": closest(rows, t, params),
             }

@@ -221,6 +221,13 @@ def observe(target: Target, obs: dict[str, Any]) -> dict[str, Any]:
             m = {"value": b["speed"], "error": b["speed_err"], "n_runs": b["n_runs"]}
         else:
             m = {"value": b["growth_rate"], "error": b["growth_rate_err"], "n_runs": b["n_runs"]}
+        m["verdict"] = b.get("verdict")
     if m["value"] is None:
         return {"value": None, "error": None, "n_runs": 0, "status": "not measured"}
-    return {"value": m["value"], "error": m["error"], "n_runs": m["n_runs"], "status": "ok"}
+    return {
+        "value": m["value"],
+        "error": m["error"],
+        "n_runs": m["n_runs"],
+        "status": "ok",
+        **({"verdict": m["verdict"]} if "verdict" in m else {}),
+    }
