@@ -12,7 +12,12 @@ import pytest
 from conftest import granwaves
 
 from granwaves.calibrate.chi2 import best_region, delta_chi2, parameter_interval
-from granwaves.calibrate.observables import evaluate_point, mean_and_error, observe, t_scale
+from granwaves.calibrate.observables import (
+    evaluate_point_from_files,
+    mean_and_error,
+    observe,
+    t_scale,
+)
 from granwaves.calibrate.targets import parse_target
 from granwaves.calibrate.workflow import quick_points
 from granwaves.sweep.plan import load_plan
@@ -166,7 +171,7 @@ def test_branches_follow_a_direction_across_runs_whatever_dominates(tmp_path):
     _fake_run(tmp_path / "c", -32.0, [("up", 28.0, 1.0)], "accelerating")
     (tmp_path / "d").mkdir()
     (tmp_path / "d" / "manifest.json").write_text(json.dumps({"status": "failed"}))
-    obs = evaluate_point([tmp_path / n for n in "abcd"])
+    obs = evaluate_point_from_files([tmp_path / n for n in "abcd"])
     assert obs["n_runs"] == 3 and obs["n_failed"] == 1
     up = next(b for b in obs["branches"] if b["direction"] == "up")
     assert up["n_runs"] == 3
@@ -305,7 +310,13 @@ def test_fit_table_missing_branch_failed_point_and_closest(tmp_path):
     )
     dirs = {(1.0,): ["p1a", "p1b"], (2.0,): ["p2a"], (3.0,): ["p3a"]}
     found = {t.name: {k: [tmp_path / d for d in v] for k, v in dirs.items()} for t in (wave, flow)}
-    rows, summary = run_fit([wave, flow], found, ["particles.density"], sorted(dirs))
+    rows, summary = run_fit(
+        [wave, flow],
+        found,
+        ["particles.density"],
+        sorted(dirs),
+        evaluator=evaluate_point_from_files,
+    )
     r1, r2, r3 = rows
     err1 = np.std([100.0, 110.0], ddof=1) / math.sqrt(2) * t_scale(2)
     assert r1["chi2_w"] == pytest.approx((105.0 - 113.0) ** 2 / (16.0 + err1**2))

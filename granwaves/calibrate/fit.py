@@ -180,6 +180,8 @@ def run_fit(
     params: list[str],
     points: list[tuple],
     level: float = DEFAULT_LEVEL,
+    evaluator=evaluate_point,
 ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    rows = evaluate(targets, found, params, points)
+    """The table rows and the summary (``evaluator``: run directories -> observables)."""
+    rows = evaluate(targets, found, params, points, evaluator)
     return rows, summarize(rows, params, targets, level)

@@ -153,9 +153,70 @@ def regime_fractions(runs: list[dict]) -> dict[str, dict[str, Any]]:
 def evaluate_point(run_dirs: list[str | Path]) -> dict[str, Any]:
     """Run directories of one scenario point (its seeds) -> its observables.
 
-    This is the calibration's only link to the analysis: a per-point analysis with
-    cross-run branch statistics can replace its body without touching the rest.
+    This is the calibration's only link to the analysis: the per-point analysis of
+    :mod:`granwaves.analysis.pipeline` (wave branches across runs, validity) when the
+    package has it, else :func:`evaluate_point_from_files` on what ``analyze`` wrote.
     """
+    try:
+        from granwaves.analysis.pipeline import analyze_point
+    except ImportError:
+        return evaluate_point_from_files(run_dirs)
+    return from_point_analysis(
+        analyze_point([Path(d) for d in run_dirs if _started(d)]), len(run_dirs)
+    )
+
+
+def _started(d: str | Path) -> bool:
+    return ((_read(Path(d) / "manifest.json") or {}).get("status")) in ("ok", "failed")
+
+
+def _run_mean(m: Any) -> dict[str, Any]:
+    """A pipeline RunMean -> this module's mean/error dict (error t-scaled)."""
+    n = m.n_runs if m is not None else 0
+    if m is None or m.mean is None:
+        return {"value": None, "error": None, "n_runs": 0, "between_runs": False}
+    err = m.err * t_scale(n) if (m.err is not None and m.between_runs and n > 1) else m.err
+    return {"value": m.mean, "error": err, "n_runs": n, "between_runs": bool(m.between_runs)}
+
+
+def from_point_analysis(analysis: Any, n_dirs: int) -> dict[str, Any]:
+    """Observables from :func:`granwaves.analysis.pipeline.analyze_point`'s result.
+
+    Invalid runs (speeds that make the contact model meaningless) and failed runs are
+    excluded from every observable, regime fractions included, and counted.
+    """
+    valid = analysis.valid_runs
+    out_branches = []
+    for b in analysis.branches:
+        if b.weak_only:
+            continue
+        sp, gr = _run_mean(b.speed), _run_mean(b.growth)
+        out_branches.append(
+            {
+                "direction": b.direction,
+                "speed": sp["value"],
+                "speed_err": sp["error"],
+                "n_runs": sp["n_runs"],
+                "between_runs": sp["between_runs"],
+                "verdict": b.verdict,
+                "growth_rate": gr["value"],
+                "growth_rate_err": gr["error"],
+            }
+        )
+    runs_like = [{"regime": r.regime} for r in valid]
+    return {
+        "n_runs": len(valid),
+        "n_failed": n_dirs - len(valid),
+        "failed": [],
+        "branches": out_branches,
+        "mean_vy": _run_mean(analysis.mean_flow),
+        "growth_rate": _run_mean(analysis.growth_rates()),
+        "regime_fractions": regime_fractions(runs_like),
+    }
+
+
+def evaluate_point_from_files(run_dirs: list[str | Path]) -> dict[str, Any]:
+    """:func:`evaluate_point` from each run's ``analysis.json`` (today's ``analyze``)."""
     runs, failed = [], []
     for d in run_dirs:
         d = Path(d)
