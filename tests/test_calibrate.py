@@ -327,3 +327,36 @@ def test_fit_table_missing_branch_failed_point_and_closest(tmp_path):
     at_best = {t["name"]: t for t in summary["targets_at_best"]}
     assert at_best["v"]["closest"]["at"] == {"particles.density": 2.0}
     assert at_best["w"]["verdict"] == "kinetic"
+
+
+def test_categorical_parameter_and_scaled_intervals():
+    """A string-valued parameter (a convention such as a mass key) is reported by the
+    values inside the region; a bad fit gets intervals widened by S^2 = chi2/dof."""
+    from granwaves.calibrate.fit import summarize
+
+    targets = [
+        parse_target(
+            {
+                "name": f"v{i}",
+                "observable": "mean_vy",
+                "value": 0.0,
+                "error": 1.0,
+                "point": {"particles.count": 1},
+            },
+            "f",
+        )
+        for i in range(4)
+    ]
+    rows = []
+    for conv, offset in (("disc", 0.0), ("sphere", 40.0)):
+        for rho in (0.5, 1.0, 2.0, 4.0):
+            c = offset + 8.0 * (math.log2(rho) - 0.3) ** 2 + 20.0  # chi2/dof = 10 at best
+            row = {"particles.mass_like": conv, "particles.density": rho, "chi2": c}
+            rows.append(row | {f"chi2_v{i}": c / 4 for i in range(4)})
+    summary = summarize(rows, ["particles.mass_like", "particles.density"], targets, 0.68)
+    iv = summary["intervals"]["particles.mass_like"]
+    assert iv["categorical"] and iv["best"] == "disc" and iv["in_region"] == ["disc"]
+    plain = summary["intervals"]["particles.density"]
+    scaled = summary["intervals_scaled"]["particles.density"]
+    assert summary["goodness"]["scale_factor_squared"] > 1
+    assert scaled["low"] < plain["low"] <= plain["best"] <= plain["high"] < scaled["high"]

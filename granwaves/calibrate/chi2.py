@@ -87,9 +87,10 @@ def profile(param: np.ndarray, chi2: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 
 def parameter_interval(
-    param: np.ndarray, chi2: np.ndarray, level: float = DEFAULT_LEVEL
+    param: np.ndarray, chi2: np.ndarray, level: float = DEFAULT_LEVEL, scale: float = 1.0
 ) -> dict[str, Any]:
-    """Best value and ``level`` interval of one parameter from its chi2 profile."""
+    """Best value and ``level`` interval of one parameter from its chi2 profile
+    (``scale``: the delta-chi2 multiplied by it, see :func:`scale_factor`)."""
     grid, prof = profile(param, chi2)
     if grid.size == 0:
         return {"best": None, "low": None, "high": None}
@@ -97,7 +98,7 @@ def parameter_interval(
         return {"best": float(grid[0]), "low": None, "high": None, "note": "one grid value"}
     x, use_log = _axis(grid)
     i = int(np.argmin(prof))
-    cut = prof[i] + delta_chi2(1, level)
+    cut = prof[i] + delta_chi2(1, level) * scale
     best_x = x[i]
     if 0 < i < grid.size - 1:
         xs, ys = x[i - 1 : i + 2], prof[i - 1 : i + 2]
@@ -116,6 +117,7 @@ def parameter_interval(
     lo, lo_open = crossing(int(inside[0]), -1)
     hi, hi_open = crossing(int(inside[-1]), +1)
     disjoint = bool(inside.size != inside[-1] - inside[0] + 1)
+    best_x = float(np.clip(best_x, lo, hi))  # the vertex never leaves the interval
     back = np.exp if use_log else (lambda v: v)
     return {
         "best": float(back(best_x)),
@@ -129,6 +131,14 @@ def parameter_interval(
         "profile": {"values": grid.tolist(), "chi2": prof.tolist()},
         "cut": float(cut),
     }
+
+
+def scale_factor(chi2_min: float, dof: int) -> float:
+    """S^2 = max(1, chi2_min / dof): when the best point does not fit (chi2/dof >> 1),
+    the scatter says the errors (or the model) are off by S, and intervals from an
+    unscaled delta-chi2 would be too narrow; the scaled ones multiply delta by S^2
+    (the Particle Data Group's prescription for inconsistent measurements)."""
+    return max(1.0, chi2_min / dof) if dof > 0 else 1.0
 
 
 def summarize_fit(

@@ -62,7 +62,7 @@ def chi2_maps(rows: list[dict], summary: dict, out: Path) -> list[Path]:
                     ha="center",
                     va="center",
                     fontsize=7,
-                    color="white" if inside else "black",
+                    color="black",
                     fontweight="bold" if inside else "normal",
                 )
         best = summary.get("best")

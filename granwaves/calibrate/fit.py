@@ -22,6 +22,7 @@ from granwaves.calibrate.chi2 import (
     best_region,
     free_parameters,
     parameter_interval,
+    scale_factor,
     target_chi2,
 )
 from granwaves.calibrate.observables import evaluate_point, observe
@@ -129,6 +130,14 @@ def summarize(
             "dof": dof,
             "p_value": float(stats.chi2.sf(best["chi2"], dof)) if dof > 0 else None,
         }
+        s2 = scale_factor(best["chi2"], dof)
+        out["goodness"]["scale_factor_squared"] = s2
+        if s2 > 1.0:
+            out["intervals_scaled"] = {
+                k: parameter_interval(np.array(values[k].tolist(), dtype=float), chi2, level, s2)
+                for k in free
+                if _numeric(values[k].tolist())
+            }
         out["targets_at_best"] = [
             {
                 "name": t.name,
@@ -151,11 +160,11 @@ def summarize(
 
 
 def closest(rows: list[dict[str, Any]], t: Target, params: list[str]) -> dict[str, Any] | None:
-    """The parameter point where this target alone comes closest (its smallest chi2)."""
+    """The parameter point whose measured value comes closest to this target's."""
     cands = [r for r in rows if r.get(f"{t.name}_status") == "ok"]
     if not cands:
         return None
-    r = min(cands, key=lambda r: r[f"chi2_{t.name}"])
+    r = min(cands, key=lambda r: abs(r[t.name] - t.value))
     return {
         "measured": r[t.name],
         "measured_err": r[f"{t.name}_err"],

@@ -110,6 +110,16 @@ def _report(out: Path, rows: list[dict], summary: dict) -> int:
             lo = ("<= " if iv["low_open"] else "") + f"{iv['low']:.4g}"
             hi = ("> " if iv["high_open"] else "") + f"{iv['high']:.4g}"
             sys.stderr.write(f"  {k}: {iv['best']:.4g}  [{lo}, {hi}] ({summary['level']:.0%})\n")
+    if summary.get("intervals_scaled"):
+        s2 = g["scale_factor_squared"]
+        sys.stderr.write(
+            f"  chi2/dof = {s2:.3g}: the best point does not fit; intervals with delta-chi2 "
+            f"x {s2:.3g}:\n"
+        )
+        for k, iv in summary["intervals_scaled"].items():
+            lo = ("<= " if iv["low_open"] else "") + f"{iv['low']:.4g}"
+            hi = ("> " if iv["high_open"] else "") + f"{iv['high']:.4g}"
+            sys.stderr.write(f"  {k}: {iv['best']:.4g}  [{lo}, {hi}]\n")
     if failed:
         sys.stderr.write(f"  {failed} runs failed or are pending (excluded; see the sweeps)\n")
     return 0
