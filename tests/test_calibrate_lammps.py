@@ -61,3 +61,29 @@ def test_synthetic_rho_is_recovered_within_its_uncertainty(tmp_path, tube_spec_f
         assert (Path(out) / name).is_file()
     header = (out / "calibration.csv").read_text().splitlines()[0].split(",")
     assert {"particles.density", "chi2", "chi2_flow150", "in_best_region"} <= set(header)
+
+
+def test_wall_shear_damping_carries_the_weight_of_a_dense_frictionless_tube(
+    tmp_path, tube_spec_file
+):
+    """In a steady frictionless tube only the walls' shear damping holds the column up:
+    the measured wall force equals the weight, and the wall discs move at g/(gamma_s f)."""
+    from granwaves.calibrate.walls import wall_contact
+
+    out = tmp_path / "dense"
+    sets = ["particles.count=337", "run.steps=40000", "run.sample_every=100"]
+    granwaves(
+        "run",
+        tube_spec_file,
+        "-o",
+        out,
+        "--quiet",
+        "--no-plot",
+        *[a for s in sets for a in ("--set", s)],
+        check=True,
+    )
+    w = wall_contact(out, skip=0.5)
+    assert abs(w["wall_force_over_weight"] - 1.0) < 0.05, w
+    assert 0.05 < w["wall_contact_fraction"] < 0.5
+    # equal-mass drag law; the discs' radii (and masses) differ by +-20 %
+    assert abs(w["wall_discs_vy"] / w["drag_law_speed"] - 1.0) < 0.2, w
