@@ -57,7 +57,12 @@ def test_synthetic_rho_is_recovered_within_its_uncertainty(tmp_path, tube_spec_f
     assert iv["low"] > 0.25 and not iv["low_open"], iv  # the data constrain rho
     region = [p["particles.density"] for p in best["region"]["points"]]
     assert 0.25 not in region
-    for name in ("calibration.csv", "best_vs_targets.png", "chi2_profile_particles.density.png"):
+    for name in (
+        "calibration.csv",
+        "summary.md",
+        "best_vs_targets.png",
+        "chi2_profile_particles.density.png",
+    ):
         assert (Path(out) / name).is_file()
     header = (out / "calibration.csv").read_text().splitlines()[0].split(",")
     assert {"particles.density", "chi2", "chi2_flow150", "in_best_region"} <= set(header)

@@ -27,10 +27,11 @@ from granwaves.calibrate.chi2 import (
 )
 from granwaves.calibrate.observables import evaluate_point, observe
 from granwaves.calibrate.targets import Target
-from granwaves.rundir import atomic_write_json, atomic_write_text
+from granwaves.rundir import _jsonable, atomic_write_json, atomic_write_text
 
 CSV_FILE = "calibration.csv"
 BEST_FILE = "best.json"
+SUMMARY_FILE = "summary.md"
 
 
 def evaluate(
@@ -174,13 +175,16 @@ def closest(rows: list[dict[str, Any]], t: Target, params: list[str]) -> dict[st
 
 
 def write_outputs(out: Path, rows: list[dict[str, Any]], summary: dict[str, Any]) -> None:
-    """``calibration.csv`` (rows in parameter order) and ``best.json``, atomically."""
+    """``calibration.csv`` (rows in parameter order), ``best.json`` and ``summary.md``."""
     import pandas as pd
 
     buf = io.StringIO()
     pd.DataFrame(rows).to_csv(buf, index=False)
     atomic_write_text(out / CSV_FILE, buf.getvalue())
     atomic_write_json(out / BEST_FILE, summary)
+    from granwaves.calibrate.markdown import summary_markdown
+
+    atomic_write_text(out / SUMMARY_FILE, summary_markdown(_jsonable(summary)))
 
 
 def run_fit(
