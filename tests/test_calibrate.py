@@ -279,10 +279,11 @@ def test_interval_on_a_wrong_model_misses_and_at_the_edge_is_open():
     assert iv["disjoint"] and iv["low_open"] and iv["high"] > 2.0
 
 
-def test_fit_table_missing_branch_failed_point_and_closest(tmp_path):
+def test_fit_table_missing_branch_failed_and_pending_points_and_closest(tmp_path):
     from granwaves.calibrate.fit import run_fit
 
-    # three parameter points: a good one, one without an up branch, one whose runs failed
+    # parameter points: a good one, one without an up branch, one whose runs failed, and
+    # one not run yet
     _fake_run(tmp_path / "p1a", -40.0, [("up", 100.0, 2.0)], "steady waves")
     _fake_run(tmp_path / "p1b", -42.0, [("up", 110.0, 2.0)], "steady waves")
     _fake_run(tmp_path / "p2a", -20.0, [("down", -5.0, 1.0)], "steady waves")
@@ -308,7 +309,8 @@ def test_fit_table_missing_branch_failed_point_and_closest(tmp_path):
         },
         "f",
     )
-    dirs = {(1.0,): ["p1a", "p1b"], (2.0,): ["p2a"], (3.0,): ["p3a"]}
+    (tmp_path / "p4a").mkdir()  # not run yet
+    dirs = {(1.0,): ["p1a", "p1b"], (2.0,): ["p2a"], (3.0,): ["p3a"], (4.0,): ["p4a"]}
     found = {t.name: {k: [tmp_path / d for d in v] for k, v in dirs.items()} for t in (wave, flow)}
     rows, summary = run_fit(
         [wave, flow],
@@ -317,12 +319,14 @@ def test_fit_table_missing_branch_failed_point_and_closest(tmp_path):
         sorted(dirs),
         evaluator=evaluate_point_from_files,
     )
-    r1, r2, r3 = rows
+    r1, r2, r3, r4 = rows
     err1 = np.std([100.0, 110.0], ddof=1) / math.sqrt(2) * t_scale(2)
     assert r1["chi2_w"] == pytest.approx((105.0 - 113.0) ** 2 / (16.0 + err1**2))
     assert r2["w_status"] == "no up branch" and r2["chi2_w"] == 25.0 and r2["n_missing"] == 1
     assert r2["chi2_v"] == pytest.approx(1.0)  # one run: no between-run error, target's only
-    assert not r3["complete"] and math.isnan(r3["chi2"]) and not r3["in_best_region"]
+    # every run failed: evaluated, and a setting that breaks the runs reproduces nothing
+    assert r3["complete"] and r3["chi2"] == 50.0 and r3["v_status"] == "no valid run"
+    assert not r4["complete"] and math.isnan(r4["chi2"]) and not r4["in_best_region"]
     assert summary["best"] == {"particles.density": 1.0}
     at_best = {t["name"]: t for t in summary["targets_at_best"]}
     assert at_best["v"]["closest"]["at"] == {"particles.density": 2.0}

@@ -1,10 +1,12 @@
 """The calibration recovers a parameter it did not see: a synthetic target made by the
-package itself (the N = 150 tube's mean flow at rho = 2.0, four seeds, with its
+package itself (the N = 150 tube's mean flow at rho = 0.5, four seeds, with its
 between-seed error) is calibrated over a rho grid run with other seeds; the stated
-95 % interval must contain 2.0 and exclude the far end of the grid. (One deterministic
-realisation: a 68 % interval misses a third of such realisations by design, so the
-end-to-end check is made at 95 %; the 68 % coverage itself is tested on synthetic
-numbers in test_calibrate.py.)"""
+95 % interval must contain 0.5 and exclude the far end of the grid. (rho = 2 sits at
+the contact model's validity limit at N = 150: the analysis marks runs whose impact
+speeds give a Hertz overlap above a quarter diameter invalid, and some seeds there are.)
+One deterministic realisation: a 68 % interval misses a third of such realisations
+by design, so the end-to-end check is made at 95 %; the 68 % coverage itself is tested
+on synthetic numbers in test_calibrate.py."""
 
 from __future__ import annotations
 
@@ -15,7 +17,7 @@ from conftest import granwaves
 
 from granwaves.calibrate.observables import evaluate_point
 
-TRUE_RHO = 2.0
+TRUE_RHO = 0.5
 SHORT = """base = "{tube}"
 replicas = {replicas}
 [set]
@@ -47,16 +49,16 @@ def test_synthetic_rho_is_recovered_within_its_uncertainty(tmp_path, tube_spec_f
     )
     grid = tmp_path / "grid.toml"
     grid.write_text(
-        SHORT.format(tube=tube_spec_file, replicas=3, seed=1, grid=[0.25, 0.5, 1.0, 2.0, 4.0, 8.0])
+        SHORT.format(tube=tube_spec_file, replicas=3, seed=1, grid=[0.125, 0.25, 0.5, 1.0, 2.0])
     )
     out = tmp_path / "cal"
     granwaves("calibrate", targets, grid, "-o", out, "-j", "1", "--level", "0.95", check=True)
     best = json.loads((out / "best.json").read_text())
     iv = best["intervals"]["particles.density"]
     assert iv["low"] <= TRUE_RHO <= iv["high"], iv
-    assert iv["low"] > 0.25 and not iv["low_open"], iv  # the data constrain rho
+    assert iv["low"] > 0.125 and not iv["low_open"], iv  # the data constrain rho
     region = [p["particles.density"] for p in best["region"]["points"]]
-    assert 0.25 not in region
+    assert 0.125 not in region
     for name in (
         "calibration.csv",
         "summary.md",

@@ -1,8 +1,10 @@
 """The chi2 table of a calibration (``calibration.csv``) and its best region (``best.json``).
 
 ``calibration.csv`` has one row per parameter point: the parameters' values, the total
-``chi2``, ``complete`` (every target evaluated: its scenario point in the sweeps, with at
-least one successful run; else ``chi2`` is empty), ``in_best_region``,
+``chi2``, ``complete`` (every target evaluated: its scenario point in the sweeps and run;
+else ``chi2`` is empty; a point whose runs all failed or were invalid is evaluated, and
+its targets score their ``missing_chi2``: a setting that breaks the contact model does
+not reproduce the paper), ``in_best_region``,
 then per target ``chi2_<name>``, the measured ``<name>`` with ``<name>_err`` and
 ``<name>_runs`` (runs behind it), ``<name>_status`` ("ok" or why it is missing) and,
 for wave targets, the branch's ``<name>_verdict``.
@@ -61,8 +63,9 @@ def evaluate(
                 failed += cache[key].get("n_failed", 0)
             m = observe(t, cache[key])
             c = target_chi2(t.value, t.error, m)
-            if cache[key]["n_runs"] == 0:  # every run failed or is pending: not evaluated
-                complete = False
+            obs = cache[key]
+            if obs["n_runs"] == 0 and obs.get("n_pending", 0) == len(dirs):
+                complete = False  # nothing has run yet: not evaluated
             elif c is None:
                 c, missing = t.missing_chi2, missing + 1
             total += c if c is not None else 0.0

@@ -161,9 +161,27 @@ def evaluate_point(run_dirs: list[str | Path]) -> dict[str, Any]:
         from granwaves.analysis.pipeline import analyze_point
     except ImportError:
         return evaluate_point_from_files(run_dirs)
-    return from_point_analysis(
-        analyze_point([Path(d) for d in run_dirs if _started(d)]), len(run_dirs)
-    )
+    started = [Path(d) for d in run_dirs if _started(d)]
+    if not started:
+        return _nothing(len(run_dirs))
+    obs = from_point_analysis(analyze_point(started), len(started))
+    obs["n_pending"] = len(run_dirs) - len(started)
+    return obs
+
+
+def _nothing(n_pending: int) -> dict[str, Any]:
+    """The observables of a point none of whose runs has finished."""
+    empty = {"value": None, "error": None, "n_runs": 0, "between_runs": False}
+    return {
+        "n_runs": 0,
+        "n_failed": 0,
+        "n_pending": n_pending,
+        "failed": [],
+        "branches": [],
+        "mean_vy": empty,
+        "growth_rate": empty,
+        "regime_fractions": {k: dict(empty) for k in REGIMES},
+    }
 
 
 def _started(d: str | Path) -> bool:
@@ -233,7 +251,8 @@ def evaluate_point_from_files(run_dirs: list[str | Path]) -> dict[str, Any]:
     )
     return {
         "n_runs": len(runs),
-        "n_failed": len(failed),
+        "n_failed": sum(1 for f in failed if f["status"] != "pending"),
+        "n_pending": sum(1 for f in failed if f["status"] == "pending"),
         "failed": failed,
         "branches": branches(runs),
         "mean_vy": mean_vy,
@@ -264,7 +283,12 @@ def observe(target: Target, obs: dict[str, Any]) -> dict[str, Any]:
     """The target's observable at one point: ``value``, ``error`` (None: unknown),
     ``n_runs`` and ``status`` ("ok", or why it is missing)."""
     if obs["n_runs"] == 0:
-        return {"value": None, "error": None, "n_runs": 0, "status": "no successful run"}
+        return {
+            "value": None,
+            "error": None,
+            "n_runs": 0,
+            "status": "no valid run",
+        }  # failed/invalid
     if target.observable == "mean_vy":
         m = obs["mean_vy"]
     elif target.observable == "regime_fraction":
