@@ -3,7 +3,8 @@
 * Per target: ``chi2 = (measured - target)^2 / (sigma_target^2 + sigma_measured^2)``;
   the measured error is the between-run standard error of the point (an unknown
   measured error counts as 0: only the target's error is used). A target whose
-  observable the runs do not show gets its ``missing_chi2`` (default 25).
+  observable the runs do not show gets its ``missing_chi2`` (default 25) or, if larger,
+  the worst chi2 it reaches where it was measured.
 * Total: the sum over targets. A parameter point where some target's scenario point
   was not run has no total (NaN) and cannot be in the best region.
 * **Best region**: the points with ``chi2 <= chi2_min + delta``, where delta is the

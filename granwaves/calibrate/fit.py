@@ -43,12 +43,18 @@ def evaluate(
     points: list[tuple],
     evaluator=evaluate_point,
 ) -> list[dict[str, Any]]:
-    """One row per parameter point: measured observables, chi2 per target and total."""
+    """One row per parameter point: measured observables, chi2 per target and total.
+
+    A target whose observable is missing at a point (no branch in its direction, or
+    every run failed or invalid) scores the larger of its ``missing_chi2`` and the worst
+    chi2 it reaches where it was measured: a setting that shows nothing is never
+    preferred to one that measures a poor value.
+    """
     cache: dict[tuple, dict] = {}
     rows = []
     for pp in points:
         row: dict[str, Any] = dict(zip(params, pp, strict=True))
-        total, complete, missing, failed = 0.0, True, 0, 0
+        complete, failed = True, 0
         for t in targets:
             if t.name not in found:
                 continue
@@ -61,17 +67,13 @@ def evaluate(
             if key not in cache:
                 cache[key] = evaluator(dirs)
                 failed += cache[key].get("n_failed", 0)
-            m = observe(t, cache[key])
-            c = target_chi2(t.value, t.error, m)
             obs = cache[key]
+            m = observe(t, obs)
             if obs["n_runs"] == 0 and obs.get("n_pending", 0) == len(dirs):
                 complete = False  # nothing has run yet: not evaluated
-            elif c is None:
-                c, missing = t.missing_chi2, missing + 1
-            total += c if c is not None else 0.0
             row.update(
                 {
-                    f"chi2_{t.name}": c,
+                    f"chi2_{t.name}": target_chi2(t.value, t.error, m),
                     t.name: m["value"],
                     f"{t.name}_err": m["error"],
                     f"{t.name}_runs": m["n_runs"],
@@ -80,11 +82,21 @@ def evaluate(
             )
             if "verdict" in m:
                 row[f"{t.name}_verdict"] = m["verdict"]
-        row["chi2"] = total if complete else math.nan
         row["complete"] = complete
-        row["n_missing"] = missing
         row["n_failed_runs"] = failed
         rows.append(row)
+    for t in targets:
+        col = f"chi2_{t.name}"
+        measured = [r[col] for r in rows if r.get(col) is not None]
+        penalty = max([t.missing_chi2, *measured])
+        for r in rows:
+            if col in r and r[col] is None and r.get(f"{t.name}_status") != "not in the sweep":
+                r[col] = penalty
+                r["n_missing"] = r.get("n_missing", 0) + 1
+    for r in rows:
+        r.setdefault("n_missing", 0)
+        chi2s = [r[f"chi2_{t.name}"] for t in targets if r.get(f"chi2_{t.name}") is not None]
+        r["chi2"] = float(sum(chi2s)) if r["complete"] else math.nan
     return rows
 
 
