@@ -364,3 +364,27 @@ def test_categorical_parameter_and_scaled_intervals():
     scaled = summary["intervals_scaled"]["particles.density"]
     assert summary["goodness"]["scale_factor_squared"] > 1
     assert scaled["low"] < plain["low"] <= plain["best"] <= plain["high"] < scaled["high"]
+
+
+def test_a_point_that_shows_nothing_is_never_preferred(tmp_path):
+    from granwaves.calibrate.fit import run_fit
+
+    _fake_run(tmp_path / "a", -40.0, [], "steady waves")
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "manifest.json").write_text(json.dumps({"status": "failed"}))
+    t = parse_target(
+        {
+            "name": "v",
+            "observable": "mean_vy",
+            "value": 0.0,
+            "error": 1.0,
+            "point": {"particles.count": 1},
+        },
+        "f",
+    )
+    found = {"v": {(1.0,): [tmp_path / "a"], (2.0,): [tmp_path / "b"]}}
+    rows, summary = run_fit(
+        [t], found, ["particles.density"], [(1.0,), (2.0,)], evaluator=evaluate_point_from_files
+    )
+    assert rows[0]["chi2"] == pytest.approx(1600.0)
+    assert rows[1]["chi2"] == pytest.approx(1600.0) and rows[1]["n_missing"] == 1
