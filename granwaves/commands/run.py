@@ -1,4 +1,4 @@
-"""``granwaves run SPEC.toml [-o DIR] [--engine lammps|numpy] [--set KEY=VALUE]...``"""
+"""``granwaves run SPEC.toml [-o DIR] [--engine lammps|numpy|liggghts] [--set KEY=VALUE]...``"""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pathlib import Path
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="scenario file (TOML); see workflows/tube.toml")
     p.add_argument("-o", "--output", help="run directory (default: runs/<spec name>)")
-    p.add_argument("--engine", default="lammps", help="lammps (default) or numpy")
+    p.add_argument("--engine", default="lammps", help="lammps (default), numpy or liggghts")
     p.add_argument(
         "--set",
         dest="sets",

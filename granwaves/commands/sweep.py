@@ -19,7 +19,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="worker processes for the local executor (default: all cores)",
     )
     p.add_argument("--executor", choices=("local", "slurm"), default="local")
-    p.add_argument("--engine", default="lammps", help="lammps (default) or numpy")
+    p.add_argument("--engine", default="lammps", help="lammps (default), numpy or liggghts")
     p.add_argument("--plots", action="store_true", help="draw density/velocity.png per run")
     p.add_argument("--no-wait", action="store_true", help="slurm: submit and return")
     p.add_argument(

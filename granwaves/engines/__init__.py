@@ -1,7 +1,8 @@
 """Simulation engines behind one interface (as ASE puts many codes behind one Calculator).
 
 ``get_engine("lammps")`` runs the deck through the ``lammps`` Python module;
-``get_engine("numpy")`` runs the same model in the pure-numpy reference DEM.
+``get_engine("numpy")`` runs the same model in the pure-numpy reference DEM;
+``get_engine("liggghts")`` runs a LIGGGHTS deck (granwaves.liggghts).
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from __future__ import annotations
 from granwaves.engines.base import Engine, EngineResult
 from granwaves.errors import InputError
 
-ENGINES = ("lammps", "numpy")
+ENGINES = ("lammps", "numpy", "liggghts")
 
 
 def get_engine(name: str, ranks: int = 1) -> Engine:
@@ -28,6 +29,10 @@ def get_engine(name: str, ranks: int = 1) -> Engine:
         except ImportError:
             raise InputError("the numpy engine is not available in this version") from None
         return NumpyEngine()
+    if name == "liggghts":
+        from granwaves.liggghts.engine import LiggghtsEngine
+
+        return LiggghtsEngine(ranks)
     raise InputError(f"unknown engine {name!r}; choose one of: {', '.join(ENGINES)}")
 
 

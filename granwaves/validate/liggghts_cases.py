@@ -1,0 +1,194 @@
+"""Validation cases of the liggghts engine (``granwaves validate``).
+
+* ``liggghts_pair_collision`` / ``liggghts_wall_bounce``: two mean discs head on, a mean
+  disc onto the side wall, run by ``granwaves run --engine liggghts`` (the deck of
+  :func:`granwaves.liggghts.deck.render_liggghts_deck`) at several impact speeds,
+  against an independent solve_ivp integration of the law LIGGGHTS applies
+  (manual and ``normal_model_hertz_stiffness.h``: ``k_n sqrt(R* delta) delta +
+  gamma_n M* sqrt(R* delta) v_n``) with the deck's coefficients. The paper's
+  restitution at the same speed is reported next to it: the mapping error, measured.
+* ``liggghts_tube_225``: the paper's tube on LIGGGHTS and on LAMMPS; mean flow, its
+  fluctuation, the discs' velocity fluctuation and the density profiles compared
+  within their block-average errors (as ``tube_225``), and the impact speeds of
+  the LIGGGHTS run measured, with the mapping's restitution error at them.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from granwaves.validate import cases
+
+#: impact speeds of the collision cases (cm/s): below, at and above the reference speed
+SPEEDS = (3.0, 19.809088823063014, 100.0)
+COLLISION_TOL = 1.0e-3
+COLLISION_DT = 1.0e-6
+
+
+def liggghts_available() -> str | None:
+    """None when the binary is there, else the reason it is not."""
+    from granwaves.errors import InputError
+    from granwaves.liggghts.engine import liggghts_binary
+
+    try:
+        liggghts_binary()
+    except InputError as exc:
+        return str(exc)
+    return None
+
+
+def collision(workdir: Path, kind: str = "pair", speeds=SPEEDS, dt: float = COLLISION_DT) -> dict:
+    """LIGGGHTS collisions vs solve_ivp of hertz/stiffness, and vs the paper's law."""
+    import json
+
+    from granwaves.liggghts.mapping import collision as ode
+    from granwaves.scenario import default_spec
+
+    t_start = time.perf_counter()
+    base = default_spec()
+    r = base["particles"]["radius_mean"]
+    m = cases._disc_mass(r, base["particles"]["density"])
+    m_eff, r_eff = (m / 2.0, r / 2.0) if kind == "pair" else (m, r)
+    side = base["contact"] if kind == "pair" else base["wall"]
+    rows, passed = [], True
+    for v in speeds:
+        paper = ode("paper", side["kn"], side["gamma_n"], r_eff, m_eff, v)
+        gap = 50 * dt * v
+        steps = math.ceil((gap / v + 1.4 * paper.duration * 1.5) / dt)
+        work = Path(workdir) / f"liggghts_collision_{kind}_{v:.3g}"
+        work.mkdir(parents=True, exist_ok=True)
+        if kind == "pair":
+            start = [(0.5, 0.5, 0.0, 0.5 * v, r), (0.5, 0.5 + 2 * r + gap, 0.0, -0.5 * v, r)]
+        else:
+            start = [(r + gap, 1.0, -v, 0.0, r)]
+        spec = cases._collision_spec(cases._write_csv(work / "start.csv", start), 2.0, r, dt, steps)
+        run_dir = work / "run"
+        cases._run_engine(spec, run_dir, "liggghts", "verlet")
+        coeff = json.loads((run_dir / "manifest.json").read_text())["liggghts_coefficients"]
+        c = coeff["1-1"] if kind == "pair" else coeff["1-2"]
+        ref = ode("liggghts", c["k_n"], c["gamma_n"], r_eff, m_eff, v)
+        got = cases._measure(run_dir / "dump.lammpstrj", kind, r)
+        t0, t1 = cases._crossings(got["overlap"], got["t"] * dt)
+        row = {
+            "impact_speed": v,
+            "restitution": got["restitution"],
+            "restitution_ode": ref.restitution,
+            "restitution_rel_error": cases._rel(got["restitution"], ref.restitution),
+            "contact_time": t1 - t0,
+            "contact_time_ode": ref.duration,
+            "contact_time_rel_error": cases._rel(t1 - t0, ref.duration),
+            "restitution_paper": paper.restitution,
+            "mapping_restitution_error": got["restitution"] - paper.restitution,
+        }
+        row["passed"] = bool(
+            row["restitution_rel_error"] <= COLLISION_TOL
+            and row["contact_time_rel_error"] <= COLLISION_TOL
+        )
+        passed &= row["passed"]
+        rows.append(row)
+    what = "two mean discs head on" if kind == "pair" else "a mean disc onto the side wall"
+    return {
+        "name": "liggghts_pair_collision" if kind == "pair" else "liggghts_wall_bounce",
+        "passed": bool(passed),
+        "what": f"{what}, LIGGGHTS at dt = {dt:g} s vs solve_ivp of hertz/stiffness "
+        "(restitution, contact time); the paper's restitution reported",
+        "tolerance": COLLISION_TOL,
+        "speeds": rows,
+        "wall_s": time.perf_counter() - t_start,
+    }
+
+
+def tube(workdir: Path, steps: int, blocks: int, cache: dict | None = None) -> dict:
+    """The paper's tube, liggghts vs lammps (block-average errors, as ``tube_225``), and
+    the impact speeds measured in the LIGGGHTS run with the mapping's restitution error
+    there (what the damping law changes)."""
+    t_start = time.perf_counter()
+    cache = {} if cache is None else cache
+    spec = cases._load([f"run.steps={steps}", "run.dump=true"])
+    stats, walls, dirs = {}, {}, {}
+    for label in ("lammps", "liggghts"):
+        key = (label, steps)
+        dirs[label] = Path(workdir) / f"tube_{label}_{steps}"
+        if key not in cache:
+            t0 = time.perf_counter()
+            cases._run_engine(spec, dirs[label], label, "verlet")
+            cache[key] = (cases.tube_statistics(dirs[label], spec, blocks), time.perf_counter() - t0)
+        stats[label], walls[label] = cache[key]
+    ok, comparison = cases.compare_statistics(stats["lammps"], stats["liggghts"], blocks)
+    speeds = impact_speeds(dirs["liggghts"] / "dump.lammpstrj", spec)
+    return {
+        "name": "liggghts_tube_225",
+        "passed": ok,
+        "what": f"N=225 tube, {steps} steps (first {cases.TRANSIENT_S} s dropped, {blocks} "
+        "blocks): lammps vs liggghts, |difference| <= t * combined standard error "
+        f"(family-wise {cases.FAMILY_ALPHA:g}); impact speeds measured in the LIGGGHTS dump",
+        "steps": steps,
+        "blocks": blocks,
+        "comparison": comparison,
+        "statistics": {label: cases._stats_json(s) for label, s in stats.items()},
+        "impact_speeds": speeds,
+        "run_wall_s": walls,
+        "wall_s": time.perf_counter() - t_start,
+    }
+
+
+#: a pair (or a disc and a wall) is "about to touch" within this gap, in mean radii
+APPROACH_GAP_RADII = 0.2
+
+
+def impact_speeds(dump: Path, spec: dict) -> dict:
+    """Approach speeds of pairs and wall contacts about to touch (gap < 0.2 r, closing),
+    over the dump's frames after the transient: quartiles, and the mapping's restitution
+    error (LIGGGHTS - paper) at them (:func:`granwaves.liggghts.mapping.restitution_table`)."""
+    from scipy.spatial import cKDTree
+
+    from granwaves.liggghts.mapping import disc_mass, map_contact, reference_speed
+    from granwaves.liggghts.mapping import restitution_table
+    from granwaves.validate.dumps import read_dump
+
+    d = read_dump(dump)
+    r_mean, rho = spec["particles"]["radius_mean"], spec["particles"]["density"]
+    width = spec["geometry"]["width"]
+    length = spec["geometry"]["length"]
+    gap_max = APPROACH_GAP_RADII * r_mean
+    keep = d["step"] * spec["run"]["dt"] >= cases.TRANSIENT_S
+    pair_v, wall_v = [], []
+    for k in np.flatnonzero(keep):
+        x, y, vx, vy, rad = d["x"][k], d["y"][k], d["vx"][k], d["vy"][k], d["radius"][k]
+        pts = np.column_stack([x, np.mod(y, length)])
+        tree = cKDTree(pts, boxsize=[1e9, length])
+        for i, j in tree.query_pairs(2.0 * rad.max() + gap_max, output_type="ndarray"):
+            dx = x[j] - x[i]
+            dy = (y[j] - y[i] + 0.5 * length) % length - 0.5 * length
+            dist = math.hypot(dx, dy)
+            if 0.0 < dist - rad[i] - rad[j] < gap_max:
+                vn = ((vx[j] - vx[i]) * dx + (vy[j] - vy[i]) * dy) / dist
+                if vn < 0:
+                    pair_v.append(-vn)
+        near_lo = (x - rad < gap_max) & (x - rad > 0) & (vx < 0)
+        near_hi = (width - x - rad < gap_max) & (width - x - rad > 0) & (vx > 0)
+        wall_v.extend(np.abs(vx[near_lo | near_hi]).tolist())
+    v_ref = reference_speed(spec["run"]["gravity"], r_mean)
+    m = disc_mass(rho, r_mean)
+    out = {"reference_speed": v_ref}
+    for name, vals, law, r_eff, m_eff in (
+        ("pair", pair_v, spec["contact"], r_mean / 2, m / 2),
+        ("wall", wall_v, spec["wall"], r_mean, m),
+    ):
+        if not vals:
+            out[name] = {"count": 0}
+            continue
+        q = np.percentile(vals, [25, 50, 75])
+        mapped = map_contact(law, r_eff, m_eff, v_ref)
+        table = restitution_table(law, mapped, tuple(float(v) for v in q))
+        out[name] = {
+            "count": len(vals),
+            "quartiles": q.tolist(),
+            "restitution_error_at_quartiles": [row["de"] for row in table],
+            "e_paper_at_quartiles": [row["e_paper"] for row in table],
+        }
+    return out
