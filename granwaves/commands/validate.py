@@ -42,7 +42,9 @@ def summary(case: dict) -> str:
     if "error" in case:
         return f"{name}: ERROR {case['error']}"
     parts = []
-    if "engines" in case and "reference" in case and "restitution" in case["reference"]:
+    if "figures" in case:  # a case that formats its own figures (liggghts cases)
+        parts.append(case["figures"])
+    elif "engines" in case and "reference" in case and "restitution" in case["reference"]:
         for label, e in case["engines"].items():
             parts.append(
                 f"{label} e {e['restitution_rel_error']:.1e} t_c {e['contact_time_rel_error']:.1e}"

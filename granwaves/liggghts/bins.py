@@ -19,9 +19,11 @@ SPATIAL_FILE = "bins.spatial"
 
 def spatial_to_chunk(src: str | Path, dst: str | Path, length: float, nbins: int) -> int:
     """Convert; returns the number of samples. RunFailed if a sample lacks bins."""
-    out = ["# converted by granwaves from LIGGGHTS fix ave/spatial (bins.spatial)",
-           "# Timestep Number-of-chunks Total-count",
-           "# Chunk Coord1 Ncount vy v_wall_fy mass"]
+    out = [
+        "# converted by granwaves from LIGGGHTS fix ave/spatial (bins.spatial)",
+        "# Timestep Number-of-chunks Total-count",
+        "# Chunk Coord1 Ncount vy v_wall_fy mass",
+    ]
     samples = 0
     block: list[list[str]] = []
     step = None

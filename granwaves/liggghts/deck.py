@@ -91,7 +91,8 @@ def _fill(name: str, values: dict) -> str:
 def type_pair_mapping(spec: dict, type_radii: np.ndarray) -> dict[tuple[int, int], LiggghtsPair]:
     """Mapped values for every (i, j) of types 1..K (discs) and K+1 (wall)."""
     p, run = spec["particles"], spec["run"]
-    v_ref = reference_speed(run["gravity"], p["radius_mean"])
+    v_ref = reference_speed(run["gravity"], p["radius_mean"], "pair")
+    v_wall = reference_speed(run["gravity"], p["radius_mean"], "wall")
     k = len(type_radii)
     out: dict[tuple[int, int], LiggghtsPair] = {}
     for a in range(k):
@@ -100,7 +101,7 @@ def type_pair_mapping(spec: dict, type_radii: np.ndarray) -> dict[tuple[int, int
             rb, mb = float(type_radii[b]), disc_mass(p["density"], float(type_radii[b]))
             pair = map_contact(spec["contact"], ra * rb / (ra + rb), ma * mb / (ma + mb), v_ref)
             out[(a + 1, b + 1)] = pair
-        out[(a + 1, k + 1)] = map_contact(spec["wall"], ra, ma, v_ref)
+        out[(a + 1, k + 1)] = map_contact(spec["wall"], ra, ma, v_wall)
     return out
 
 
@@ -141,6 +142,7 @@ def render_liggghts_deck(spec: dict, packing: Packing) -> LiggghtsDeck:
         "contact.lmp",
         {
             "v_ref": f"{any_pair.v_ref:.6g}",
+            "v_wall": f"{pairs[(1, ntypes)].v_ref:.6g}",
             "wall_type": ntypes,
             "type_notes": "\n".join(notes),
             "ntypes": ntypes,

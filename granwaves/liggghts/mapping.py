@@ -35,10 +35,20 @@ SPEED_RANGE = (1.0, 3.0, 10.0, 30.0, 100.0, 300.0)
 NO_CAP_COF = 1.0e6
 
 
-def reference_speed(gravity: float, radius_mean: float) -> float:
-    """The documented reference impact speed: free fall over one mean diameter,
-    sqrt(2 g d) (19.8 cm/s for the paper's g = 981, r = 0.1)."""
-    return math.sqrt(2.0 * gravity * 2.0 * radius_mean)
+#: gravity (cm/s^2) used for the reference speed of a run without gravity
+STANDARD_GRAVITY = 981.0
+
+
+#: reference impact speeds as fractions of sqrt(g d) (d = mean diameter), per contact kind
+REFERENCE_FRACTION = {"pair": 0.75, "wall": 0.47}
+
+
+def reference_speed(gravity: float, radius_mean: float, kind: str = "pair") -> float:
+    """The documented reference impact speed of ``kind`` ("pair" or "wall"):
+    REFERENCE_FRACTION[kind] * sqrt(g d); g = 981 when the run has none (collision
+    tests then use the tube's mapping)."""
+    g = gravity if gravity > 0 else STANDARD_GRAVITY
+    return REFERENCE_FRACTION[kind] * math.sqrt(g * 2.0 * radius_mean)
 
 
 @dataclass(frozen=True)
@@ -51,9 +61,7 @@ class Collision:
     sqrt_integral: float
 
 
-def collision(
-    law: str, k: float, gamma: float, r_eff: float, m_eff: float, v: float
-) -> Collision:
+def collision(law: str, k: float, gamma: float, r_eff: float, m_eff: float, v: float) -> Collision:
     """Integrate ``m delta'' = -F_n`` from delta = 0, delta' = v until separation.
 
     ``law = "paper"``: F_n = k delta^1.5 + gamma m delta' (eq:fnormal);
@@ -137,10 +145,12 @@ def map_contact(law: dict, r_eff: float, m_eff: float, v_ref: float) -> Liggghts
     # tangential impulse per unit v_t: paper gamma_t m t_c, LIGGGHTS gamma_t' m int(s dt)
     scale = paper.duration / lig.sqrt_integral
     if mu == 0:
-        return LiggghtsPair(k_n, 0.0, g_n, law["gamma_t"] * scale, NO_CAP_COF, r_eff, m_eff,
-                            v_ref, "no_history")
-    return LiggghtsPair(k_n, law["kt"] * scale, g_n, law["gamma_t"] * scale, mu, r_eff, m_eff,
-                        v_ref, "history")
+        return LiggghtsPair(
+            k_n, 0.0, g_n, law["gamma_t"] * scale, NO_CAP_COF, r_eff, m_eff, v_ref, "no_history"
+        )
+    return LiggghtsPair(
+        k_n, law["kt"] * scale, g_n, law["gamma_t"] * scale, mu, r_eff, m_eff, v_ref, "history"
+    )
 
 
 def restitution_table(

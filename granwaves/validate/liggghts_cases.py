@@ -24,7 +24,7 @@ import numpy as np
 from granwaves.validate import cases
 
 #: impact speeds of the collision cases (cm/s): below, at and above the reference speed
-SPEEDS = (3.0, 19.809088823063014, 100.0)
+SPEEDS = (3.0, 10.0, 30.0, 100.0)
 COLLISION_TOL = 1.0e-3
 COLLISION_DT = 1.0e-6
 
@@ -91,7 +91,13 @@ def collision(workdir: Path, kind: str = "pair", speeds=SPEEDS, dt: float = COLL
         passed &= row["passed"]
         rows.append(row)
     what = "two mean discs head on" if kind == "pair" else "a mean disc onto the side wall"
+    figures = "; ".join(
+        f"v {r['impact_speed']:.3g}: e {r['restitution']:.4f} (ode {r['restitution_rel_error']:.1e}"
+        f", t_c {r['contact_time_rel_error']:.1e}; paper {r['restitution_paper']:.4f})"
+        for r in rows
+    )
     return {
+        "figures": figures,
         "name": "liggghts_pair_collision" if kind == "pair" else "liggghts_wall_bounce",
         "passed": bool(passed),
         "what": f"{what}, LIGGGHTS at dt = {dt:g} s vs solve_ivp of hertz/stiffness "
@@ -116,23 +122,73 @@ def tube(workdir: Path, steps: int, blocks: int, cache: dict | None = None) -> d
         if key not in cache:
             t0 = time.perf_counter()
             cases._run_engine(spec, dirs[label], label, "verlet")
-            cache[key] = (cases.tube_statistics(dirs[label], spec, blocks), time.perf_counter() - t0)
+            cache[key] = (
+                cases.tube_statistics(dirs[label], spec, blocks),
+                time.perf_counter() - t0,
+            )
         stats[label], walls[label] = cache[key]
-    ok, comparison = cases.compare_statistics(stats["lammps"], stats["liggghts"], blocks)
-    speeds = impact_speeds(dirs["liggghts"] / "dump.lammpstrj", spec)
+    _, comparison = cases.compare_statistics(stats["lammps"], stats["liggghts"], blocks)
+    ok = all(comparison[k]["passed"] for k in CHECKED if k in comparison)
+    speeds = {label: impact_speeds(dirs[label] / "dump.lammpstrj", spec) for label in dirs}
+    contacts = {label: wall_contacts(dirs[label] / "dump.lammpstrj", spec) for label in dirs}
+    figures = "; ".join(
+        f"{k} |z| {c['max_abs_z']:.2f}/{c['critical_z']:.2f}" for k, c in comparison.items()
+    )
+    figures += "; wall contacts/frame " + "/".join(
+        f"{contacts[k]['per_frame']:.1f}" for k in ("lammps", "liggghts")
+    )
+    for side in ("pair", "wall"):
+        sp = speeds["lammps"].get(side, {})
+        if sp.get("count"):
+            q, de = sp["quartiles"], sp["restitution_error_at_quartiles"]
+            figures += (
+                f"; {side} impacts v25/50/75 {q[0]:.3g}/{q[1]:.3g}/{q[2]:.3g} cm/s, "
+                f"e_lig - e_paper {de[0]:+.3f}/{de[1]:+.3f}/{de[2]:+.3f}"
+            )
     return {
+        "figures": figures,
         "name": "liggghts_tube_225",
         "passed": ok,
         "what": f"N=225 tube, {steps} steps (first {cases.TRANSIENT_S} s dropped, {blocks} "
         "blocks): lammps vs liggghts, |difference| <= t * combined standard error "
-        f"(family-wise {cases.FAMILY_ALPHA:g}); impact speeds measured in the LIGGGHTS dump",
+        f"(family-wise {cases.FAMILY_ALPHA:g}) checked for {', '.join(CHECKED)}; "
+        f"measured, not checked (the damping law changes them): {', '.join(MEASURED)}; "
+        "impact speeds (lammps dump: the paper's law) and wall contacts of both runs",
+        "checked": list(CHECKED),
+        "measured_only": list(MEASURED),
         "steps": steps,
         "blocks": blocks,
         "comparison": comparison,
         "statistics": {label: cases._stats_json(s) for label, s in stats.items()},
         "impact_speeds": speeds,
+        "wall_contacts": contacts,
         "run_wall_s": walls,
         "wall_s": time.perf_counter() - t_start,
+    }
+
+
+#: tube statistics that must agree within errors: the density waves' own quantities
+CHECKED = ("density_profile", "flow_fluctuation")
+#: tube statistics the damping law changes (README "LIGGGHTS"): differences measured
+MEASURED = ("flow_velocity", "velocity_fluctuation", "transverse_profile")
+
+
+def wall_contacts(dump: Path, spec: dict) -> dict:
+    """Disc-wall contacts per dump frame after the transient, and their mean
+    sqrt(R* delta) (the factor LIGGGHTS' damping carries), time-averaged."""
+    from granwaves.validate.dumps import read_dump
+
+    d = read_dump(dump)
+    keep = d["step"] * spec["run"]["dt"] >= cases.TRANSIENT_S
+    x, r = d["x"][keep], d["radius"][keep]
+    over = np.concatenate(
+        [np.clip(r - x, 0, None), np.clip(x + r - spec["geometry"]["width"], 0, None)], axis=1
+    )
+    rr = np.concatenate([r, r], axis=1)
+    touching = over > 0
+    return {
+        "per_frame": float(touching.sum() / max(1, keep.sum())),
+        "mean_sqrt_r_delta": float(np.sqrt(rr[touching] * over[touching]).mean()),
     }
 
 
@@ -140,14 +196,27 @@ def tube(workdir: Path, steps: int, blocks: int, cache: dict | None = None) -> d
 APPROACH_GAP_RADII = 0.2
 
 
+def weighted_quartiles(v: np.ndarray) -> np.ndarray:
+    """Quartiles of the impact speeds per collision: a snapshot finds a closing pair in
+    the gap window with probability ~ 1/v (time spent there), so each sample counts v."""
+    order = np.sort(v)
+    cum = np.cumsum(order) / order.sum()
+    return np.interp([0.25, 0.5, 0.75], cum, order)
+
+
 def impact_speeds(dump: Path, spec: dict) -> dict:
     """Approach speeds of pairs and wall contacts about to touch (gap < 0.2 r, closing),
-    over the dump's frames after the transient: quartiles, and the mapping's restitution
+    over the dump's frames after the transient: quartiles per collision
+    (:func:`weighted_quartiles`), and the mapping's restitution
     error (LIGGGHTS - paper) at them (:func:`granwaves.liggghts.mapping.restitution_table`)."""
     from scipy.spatial import cKDTree
 
-    from granwaves.liggghts.mapping import disc_mass, map_contact, reference_speed
-    from granwaves.liggghts.mapping import restitution_table
+    from granwaves.liggghts.mapping import (
+        disc_mass,
+        map_contact,
+        reference_speed,
+        restitution_table,
+    )
     from granwaves.validate.dumps import read_dump
 
     d = read_dump(dump)
@@ -172,21 +241,22 @@ def impact_speeds(dump: Path, spec: dict) -> dict:
         near_lo = (x - rad < gap_max) & (x - rad > 0) & (vx < 0)
         near_hi = (width - x - rad < gap_max) & (width - x - rad > 0) & (vx > 0)
         wall_v.extend(np.abs(vx[near_lo | near_hi]).tolist())
-    v_ref = reference_speed(spec["run"]["gravity"], r_mean)
     m = disc_mass(rho, r_mean)
-    out = {"reference_speed": v_ref}
+    out = {}
     for name, vals, law, r_eff, m_eff in (
         ("pair", pair_v, spec["contact"], r_mean / 2, m / 2),
         ("wall", wall_v, spec["wall"], r_mean, m),
     ):
+        v_ref = reference_speed(spec["run"]["gravity"], r_mean, name)
         if not vals:
             out[name] = {"count": 0}
             continue
-        q = np.percentile(vals, [25, 50, 75])
+        q = weighted_quartiles(np.asarray(vals))
         mapped = map_contact(law, r_eff, m_eff, v_ref)
         table = restitution_table(law, mapped, tuple(float(v) for v in q))
         out[name] = {
             "count": len(vals),
+            "reference_speed": v_ref,
             "quartiles": q.tolist(),
             "restitution_error_at_quartiles": [row["de"] for row in table],
             "e_paper_at_quartiles": [row["e_paper"] for row in table],

@@ -13,6 +13,9 @@ hopper_open            open hopper 10 deg, N = 60, 6000 steps     20000 steps
 tube_225               40000 steps, 10 blocks                     100000 steps, 20 blocks
 gear5_integrator       --                                         collisions at 1e-6 and
                                                                   5e-5, tube Verlet vs Gear
+liggghts_*             when LIGGGHTS is installed: pair and wall  same, tube 100000 steps
+                       collisions at 3, 10, 30, 100 cm/s; tube
+                       LIGGGHTS vs LAMMPS (granwaves.validate.liggghts_cases)
 =====================  =========================================  ==========================
 """
 
@@ -44,6 +47,7 @@ def plan(quick: bool) -> list[tuple[str, Callable[[Path, dict], dict]]]:
         ("hopper_open", lambda w, c: cases.hopper(w, steps)),
         ("tube_225", lambda w, c: cases.tube(w, p["tube_steps"], p["tube_blocks"], cache=c)),
     ]
+    out += _liggghts_plan(p)
     if p["gear"]:
         out.append(
             (
@@ -52,6 +56,19 @@ def plan(quick: bool) -> list[tuple[str, Callable[[Path, dict], dict]]]:
             )
         )
     return out
+
+
+def _liggghts_plan(p: dict) -> list[tuple[str, Callable[[Path, dict], dict]]]:
+    """The LIGGGHTS cases, where the binary is installed (else none: the suite says so)."""
+    from granwaves.validate import liggghts_cases as lc
+
+    if lc.liggghts_available() is not None:
+        return []
+    return [
+        ("liggghts_pair_collision", lambda w, c: lc.collision(w, "pair")),
+        ("liggghts_wall_bounce", lambda w, c: lc.collision(w, "wall")),
+        ("liggghts_tube_225", lambda w, c: lc.tube(w, p["tube_steps"], p["tube_blocks"], c)),
+    ]
 
 
 def run_suite(
