@@ -108,7 +108,12 @@ def finalize_plain_run(run_dir: Path, spec: dict) -> bool:
     """Turn a plain-``lmp`` run (log + bins.chunk) into fields.npz and an ok manifest.
 
     Returns False (and writes nothing) while the log is missing or incomplete.
+    A LIGGGHTS bundle run is finalized by :mod:`granwaves.liggghts.bundle`.
     """
+    from granwaves.liggghts.bundle import finalize_liggghts_run, is_liggghts_run
+
+    if is_liggghts_run(run_dir):
+        return finalize_liggghts_run(run_dir, spec)
     from granwaves import __version__
     from granwaves.deck import contact_mapping
     from granwaves.fields import fields_from_chunks

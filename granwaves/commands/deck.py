@@ -11,6 +11,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="scenario file, or a sweep file (one bundle, a job array)")
     p.add_argument("-o", "--output", required=True, help="bundle directory")
     p.add_argument(
+        "--engine",
+        default="lammps",
+        choices=("lammps", "liggghts"),
+        help="decks for plain LAMMPS (default) or plain LIGGGHTS",
+    )
+    p.add_argument(
         "--set",
         dest="sets",
         action="append",
@@ -28,8 +34,12 @@ def is_sweep_file(path: str) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
-    from granwaves.bundle import write_single_bundle, write_sweep_bundle
     from granwaves.errors import InputError
+
+    if args.engine == "liggghts":
+        from granwaves.liggghts.bundle import write_single_bundle, write_sweep_bundle
+    else:
+        from granwaves.bundle import write_single_bundle, write_sweep_bundle
 
     out = Path(args.output)
     if is_sweep_file(args.spec):

@@ -1,0 +1,173 @@
+"""Cluster bundles with LIGGGHTS decks (``granwaves deck ... --engine liggghts``).
+
+Same layout as the LAMMPS bundles of :mod:`granwaves.bundle` (``deck.lmp``,
+``particles.data``, ``spec.toml`` per run; ``job.sbatch`` or ``run_ids.txt`` +
+``array.sbatch``), with LIGGGHTS on the cluster: ``liggghts -in deck.lmp`` writes
+``log.lammps``, ``bins.spatial`` and the dump. ``granwaves sweep --collect DIR``
+turns ``bins.spatial`` into ``bins.chunk`` and then fields, manifests and results.csv
+(:func:`finalize_liggghts_run`).
+"""
+
+from __future__ import annotations
+
+import re
+from datetime import UTC, datetime
+from pathlib import Path
+
+from granwaves.rundir import atomic_write_json, atomic_write_text
+
+JOB_SCRIPT = """#!/bin/bash
+#SBATCH --job-name=granwaves-liggghts
+#SBATCH --ntasks=1
+#SBATCH --output=slurm-%j.out
+# One granwaves scenario with plain LIGGGHTS. More ranks: sbatch --ntasks=2 job.sbatch
+# LIGGGHTS names the executable (default: liggghts); extra -var overrides go in LIG_VARS.
+cd "${SLURM_SUBMIT_DIR:-.}"
+srun ${LIGGGHTS:-liggghts} -in deck.lmp -log log.lammps -echo none -screen none ${LIG_VARS:-}
+"""
+
+ARRAY_SCRIPT = """#!/bin/bash
+#SBATCH --job-name=granwaves-liggghts-sweep
+#SBATCH --array=0-@LAST@
+#SBATCH --ntasks=1
+#SBATCH --output=slurm-%A_%a.out
+# One sweep point per array task, with plain LIGGGHTS (no Python on the cluster).
+# LIGGGHTS names the executable (default: liggghts); extra -var overrides go in LIG_VARS.
+cd "${SLURM_SUBMIT_DIR:-.}"
+RUN_ID=$(sed -n "$((SLURM_ARRAY_TASK_ID + 1))p" run_ids.txt)
+cd "runs/$RUN_ID"
+if grep -q "^Loop time of" log.lammps 2>/dev/null; then exit 0; fi   # finished: skip
+srun ${LIGGGHTS:-liggghts} -in deck.lmp -log log.lammps -echo none -screen none ${LIG_VARS:-}
+"""
+
+README = """# granwaves cluster bundle (LIGGGHTS)
+
+Made by `granwaves deck --engine liggghts` on {date} from `{source}`. Everything
+here runs with plain LIGGGHTS-PUBLIC 3.8 (`apt-get install liggghts`); Python is
+not needed.
+
+{body}
+
+Run parameters are index variables at the top of each `deck.lmp`, so
+`liggghts -in deck.lmp -var steps 200000` works. The contact coefficients are the
+hertz/stiffness values granwaves mapped from the paper's law (see the comments in
+`deck.lmp`): change those with granwaves and re-bundle. Each run leaves
+`log.lammps`, `bins.spatial` (the in-run bins) and, if enabled, `dump.lammpstrj`.
+Back on a machine with granwaves:
+
+    granwaves sweep --collect {collect_dir}
+
+turns them into `fields.npz`, `manifest.json`, `analysis.json` and `results.csv`.
+"""
+
+
+def _deck(spec: dict):
+    """Check the scenario as ``granwaves run --engine liggghts`` would, then render."""
+    from granwaves.liggghts.deck import check_supported, render_liggghts_deck
+    from granwaves.packing import make_packing
+
+    check_supported(spec)
+    packing = make_packing(spec)
+    if spec["particles"]["init"] == "file":
+        spec["particles"]["count"] = packing.count
+    return render_liggghts_deck(spec, packing)
+
+
+def write_single_bundle(spec: dict, directory: Path, source: str) -> Path:
+    from granwaves.scenario import to_toml
+
+    deck = _deck(spec)
+    directory.mkdir(parents=True, exist_ok=True)
+    deck.write(directory)
+    atomic_write_text(directory / "spec.toml", to_toml(spec))
+    atomic_write_text(directory / "job.sbatch", JOB_SCRIPT)
+    (directory / "job.sbatch").chmod(0o755)
+    body = "Run it:\n\n    sbatch job.sbatch            # or: liggghts -in deck.lmp"
+    atomic_write_text(directory / "README.md", _readme(source, body, str(directory)))
+    return directory
+
+
+def write_sweep_bundle(points, directory: Path, source: str) -> Path:
+    from granwaves.scenario import to_toml
+    from granwaves.sweep.plan import write_plan
+
+    decks = [(p, _deck(p.spec)) for p in points]  # all checked before anything is written
+    for p, deck in decks:
+        run_dir = directory / "runs" / p.run_id
+        run_dir.mkdir(parents=True, exist_ok=True)
+        deck.write(run_dir)
+        atomic_write_text(run_dir / "spec.toml", to_toml(p.spec))
+    atomic_write_text(directory / "run_ids.txt", "".join(f"{p.run_id}\n" for p in points))
+    atomic_write_text(
+        directory / "array.sbatch", ARRAY_SCRIPT.replace("@LAST@", str(len(points) - 1))
+    )
+    (directory / "array.sbatch").chmod(0o755)
+    write_plan(directory, points, source)
+    body = (
+        f"{len(points)} runs, one per line of `run_ids.txt`. Submit them as one job array:"
+        "\n\n    sbatch array.sbatch\n\nor run one by hand: `cd runs/<run_id> && liggghts -in "
+        "deck.lmp`. Re-submitting skips runs whose log is complete."
+    )
+    atomic_write_text(directory / "README.md", _readme(source, body, str(directory)))
+    return directory
+
+
+def _readme(source: str, body: str, collect_dir: str) -> str:
+    date = datetime.now(UTC).strftime("%Y-%m-%d")
+    return README.format(date=date, source=source, body=body, collect_dir=collect_dir)
+
+
+def is_liggghts_run(run_dir: Path) -> bool:
+    """A bundle run made for LIGGGHTS (its deck says so)."""
+    deck = run_dir / "deck.lmp"
+    return deck.is_file() and "LIGGGHTS" in deck.read_text(errors="replace")[:400]
+
+
+def finalize_liggghts_run(run_dir: Path, spec: dict) -> bool:
+    """Turn a plain-``liggghts`` run (log + bins.spatial) into fields.npz and a manifest.
+
+    Returns False (and writes nothing) while the log is missing or incomplete.
+    """
+    from granwaves import __version__
+    from granwaves.engines.base import BINS_FILE
+    from granwaves.fields import fields_from_chunks
+    from granwaves.geometry import Geometry
+    from granwaves.liggghts.bins import SPATIAL_FILE, spatial_to_chunk
+    from granwaves.liggghts.engine import liggghts_version
+    from granwaves.scenario import spec_hash
+
+    log = run_dir / "log.lammps"
+    if not log.is_file():
+        return False
+    text = log.read_text(errors="replace")
+    errors = [ln for ln in text.splitlines() if ln.startswith("ERROR")]
+    manifest = {
+        "engine": "liggghts (plain liggghts)",
+        "spec_hash": spec_hash(spec),
+        "seed": spec["particles"]["seed"],
+        "versions": {"granwaves": __version__, "liggghts": liggghts_version(text)},
+        "collected": datetime.now(UTC).isoformat(timespec="seconds"),
+    }
+    if errors:
+        atomic_write_json(
+            run_dir / "manifest.json", {"status": "failed", "error": errors[-1], **manifest}
+        )
+        return True
+    loops = [float(m) for m in re.findall(r"^Loop time of ([0-9.eE+-]+) on", text, re.M)]
+    if not loops or not (run_dir / SPATIAL_FILE).is_file():
+        return False
+    geom = Geometry.from_spec(spec)
+    nbins = len(geom.bin_edges(spec["run"]["bin_height"])) - 1
+    spatial_to_chunk(run_dir / SPATIAL_FILE, run_dir / BINS_FILE, geom.length, nbins)
+    fields = fields_from_chunks(run_dir / BINS_FILE, spec)
+    fields.save(run_dir / "fields.npz")
+    wall_s = sum(loops)
+    steps = int(spec["run"]["steps"])
+    manifest.update(
+        steps=steps,
+        samples=len(fields.time),
+        wall_s=wall_s,
+        steps_per_s=steps / wall_s if wall_s else None,
+    )
+    atomic_write_json(run_dir / "manifest.json", {"status": "ok", **manifest})
+    return True
