@@ -1,4 +1,5 @@
-"""Access to the LAMMPS input templates in ``lammps_templates/`` (and ``workflows/``).
+"""Access to the LAMMPS input templates in ``lammps_templates/``, the LIGGGHTS ones in
+``liggghts_templates/`` (and ``workflows/``).
 
 In an installed wheel they live in ``granwaves/lammps_templates`` and
 ``granwaves/workflows`` (the build copies the top-level folders there); in an
@@ -33,6 +34,11 @@ def shipped_dir(name: str) -> Path:
 def template_dir() -> Path:
     """The folder holding the ``*.lmp`` templates."""
     return shipped_dir("lammps_templates")
+
+
+def liggghts_template_dir() -> Path:
+    """The folder holding the LIGGGHTS ``*.lmp`` templates (granwaves.liggghts.deck)."""
+    return shipped_dir("liggghts_templates")
 
 
 def read_template(name: str) -> str:

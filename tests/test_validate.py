@@ -11,7 +11,7 @@ import pytest
 from conftest import granwaves
 
 from granwaves.engines.numpy_engine import NumpyEngine
-from granwaves.validate import cases
+from granwaves.validate import cases, liggghts_cases
 from granwaves.validate.suite import plan
 
 QUICK_CASES = (
@@ -23,6 +23,12 @@ QUICK_CASES = (
     "many_body_friction",
     "hopper_open",
     "tube_225",
+    # the LIGGGHTS cases, where the binary is installed (granwaves.validate.liggghts_cases)
+    *(
+        ()
+        if liggghts_cases.liggghts_available()
+        else ("liggghts_pair_collision", "liggghts_wall_bounce", "liggghts_tube_225")
+    ),
 )
 
 

@@ -54,5 +54,6 @@ def run(args: argparse.Namespace) -> int:
         from granwaves.scenario import load
 
         write_single_bundle(load(args.spec, args.sets), out, args.spec)
-        sys.stderr.write(f"granwaves deck: -> {out} (lmp -in deck.lmp, or sbatch job.sbatch)\n")
+        code = "liggghts" if args.engine == "liggghts" else "lmp"
+        sys.stderr.write(f"granwaves deck: -> {out} ({code} -in deck.lmp, or sbatch job.sbatch)\n")
     return 0

@@ -31,8 +31,6 @@ from granwaves.liggghts.mapping import (
 from granwaves.packing import Packing
 from granwaves.rundir import atomic_write_text
 
-TEMPLATE_DIR = "liggghts_templates"
-
 
 def check_supported(spec: dict) -> None:
     """InputError, naming the key, for what the LIGGGHTS decks cannot do."""
@@ -79,7 +77,7 @@ class LiggghtsDeck:
 
 
 def _read(name: str) -> str:
-    return (templates.shipped_dir(TEMPLATE_DIR) / name).read_text()
+    return (templates.liggghts_template_dir() / name).read_text()
 
 
 def _fill(name: str, values: dict) -> str:
