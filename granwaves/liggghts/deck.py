@@ -6,8 +6,11 @@ packing) and returns the files; templates are in ``liggghts_templates/``. Types
 mean radius), type K+1 the wall material; every type pair gets its own mapped
 hertz/stiffness values (:mod:`granwaves.liggghts.mapping`).
 
-Only the periodic tube has a LIGGGHTS deck so far; hoppers and open bottoms are
-refused by :func:`check_supported` (InputError naming ``geometry.*``).
+Tubes use ``tube.lmp`` (primitive xplane walls); hoppers use ``hopper.lmp`` with the
+inclined walls (and a periodic hopper's lid) as STL meshes written next to the deck
+(:mod:`granwaves.liggghts.meshes`). An open bottom parks the discs that left, as the
+LAMMPS deck does, but every ``park_every`` steps (``run ... every``; LIGGGHTS 3.8
+has no ``fix set``): see :func:`park_every` and ``liggghts_templates/open_bottom.lmp``.
 """
 
 from __future__ import annotations
@@ -19,7 +22,13 @@ import numpy as np
 
 from granwaves import templates
 from granwaves.contact import radius_classes
-from granwaves.deck import NEIGHBOR_SKIN_RADII, THERMO_EVERY_MAX, data_file_text
+from granwaves.deck import (
+    NEIGHBOR_SKIN_RADII,
+    PARK_TOP_ROWS,
+    THERMO_EVERY_MAX,
+    OpenBottom,
+    data_file_text,
+)
 from granwaves.errors import InputError
 from granwaves.geometry import Geometry
 from granwaves.liggghts.mapping import (
@@ -28,6 +37,7 @@ from granwaves.liggghts.mapping import (
     map_contact,
     reference_speed,
 )
+from granwaves.liggghts.meshes import hopper_meshes
 from granwaves.packing import Packing
 from granwaves.rundir import atomic_write_text
 
@@ -41,16 +51,31 @@ def check_supported(spec: dict) -> None:
             "LIGGGHTS integrates with fix nve (velocity Verlet); the paper's Gear "
             "predictor-corrector runs with --engine numpy"
         )
-    geom = Geometry.from_spec(spec)
-    if not (geom.kind == "tube" and geom.periodic):
-        raise InputError(
-            f"geometry.kind = {geom.kind!r} with geometry.boundary = "
-            f"{spec['geometry']['boundary']!r}: the liggghts engine runs periodic tubes "
-            "only so far; hoppers and open bottoms run with --engine lammps"
-        )
     for part in ("contact", "wall"):
         if spec[part]["gamma_n"] < 0 or spec[part]["kn"] <= 0:
             raise InputError(f"{part}.kn must be > 0 and {part}.gamma_n >= 0 for LIGGGHTS")
+
+
+#: the data file's z box, and the z box of a deck with mesh walls: with the thin
+#: box LIGGGHTS 3.8 stops at "assertion failed (./src/region_neighbor_list_I.h:165)"
+#: when the particle-mesh neighbour list is built (measured: [-2, 2] runs)
+Z_BOX_DATA, Z_BOX_MESH = "-0.5 0.5", "-2.0 2.0"
+#: open bottom: park at most this many steps apart (a leaving disc falls freely in between)
+PARK_EVERY_MAX = 10
+
+
+def park_every(run: dict, fall_room: float, length: float) -> int:
+    """Steps between parkings of an open bottom: the largest divisor of both
+    ``run.steps`` and ``run.sample_every`` (so every sample sees parked discs at the
+    same phase), at most :data:`PARK_EVERY_MAX`, such that a disc falling at twice
+    the free-fall speed over the hopper, 2 sqrt(2 g L), travels less than half of
+    ``fall_room`` (the empty band at the box top it wraps into) between parkings."""
+    v_max = 2.0 * (2.0 * float(run["gravity"]) * length) ** 0.5
+    g = np.gcd(int(run["steps"]), int(run["sample_every"])) if run["steps"] else 1
+    for m in range(min(PARK_EVERY_MAX, int(g)), 0, -1):
+        if g % m == 0 and v_max * m * float(run["dt"]) < 0.5 * fall_room:
+            return m
+    return 1
 
 
 @dataclass(frozen=True)
@@ -152,12 +177,33 @@ def render_liggghts_deck(spec: dict, packing: Packing) -> LiggghtsDeck:
             "tangential_pair": any_pair.tangential,
         },
     ).rstrip()
+    tube = geom.kind == "tube" and geom.periodic
+    park = None if geom.periodic else OpenBottom.layout(geom, packing)
+    outflow, run_block = "", "run             ${steps}"
+    if park is not None:
+        m = park_every(run, PARK_TOP_ROWS * park.pitch, geom.length)
+        outflow = _fill(
+            "open_bottom.lmp",
+            {
+                "y_out": repr(park.y_out),
+                "park_x0": repr(park.x0),
+                "park_y0": repr(park.y0),
+                "park_pitch": repr(park.pitch),
+                "park_cols": park.cols,
+                "park_every": m,
+            },
+        ).rstrip()
+        run_block = (
+            'run             ${steps} every ${park_every} &\n'
+            '                "set region gone x v_slot_x y v_slot_y vx 0.0 vy 0.0"'
+        )
     integration = _fill(
         "integrate.lmp",
         {
             "integrator": "nve/sphere" if run["rotation"] else "nve",
-            "outflow_block": "",
+            "outflow_block": outflow,
             "thermo_every": min(THERMO_EVERY_MAX, max(1, run["steps"])),
+            "run_block": run_block,
         },
     ).rstrip()
     values = {
@@ -177,8 +223,33 @@ def render_liggghts_deck(spec: dict, packing: Packing) -> LiggghtsDeck:
         "contact_block": contact,
         "integration_block": integration,
     }
-    text = _fill("tube.lmp", values)
     types = None if classes is None else classes.types
-    data = data_file_text(packing, geom, None, types, ntypes)
+    data = data_file_text(packing, geom, None if park is None else park.box_top, types, ntypes)
+    if not tube:
+        data = data.replace(f"{Z_BOX_DATA} zlo zhi", f"{Z_BOX_MESH} zlo zhi")
     named = {f"{a}-{b}": v for (a, b), v in pairs.items()}
-    return LiggghtsDeck(text, data, named, nbins, float(edges[1] - edges[0]))
+    bin_dy = float(edges[1] - edges[0])
+    if tube:
+        return LiggghtsDeck(_fill("tube.lmp", values), data, named, nbins, bin_dy)
+    meshes = _meshes(geom, data)
+    ids = [name.removesuffix(".stl") for name in meshes]
+    values.update(
+        length=repr(float(geom.length)),
+        half_angle=repr(float(geom.half_angle_deg)),
+        wall_span="0 <= y <= L",
+        mesh_block="\n".join(
+            f"fix             {i} all mesh/surface file {i}.stl type {ntypes}" for i in ids
+        ),
+        n_meshes=len(ids),
+        mesh_ids=" ".join(ids),
+    )
+    text = _fill("hopper.lmp", values)
+    return LiggghtsDeck(text, data, named, nbins, bin_dy, meshes)
+
+
+def _meshes(geom: Geometry, data_text: str) -> dict[str, str]:
+    """The STL walls (and lid) for the box of ``data_text``."""
+    xlo, xhi = (float(v) for v in data_text.split(" xlo xhi")[0].splitlines()[-1].split())
+    # the walls end at y = 0: mesh nodes outside the periodic box would be wrapped
+    # to its top (LIGGGHTS: "elements will be deleted or wrapped around")
+    return hopper_meshes(geom, 0.0, geom.length, (xlo, xhi))

@@ -3,6 +3,12 @@
 The binary is ``$GRANWAVES_LIGGGHTS`` or ``liggghts`` on PATH. Debian's LIGGGHTS
 links against the system Open MPI (``libmpi.so.40``), not the MPICH of the lammps
 wheel, so ``--np N`` uses the system ``mpirun.openmpi`` next to it.
+
+The screen output goes to ``liggghts.screen`` in the run directory, not ``-screen
+none``: LIGGGHTS 3.8 segfaults reading an STL mesh without a screen (``fprintf`` to
+a null stream in ``InputMeshTri::meshtrifile``), and some errors (``assertion
+failed``) reach the screen only. Progress is read from the log's thermo lines as
+they arrive.
 """
 
 from __future__ import annotations
@@ -16,10 +22,16 @@ from pathlib import Path
 
 from granwaves.engines.base import BINS_FILE, Engine, EngineResult, Progress
 from granwaves.errors import InputError, RunFailed
+from granwaves.fields import OUTFLOW_FILE
 from granwaves.liggghts.bins import SPATIAL_FILE, spatial_to_chunk
 
 INSTALL_LINE = "apt-get install liggghts  (or set GRANWAVES_LIGGGHTS to the binary)"
 MPIRUN_CANDIDATES = ("mpirun.openmpi", "mpiexec.openmpi", "/usr/bin/mpirun.openmpi")
+SCREEN_FILE = "liggghts.screen"
+#: a thermo line of the decks: ``step atoms ke``
+THERMO_LINE = re.compile(r"^\s*(\d+)\s+\d+\s+[-+.\deE]+\s*$", re.M)
+#: seconds between looks at the log for progress
+POLL_S = 0.5
 
 
 def liggghts_binary() -> str:
@@ -44,19 +56,32 @@ def mpirun_binary() -> str:
     raise InputError("--np > 1 with liggghts needs Open MPI's mpirun (apt-get install openmpi-bin)")
 
 
-def error_line(log_path: Path, fallback: str) -> str:
-    """LIGGGHTS' own ERROR line from the log, else ``fallback``."""
+def error_line(log_paths: list[Path], fallback: str) -> str:
+    """LIGGGHTS' own ERROR line from the log or the screen file, else ``fallback``."""
+    for path in log_paths:
+        try:
+            lines = path.read_text(errors="replace").splitlines()
+        except OSError:
+            continue
+        errors = [ln for ln in lines if ln.startswith("ERROR")]
+        if errors:
+            return errors[-1]
+    return fallback
+
+
+def last_thermo_step(log_path: Path) -> int | None:
+    """The step of the last thermo line written to the log so far."""
     try:
-        lines = log_path.read_text(errors="replace").splitlines()
+        text = log_path.read_text(errors="replace")
     except OSError:
-        return fallback
-    errors = [ln for ln in lines if ln.startswith("ERROR")]
-    return errors[-1] if errors else fallback
+        return None
+    steps = THERMO_LINE.findall(text)
+    return int(steps[-1]) if steps else None
 
 
 def command(binary: str, ranks: int) -> list[str]:
     """The command line run inside the run directory."""
-    base = [binary, "-in", "deck.lmp", "-log", "log.lammps", "-echo", "none", "-screen", "none"]
+    base = [binary, "-in", "deck.lmp", "-log", "log.lammps", "-echo", "none", "-screen", SCREEN_FILE]
     if ranks == 1:
         return base
     return [mpirun_binary(), "--allow-run-as-root", "--oversubscribe", "-np", str(ranks), *base]
@@ -92,19 +117,33 @@ class LiggghtsEngine(Engine):
         directory = Path(directory).resolve()
         lig = render_liggghts_deck(spec, packing)
         lig.write(directory)
-        for stale in (SPATIAL_FILE, "log.lammps"):
+        for stale in (SPATIAL_FILE, "log.lammps", SCREEN_FILE, OUTFLOW_FILE):
             (directory / stale).unlink(missing_ok=True)
         env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-        t0 = time.perf_counter()
-        proc = subprocess.run(
-            command(self.binary, self.np), cwd=directory, capture_output=True, text=True, env=env
-        )
-        wall = time.perf_counter() - t0
         log = directory / "log.lammps"
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(
+            command(self.binary, self.np),
+            cwd=directory,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+        )
+        while True:
+            try:
+                out, err = proc.communicate(timeout=POLL_S)
+                break
+            except subprocess.TimeoutExpired:
+                step = last_thermo_step(log)
+                if step is not None:
+                    progress(step)
+        wall = time.perf_counter() - t0
         text = log.read_text(errors="replace") if log.is_file() else ""
         if proc.returncode != 0 or "ERROR" in text or "Loop time of" not in text:
-            tail = (proc.stderr or proc.stdout or "liggghts failed").strip().splitlines()[-1:]
-            raise RunFailed(error_line(log, tail[0] if tail else "liggghts failed"))
+            tail = (err or out or "liggghts failed").strip().splitlines()[-1:]
+            fallback = tail[0] if tail else "liggghts failed"
+            raise RunFailed(error_line([log, directory / SCREEN_FILE], fallback))
         geom = Geometry.from_spec(spec)
         spatial_to_chunk(directory / SPATIAL_FILE, directory / BINS_FILE, geom.length, lig.nbins)
         steps = int(spec["run"]["steps"])
