@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from granwaves.errors import InputError
@@ -41,13 +43,70 @@ def test_radius_classes_give_one_type_per_class():
     "sets, key",
     [
         (['run.integrator="gear5"'], "run.integrator"),
-        (['geometry.kind="hopper"', "geometry.half_angle_deg=10"], "geometry.kind"),
-        (['geometry.boundary="open"'], "geometry.kind"),
     ],
 )
 def test_unsupported_is_input_error_naming_the_key(sets, key):
     with pytest.raises(InputError, match=key):
         _deck(sets)
+
+
+def _stl_segments(text: str) -> list[float]:
+    """The distinct (x, y) of an STL strip's vertices (they repeat over z), sorted and
+    flattened: x0, y0, x1, y1."""
+    pts = {
+        (round(float(v[1]), 12), round(float(v[2]), 12))
+        for v in (ln.split() for ln in text.splitlines())
+        if v and v[0] == "vertex"
+    }
+    return [c for p in sorted(pts) for c in p]
+
+
+HOPPER = ['geometry.kind="hopper"', "geometry.half_angle_deg=10", "geometry.length=6.0"]
+HOPPER += ["particles.count=60", "run.steps=1000"]
+
+
+def test_periodic_hopper_walls_and_lid_are_meshes_on_the_paper_lines():
+    spec, deck = _deck(HOPPER)
+    t, w0, length = math.tan(math.radians(10.0)), spec["geometry"]["width"], 6.0
+    files = deck.extra_files
+    assert set(files) == {"wall_left.stl", "wall_right.stl", "lid_left.stl", "lid_right.stl"}
+    assert _stl_segments(files["wall_left.stl"]) == pytest.approx([-length * t, length, 0, 0])
+    assert _stl_segments(files["wall_right.stl"]) == pytest.approx(
+        [w0, 0.0, w0 + length * t, length]
+    )
+    xl, yl, xr, yr = _stl_segments(files["lid_left.stl"])
+    assert yl == yr == length and xr == 0.0 and xl < -length * t  # over the shoulder
+    xl, yl, xr, yr = _stl_segments(files["lid_right.stl"])
+    assert yl == yr == length and xl == w0 and xr > w0 + length * t
+    text = deck.input_text
+    assert "mesh n_meshes 4 meshes wall_left wall_right lid_left lid_right" in text
+    assert (
+        "primitive type" not in text and "@{" not in text and "run             ${steps}\n" in text
+    )
+    assert "-2.0 2.0 zlo zhi" in deck.data_text  # the mesh neighbour list needs the room
+
+
+def test_open_hopper_parks_every_few_steps_and_logs_outflow():
+    spec, deck = _deck([*HOPPER, 'geometry.boundary="open"'])
+    assert set(deck.extra_files) == {"wall_left.stl", "wall_right.stl"}  # no lid
+    text = deck.input_text
+    assert "file outflow.dat" in text
+    assert 'set region gone x v_slot_x y v_slot_y vx 0.0 vy 0.0"' in text
+    every = int(next(ln.split()[3] for ln in text.splitlines() if "park_every  " in ln))
+    assert 1 <= every <= 10 and 1000 % every == 0 and spec["run"]["sample_every"] % every == 0
+    # the box holds the hopper, the free space above it and the parking lot
+    y_hi = float(next(ln.split()[1] for ln in deck.data_text.splitlines() if "ylo yhi" in ln))
+    assert y_hi > 2 * 6.0
+
+
+def test_park_every_keeps_the_fall_inside_the_empty_band():
+    from granwaves.liggghts.deck import park_every
+
+    run = {"steps": 1000, "sample_every": 100, "dt": 5e-5, "gravity": 981.0}
+    m = park_every(run, fall_room=1.0, length=30.0)
+    assert m == 10  # 2 sqrt(2 g L) * 10 dt = 0.24 cm < 0.5 cm
+    assert park_every(run, fall_room=0.1, length=30.0) == 2  # 2 steps fall 0.049 cm
+    assert park_every({**run, "sample_every": 7}, fall_room=1.0, length=30.0) == 1
 
 
 def test_spatial_to_chunk_keeps_bins_of_the_tube(tmp_path):

@@ -23,7 +23,8 @@ JOB_SCRIPT = """#!/bin/bash
 # One granwaves scenario with plain LIGGGHTS. More ranks: sbatch --ntasks=2 job.sbatch
 # LIGGGHTS names the executable (default: liggghts); extra -var overrides go in LIG_VARS.
 cd "${SLURM_SUBMIT_DIR:-.}"
-srun ${LIGGGHTS:-liggghts} -in deck.lmp -log log.lammps -echo none -screen liggghts.screen ${LIG_VARS:-}
+srun ${LIGGGHTS:-liggghts} -in deck.lmp -log log.lammps -echo none \\
+    -screen liggghts.screen ${LIG_VARS:-}
 """
 
 ARRAY_SCRIPT = """#!/bin/bash
@@ -37,7 +38,8 @@ cd "${SLURM_SUBMIT_DIR:-.}"
 RUN_ID=$(sed -n "$((SLURM_ARRAY_TASK_ID + 1))p" run_ids.txt)
 cd "runs/$RUN_ID"
 if grep -q "^Loop time of" log.lammps 2>/dev/null; then exit 0; fi   # finished: skip
-srun ${LIGGGHTS:-liggghts} -in deck.lmp -log log.lammps -echo none -screen liggghts.screen ${LIG_VARS:-}
+srun ${LIGGGHTS:-liggghts} -in deck.lmp -log log.lammps -echo none \\
+    -screen liggghts.screen ${LIG_VARS:-}
 """
 
 README = """# granwaves cluster bundle (LIGGGHTS)

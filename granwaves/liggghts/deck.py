@@ -194,7 +194,7 @@ def render_liggghts_deck(spec: dict, packing: Packing) -> LiggghtsDeck:
             },
         ).rstrip()
         run_block = (
-            'run             ${steps} every ${park_every} &\n'
+            "run             ${steps} every ${park_every} &\n"
             '                "set region gone x v_slot_x y v_slot_y vx 0.0 vy 0.0"'
         )
     integration = _fill(

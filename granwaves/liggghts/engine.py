@@ -81,7 +81,17 @@ def last_thermo_step(log_path: Path) -> int | None:
 
 def command(binary: str, ranks: int) -> list[str]:
     """The command line run inside the run directory."""
-    base = [binary, "-in", "deck.lmp", "-log", "log.lammps", "-echo", "none", "-screen", SCREEN_FILE]
+    base = [
+        binary,
+        "-in",
+        "deck.lmp",
+        "-log",
+        "log.lammps",
+        "-echo",
+        "none",
+        "-screen",
+        SCREEN_FILE,
+    ]
     if ranks == 1:
         return base
     return [mpirun_binary(), "--allow-run-as-root", "--oversubscribe", "-np", str(ranks), *base]

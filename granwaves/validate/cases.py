@@ -22,6 +22,16 @@ from pathlib import Path
 import numpy as np
 
 from granwaves.errors import InputError
+from granwaves.validate.common import collision_spec as _collision_spec
+from granwaves.validate.common import contact_crossings as _crossings
+from granwaves.validate.common import disc_mass as _disc_mass
+from granwaves.validate.common import load_spec as _load
+from granwaves.validate.common import measure_collision as _measure
+from granwaves.validate.common import rel_error as _rel
+from granwaves.validate.common import run_engine as _run_engine
+from granwaves.validate.common import stats_json as _stats_json
+from granwaves.validate.common import with_run as _with
+from granwaves.validate.common import write_init_csv as _write_csv
 
 #: Collisions: restitution and contact time within this relative error at dt = 1e-6.
 COLLISION_TOL = 1.0e-3
@@ -57,90 +67,11 @@ GEAR = {"numpy-gear5": ("numpy", "gear5")}
 # ---- helpers ---------------------------------------------------------------------
 
 
-def _load(sets: list[str]) -> dict:
-    from granwaves.scenario import load
-
-    return load(None, sets)
-
-
-def _with(spec: dict, **run) -> dict:
-    s = copy.deepcopy(spec)
-    s["run"].update(run)
-    return s
-
-
-def _run_engine(spec: dict, directory: Path, engine: str, integrator: str) -> Path:
-    """``granwaves run`` in process: scenario -> deck -> engine -> run directory."""
-    from granwaves.runner import run_scenario
-
-    run_scenario(_with(spec, integrator=integrator), directory, engine, quiet=True, plot=False)
-    return directory
-
-
-def _rel(got: float, want: float) -> float:
-    return abs(got / want - 1.0)
-
-
-def _crossings(overlap: np.ndarray, t: np.ndarray) -> tuple[float, float]:
-    """Times where the overlap turns positive and back to 0, interpolated linearly."""
-    pos = np.flatnonzero(overlap > 0.0)
-    if len(pos) == 0 or pos[0] == 0 or pos[-1] == len(overlap) - 1:
-        raise RuntimeError("the contact must start and end inside the recorded window")
-    k0, k1 = pos[0], pos[-1]
-    t0 = t[k0 - 1] + (t[k0] - t[k0 - 1]) * (-overlap[k0 - 1]) / (overlap[k0] - overlap[k0 - 1])
-    t1 = t[k1] + (t[k1 + 1] - t[k1]) * overlap[k1] / (overlap[k1] - overlap[k1 + 1])
-    return float(t0), float(t1)
-
-
-def _write_csv(path: Path, rows: list[tuple[float, ...]]) -> Path:
-    lines = ["x,y,vx,vy,radius"] + [",".join(repr(float(v)) for v in row) for row in rows]
-    path.write_text("\n".join(lines) + "\n")
-    return path
-
-
-def _disc_mass(r: float, density: float = 1.0) -> float:
-    from granwaves.dem.state import disc_mass
-
-    return float(disc_mass(np.array([r]), density)[0])
-
-
 def _engine_set(gear: bool) -> dict[str, tuple[str, str]]:
     return {**ENGINES, **(GEAR if gear else {})}
 
 
 # ---- two-body contacts against the contact ODE -------------------------------------
-
-
-def _collision_spec(csv: Path, length: float, r: float, dt: float, steps: int) -> dict:
-    return _load(
-        [
-            f"geometry.length={length!r}",
-            'particles.init="file"',
-            f'particles.init_file="{csv}"',
-            f"particles.radius_mean={r!r}",
-            "particles.radius_sd=0.0",
-            "run.gravity=0.0",
-            f"run.dt={dt!r}",
-            f"run.steps={steps}",
-            "run.sample_every=1",
-            "run.dump=true",
-        ]
-    )
-
-
-def _measure(dump: dict, kind: str, r: float) -> dict:
-    from granwaves.validate.dumps import read_dump
-
-    d = read_dump(dump)
-    t = d["step"] * 1.0
-    if kind == "pair":
-        overlap = 2.0 * r - (d["y"][:, 1] - d["y"][:, 0])
-        v_rel = d["vy"][:, 1] - d["vy"][:, 0]
-        e = -v_rel[-1] / v_rel[0]
-    else:
-        overlap = r - d["x"][:, 0]
-        e = -d["vx"][-1, 0] / d["vx"][0, 0]
-    return {"t": t, "overlap": overlap, "restitution": float(e)}
 
 
 def collision(
@@ -556,17 +487,6 @@ def compare_statistics(a: dict, b: dict, blocks: int) -> tuple[bool, dict]:
             "passed": good,
         }
     return ok, out
-
-
-def _stats_json(s: dict) -> dict:
-    out = {}
-    for key, (m, se) in s.items():
-        m, se = np.atleast_1d(m), np.atleast_1d(se)
-        if m.size == 1:
-            out[key] = {"mean": float(m[0]), "stderr": float(se[0])}
-        else:
-            out[key] = {"mean": m.tolist(), "stderr": se.tolist()}
-    return out
 
 
 def tube(

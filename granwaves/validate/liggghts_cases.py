@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from granwaves.validate import cases
+from granwaves.validate import cases, common
 
 #: impact speeds of the collision cases (cm/s): below, at and above the reference speed
 SPEEDS = (3.0, 10.0, 30.0, 100.0)
@@ -51,7 +51,7 @@ def collision(workdir: Path, kind: str = "pair", speeds=SPEEDS, dt: float = COLL
     t_start = time.perf_counter()
     base = default_spec()
     r = base["particles"]["radius_mean"]
-    m = cases._disc_mass(r, base["particles"]["density"])
+    m = common.disc_mass(r, base["particles"]["density"])
     m_eff, r_eff = (m / 2.0, r / 2.0) if kind == "pair" else (m, r)
     side = base["contact"] if kind == "pair" else base["wall"]
     rows, passed = [], True
@@ -65,22 +65,23 @@ def collision(workdir: Path, kind: str = "pair", speeds=SPEEDS, dt: float = COLL
             start = [(0.5, 0.5, 0.0, 0.5 * v, r), (0.5, 0.5 + 2 * r + gap, 0.0, -0.5 * v, r)]
         else:
             start = [(r + gap, 1.0, -v, 0.0, r)]
-        spec = cases._collision_spec(cases._write_csv(work / "start.csv", start), 2.0, r, dt, steps)
+        csv = common.write_init_csv(work / "start.csv", start)
+        spec = common.collision_spec(csv, 2.0, r, dt, steps)
         run_dir = work / "run"
-        cases._run_engine(spec, run_dir, "liggghts", "verlet")
+        common.run_engine(spec, run_dir, "liggghts", "verlet")
         coeff = json.loads((run_dir / "manifest.json").read_text())["liggghts_coefficients"]
         c = coeff["1-1"] if kind == "pair" else coeff["1-2"]
         ref = ode("liggghts", c["k_n"], c["gamma_n"], r_eff, m_eff, v)
-        got = cases._measure(run_dir / "dump.lammpstrj", kind, r)
-        t0, t1 = cases._crossings(got["overlap"], got["t"] * dt)
+        got = common.measure_collision(run_dir / "dump.lammpstrj", kind, r)
+        t0, t1 = common.contact_crossings(got["overlap"], got["t"] * dt)
         row = {
             "impact_speed": v,
             "restitution": got["restitution"],
             "restitution_ode": ref.restitution,
-            "restitution_rel_error": cases._rel(got["restitution"], ref.restitution),
+            "restitution_rel_error": common.rel_error(got["restitution"], ref.restitution),
             "contact_time": t1 - t0,
             "contact_time_ode": ref.duration,
-            "contact_time_rel_error": cases._rel(t1 - t0, ref.duration),
+            "contact_time_rel_error": common.rel_error(t1 - t0, ref.duration),
             "restitution_paper": paper.restitution,
             "mapping_restitution_error": got["restitution"] - paper.restitution,
         }
@@ -114,14 +115,14 @@ def tube(workdir: Path, steps: int, blocks: int, cache: dict | None = None) -> d
     there (what the damping law changes)."""
     t_start = time.perf_counter()
     cache = {} if cache is None else cache
-    spec = cases._load([f"run.steps={steps}", "run.dump=true"])
+    spec = common.load_spec([f"run.steps={steps}", "run.dump=true"])
     stats, walls, dirs = {}, {}, {}
     for label in ("lammps", "liggghts"):
         key = (label, steps)
         dirs[label] = Path(workdir) / f"tube_{label}_{steps}"
         if key not in cache:
             t0 = time.perf_counter()
-            cases._run_engine(spec, dirs[label], label, "verlet")
+            common.run_engine(spec, dirs[label], label, "verlet")
             cache[key] = (
                 cases.tube_statistics(dirs[label], spec, blocks),
                 time.perf_counter() - t0,
@@ -159,7 +160,7 @@ def tube(workdir: Path, steps: int, blocks: int, cache: dict | None = None) -> d
         "steps": steps,
         "blocks": blocks,
         "comparison": comparison,
-        "statistics": {label: cases._stats_json(s) for label, s in stats.items()},
+        "statistics": {label: common.stats_json(s) for label, s in stats.items()},
         "impact_speeds": speeds,
         "wall_contacts": contacts,
         "run_wall_s": walls,

@@ -1,0 +1,109 @@
+"""Helpers shared by the validation cases of every engine (:mod:`granwaves.validate.cases`,
+:mod:`granwaves.validate.liggghts_cases`): scenarios, in-process runs, the two-body
+measurements (overlap, restitution, contact time) and the JSON form of statistics."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import numpy as np
+
+
+def load_spec(sets: list[str]) -> dict:
+    """The default scenario with ``--set``-style overrides."""
+    from granwaves.scenario import load
+
+    return load(None, sets)
+
+
+def with_run(spec: dict, **run) -> dict:
+    """A copy of ``spec`` with ``run.*`` keys replaced."""
+    s = copy.deepcopy(spec)
+    s["run"].update(run)
+    return s
+
+
+def run_engine(spec: dict, directory: Path, engine: str, integrator: str) -> Path:
+    """``granwaves run`` in process: scenario -> deck -> engine -> run directory."""
+    from granwaves.runner import run_scenario
+
+    run_scenario(with_run(spec, integrator=integrator), directory, engine, quiet=True, plot=False)
+    return directory
+
+
+def rel_error(got: float, want: float) -> float:
+    """|got / want - 1|."""
+    return abs(got / want - 1.0)
+
+
+def contact_crossings(overlap: np.ndarray, t: np.ndarray) -> tuple[float, float]:
+    """Times where the overlap turns positive and back to 0, interpolated linearly."""
+    pos = np.flatnonzero(overlap > 0.0)
+    if len(pos) == 0 or pos[0] == 0 or pos[-1] == len(overlap) - 1:
+        raise RuntimeError("the contact must start and end inside the recorded window")
+    k0, k1 = pos[0], pos[-1]
+    t0 = t[k0 - 1] + (t[k0] - t[k0 - 1]) * (-overlap[k0 - 1]) / (overlap[k0] - overlap[k0 - 1])
+    t1 = t[k1] + (t[k1 + 1] - t[k1]) * overlap[k1] / (overlap[k1] - overlap[k1 + 1])
+    return float(t0), float(t1)
+
+
+def write_init_csv(path: Path, rows: list[tuple[float, ...]]) -> Path:
+    """A ``particles.init = "file"`` start: rows of x, y, vx, vy, radius."""
+    lines = ["x,y,vx,vy,radius"] + [",".join(repr(float(v)) for v in row) for row in rows]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def disc_mass(r: float, density: float = 1.0) -> float:
+    """The paper's 2-d disc mass density * pi * r^2."""
+    from granwaves.dem.state import disc_mass as masses
+
+    return float(masses(np.array([r]), density)[0])
+
+
+def collision_spec(csv: Path, length: float, r: float, dt: float, steps: int) -> dict:
+    """A gravity-free tube started from ``csv`` with a dump every step."""
+    return load_spec(
+        [
+            f"geometry.length={length!r}",
+            'particles.init="file"',
+            f'particles.init_file="{csv}"',
+            f"particles.radius_mean={r!r}",
+            "particles.radius_sd=0.0",
+            "run.gravity=0.0",
+            f"run.dt={dt!r}",
+            f"run.steps={steps}",
+            "run.sample_every=1",
+            "run.dump=true",
+        ]
+    )
+
+
+def measure_collision(dump: Path, kind: str, r: float) -> dict:
+    """Overlap per step and restitution of a two-disc (``pair``, along y) or a
+    disc-wall (``wall``, the wall x = 0) collision from its dump."""
+    from granwaves.validate.dumps import read_dump
+
+    d = read_dump(dump)
+    t = d["step"] * 1.0
+    if kind == "pair":
+        overlap = 2.0 * r - (d["y"][:, 1] - d["y"][:, 0])
+        v_rel = d["vy"][:, 1] - d["vy"][:, 0]
+        e = -v_rel[-1] / v_rel[0]
+    else:
+        overlap = r - d["x"][:, 0]
+        e = -d["vx"][-1, 0] / d["vx"][0, 0]
+    return {"t": t, "overlap": overlap, "restitution": float(e)}
+
+
+def stats_json(s: dict) -> dict:
+    """``{key: (mean, stderr)}`` -> ``{key: {"mean", "stderr"}}`` (lists for profiles)."""
+    out = {}
+    for key, (m, se) in s.items():
+        m, se = np.atleast_1d(m), np.atleast_1d(se)
+        if m.size == 1:
+            out[key] = {"mean": float(m[0]), "stderr": float(se[0])}
+        else:
+            out[key] = {"mean": m.tolist(), "stderr": se.tolist()}
+    return out
