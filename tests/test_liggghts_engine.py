@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import subprocess
 
@@ -150,3 +151,104 @@ def test_bundle_runs_with_plain_liggghts_and_collects(tmp_path, tube_spec_file):
     f = Fields.load(out / "fields.npz")
     assert len(f.time) == 31  # -var steps 3000 won over the deck's steps
     assert json.loads((out / "manifest.json").read_text())["status"] == "ok"
+
+
+# ---- hoppers: mesh walls, the lid, the open bottom ---------------------------------
+
+THETA_DEG, HOP_L, HOP_N = 5.0, 5.0, 40
+HOP_SETS = [
+    f"geometry.length={HOP_L}",
+    f"geometry.half_angle_deg={THETA_DEG}",
+    f"particles.count={HOP_N}",
+    "run.steps=3000",
+    "run.sample_every=100",
+]
+
+
+@pytest.fixture(scope="module", params=["periodic", "open"])
+def hop_run(request, tmp_path_factory, repo_root):
+    out = tmp_path_factory.mktemp(f"hop_{request.param}") / "run"
+    sets = [*HOP_SETS, f'geometry.boundary="{request.param}"']
+    args = [a for s in sets for a in ("--set", s)]
+    proc = granwaves(
+        "run", repo_root / "workflows" / "hopper.toml", "-o", out, "--engine", "liggghts",
+        "--quiet", *args,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    return request.param, out
+
+
+def _wall_gaps(d):
+    """Signed distance of each disc centre from the left and right wall lines."""
+    t, c = math.tan(math.radians(THETA_DEG)), math.cos(math.radians(THETA_DEG))
+    x, y = d["x"], d["y"]
+    return (x + y * t) * c, (1.0 + y * t - x) * c  # W0 = 1 (workflows/hopper.toml)
+
+
+def test_hopper_discs_stay_inside_the_inclined_walls(hop_run):
+    from granwaves.validate.dumps import read_dump
+
+    _, out = hop_run
+    d = read_dump(out / "dump.lammpstrj")
+    assert d["x"].shape == (31, HOP_N)  # every frame keeps all N discs
+    inside = (d["y"] >= 0.0) & (d["y"] < HOP_L)
+    left, right = _wall_gaps(d)
+    r = d["radius"]
+    # a disc overlaps a wall by a few % of r at most (Hertz, wall kn = 5e6); through a
+    # missing or misplaced wall it would cross it by far more
+    assert ((left - r) / r)[inside].min() > -0.05
+    assert ((right - r) / r)[inside].min() > -0.05
+    assert inside.sum() >= 10 * HOP_N  # many disc-frames checked (the open one empties)
+
+
+def test_hopper_wall_force_where_discs_touch_the_walls(hop_run):
+    from granwaves.validate.dumps import read_dump
+
+    _, out = hop_run
+    d = read_dump(out / "dump.lammpstrj")
+    left, right = _wall_gaps(d)
+    r, y = d["radius"], d["y"]
+    fx, fy = d["f_walls[2]"], d["f_walls[3]"]
+    s, c = math.sin(math.radians(THETA_DEG)), math.cos(math.radians(THETA_DEG))
+    below_lid = (y >= 0.0) & (y < HOP_L - 2.5 * r)
+    touch_l, touch_r = below_lid & (left < r), below_lid & (right < r)
+    far = below_lid & (left > 1.02 * r) & (right > 1.02 * r)
+    assert touch_l.sum() >= 5 and touch_r.sum() >= 5
+    assert (np.hypot(fx, fy)[touch_l | touch_r] > 0).all()
+    assert (fx[far] == 0).all() and (fy[far] == 0).all()
+    # the walls push inward along their normals (cos, sin) and (-cos, sin)
+    assert (fx * c + fy * s)[touch_l].mean() > 0
+    assert (-fx * c + fy * s)[touch_r].mean() > 0
+
+
+def test_hopper_conserves_discs_and_counts_the_outflow(hop_run):
+    from granwaves.fields import read_outflow_file
+    from granwaves.validate.dumps import read_dump
+
+    kind, out = hop_run
+    f = Fields.load(out / "fields.npz")
+    d = read_dump(out / "dump.lammpstrj")
+    n_bins = f.count.sum(axis=1)
+    if kind == "periodic":
+        assert (n_bins == HOP_N).all()
+        # mass in the bins = the discs' pi r^2 (density 1) at every sample, to the
+        # 6 digits ave/spatial prints its per-atom means with
+        exact = (np.pi * d["radius"][0] ** 2).sum()
+        assert f.mass.sum(axis=1) == pytest.approx(np.full(len(f.time), exact), rel=1e-5)
+        assert not (out / "outflow.dat").exists()
+        return
+    log = read_outflow_file(out / "outflow.dat")
+    assert log["step"].tolist() == d["step"].tolist()
+    assert (log["n_in"] + log["n_out"] == HOP_N).all()
+    gone = ((d["y"] <= 0.0) | (d["y"] >= 2 * HOP_L)).sum(axis=1)  # y_out = 2 L
+    assert gone.tolist() == log["n_out"].tolist()  # the outflow is the discs that left
+    assert (np.diff(log["n_out"]) >= 0).all() and log["n_out"][-1] > HOP_N // 2
+    assert n_bins.tolist() == log["n_in"].tolist()  # the bins see the discs still in
+    assert np.load(out / "fields.npz")["outflow"].tolist() == log["n_out"].tolist()
+    # parked discs sit on distinct slots and barely move: at most the free fall from
+    # rest between two parkings, g * park_every * dt
+    parked = d["y"][-1] > 2 * HOP_L
+    xs, ys = np.round(d["x"][-1][parked], 9), np.round(d["y"][-1][parked], 9)
+    slots = set(zip(xs, ys, strict=True))
+    assert len(slots) == parked.sum() > 0
+    assert np.abs(d["vy"][-1][parked]).max() <= 981.0 * 10 * 5e-5 + 1e-9
