@@ -83,7 +83,8 @@ def test_periodic_hopper_walls_and_lid_are_meshes_on_the_paper_lines():
     assert (
         "primitive type" not in text and "@{" not in text and "run             ${steps}\n" in text
     )
-    assert "-2.0 2.0 zlo zhi" in deck.data_text  # the mesh neighbour list needs the room
+    # the mesh neighbour list needs a z box as thick as the box is long (L = 6 here)
+    assert "-3.0 3.0 zlo zhi" in deck.data_text
 
 
 def test_open_hopper_parks_every_few_steps_and_logs_outflow():
@@ -135,3 +136,16 @@ def test_missing_binary_is_input_error_with_install_line(monkeypatch, tmp_path):
     monkeypatch.setenv("GRANWAVES_LIGGGHTS", str(tmp_path / "nope"))
     with pytest.raises(InputError, match="GRANWAVES_LIGGGHTS"):
         get_engine("liggghts")
+
+
+def test_progress_reads_the_last_thermo_line_of_a_growing_log(tmp_path):
+    from granwaves.liggghts.engine import last_thermo_step
+
+    log = tmp_path / "log.lammps"
+    assert last_thermo_step(log) is None  # not written yet
+    log.write_text("LIGGGHTS (Version x)\nStep Atoms KinEng \n       0      225    1.5e+05 \n")
+    assert last_thermo_step(log) == 0
+    with log.open("a") as fh:
+        fh.write("   10000      225    3.25e+05 \n   20000      225    3.1e+05 \n")
+        fh.write("Loop time of 4.7 on 1 procs for 20000 steps with 225 atoms\n")
+    assert last_thermo_step(log) == 20000

@@ -56,10 +56,14 @@ def check_supported(spec: dict) -> None:
             raise InputError(f"{part}.kn must be > 0 and {part}.gamma_n >= 0 for LIGGGHTS")
 
 
-#: the data file's z box, and the z box of a deck with mesh walls: with the thin
-#: box LIGGGHTS 3.8 stops at "assertion failed (./src/region_neighbor_list_I.h:165)"
-#: when the particle-mesh neighbour list is built (measured: [-2, 2] runs)
-Z_BOX_DATA, Z_BOX_MESH = "-0.5 0.5", "-2.0 2.0"
+#: the data file's z box, and the z box of a deck with mesh walls: with a thin box
+#: LIGGGHTS 3.8 stops at "assertion failed (./src/region_neighbor_list_I.h:165)" when
+#: it builds the particle-mesh neighbour list. Measured: L = 5 fails at z in
+#: [-0.5, 0.5] and runs at [-2, 2]; L = 15 fails at [-3, 3] and runs at [-4, 4]. The
+#: decks use a z box as thick as the box's largest extent (at least [-2, 2]); it
+#: costs ~10 % (L = 15: 0.37 s at [-4, 4], 0.40 s at [-7.5, 7.5] for 5000 steps).
+Z_BOX_DATA = "-0.5 0.5"
+Z_HALF_MIN = 2.0
 #: open bottom: park at most this many steps apart (a leaving disc falls freely in between)
 PARK_EVERY_MAX = 10
 
@@ -226,7 +230,7 @@ def render_liggghts_deck(spec: dict, packing: Packing) -> LiggghtsDeck:
     types = None if classes is None else classes.types
     data = data_file_text(packing, geom, None if park is None else park.box_top, types, ntypes)
     if not tube:
-        data = data.replace(f"{Z_BOX_DATA} zlo zhi", f"{Z_BOX_MESH} zlo zhi")
+        data = data.replace(f"{Z_BOX_DATA} zlo zhi", f"{_mesh_z_box(data)} zlo zhi")
     named = {f"{a}-{b}": v for (a, b), v in pairs.items()}
     bin_dy = float(edges[1] - edges[0])
     if tube:
@@ -247,9 +251,22 @@ def render_liggghts_deck(spec: dict, packing: Packing) -> LiggghtsDeck:
     return LiggghtsDeck(text, data, named, nbins, bin_dy, meshes)
 
 
+def _box(data_text: str, axis: str) -> tuple[float, float]:
+    line = next(ln for ln in data_text.splitlines() if ln.endswith(f"{axis}lo {axis}hi"))
+    lo, hi = line.split()[:2]
+    return float(lo), float(hi)
+
+
+def _mesh_z_box(data_text: str) -> str:
+    """``zlo zhi`` of a deck with mesh walls: see :data:`Z_BOX_DATA`."""
+    extent = max(b - a for a, b in (_box(data_text, "x"), _box(data_text, "y")))
+    half = max(Z_HALF_MIN, 0.5 * extent)
+    return f"{-half!r} {half!r}"
+
+
 def _meshes(geom: Geometry, data_text: str) -> dict[str, str]:
     """The STL walls (and lid) for the box of ``data_text``."""
-    xlo, xhi = (float(v) for v in data_text.split(" xlo xhi")[0].splitlines()[-1].split())
+    xlo, xhi = _box(data_text, "x")
     # the walls end at y = 0: mesh nodes outside the periodic box would be wrapped
     # to its top (LIGGGHTS: "elements will be deleted or wrapped around")
     return hopper_meshes(geom, 0.0, geom.length, (xlo, xhi))
