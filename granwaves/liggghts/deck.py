@@ -64,6 +64,8 @@ def check_supported(spec: dict) -> None:
 #: costs ~10 % (L = 15: 0.37 s at [-4, 4], 0.40 s at [-7.5, 7.5] for 5000 steps).
 Z_BOX_DATA = "-0.5 0.5"
 Z_HALF_MIN = 2.0
+#: thermo lines per run (at most every THERMO_EVERY_MAX steps): the engine's progress
+PROGRESS_LINES = 20
 #: open bottom: park at most this many steps apart (a leaving disc falls freely in between)
 PARK_EVERY_MAX = 10
 
@@ -198,7 +200,7 @@ def render_liggghts_deck(spec: dict, packing: Packing) -> LiggghtsDeck:
             },
         ).rstrip()
         run_block = (
-            "run             ${steps} every ${park_every} &\n"
+            "run             ${steps} pre no post no every ${park_every} &\n"
             '                "set region gone x v_slot_x y v_slot_y vx 0.0 vy 0.0"'
         )
     integration = _fill(
@@ -206,7 +208,7 @@ def render_liggghts_deck(spec: dict, packing: Packing) -> LiggghtsDeck:
         {
             "integrator": "nve/sphere" if run["rotation"] else "nve",
             "outflow_block": outflow,
-            "thermo_every": min(THERMO_EVERY_MAX, max(1, run["steps"])),
+            "thermo_every": min(THERMO_EVERY_MAX, max(1, run["steps"] // PROGRESS_LINES)),
             "run_block": run_block,
         },
     ).rstrip()
