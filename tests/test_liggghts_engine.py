@@ -252,3 +252,24 @@ def test_hopper_conserves_discs_and_counts_the_outflow(hop_run):
     slots = set(zip(xs, ys, strict=True))
     assert len(slots) == parked.sum() > 0
     assert np.abs(d["vy"][-1][parked]).max() <= 981.0 * 10 * 5e-5 + 1e-9
+
+
+def test_paper_periodic_hopper_flows_like_lammps(tmp_path, repo_root):
+    """The paper's periodic hopper (439 discs, theta = 1 deg) on both engines, 1.5 s:
+    the mean flow after 0.5 s is downward and of the same order (measured over 5 s:
+    LAMMPS -15.8 +- 0.5, LIGGGHTS -19.0 +- 0.3 cm/s; the damping law, README)."""
+    flows = {}
+    for engine in ("lammps", "liggghts"):
+        out = tmp_path / engine
+        proc = granwaves(
+            "run", repo_root / "workflows" / "hopper.toml", "-o", out, "--engine", engine,
+            "--quiet", "--set", "run.steps=30000", "--set", "run.dump=false",
+        )  # fmt: skip
+        assert proc.returncode == 0, proc.stderr
+        f = Fields.load(out / "fields.npz")
+        late = f.time >= 0.5
+        count = f.count[late].astype(float)
+        assert (f.count.sum(axis=1) == 439).all()
+        flows[engine] = float((count * np.nan_to_num(f.vy[late])).sum() / count.sum())
+    assert flows["lammps"] < -5.0 and flows["liggghts"] < -5.0
+    assert 2.0 / 3.0 < flows["liggghts"] / flows["lammps"] < 1.5, flows
