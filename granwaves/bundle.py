@@ -156,11 +156,17 @@ def echoed_variables(log_text: str) -> dict[str, str]:
 def spec_as_run(spec: dict, log_text: str) -> tuple[dict, dict[str, list]]:
     """``spec`` with the values LAMMPS actually ran (:func:`echoed_variables`), and the
     keys that differ from the planned spec: ``{key: [planned, ran]}``."""
+    return spec_with_variables(spec, echoed_variables(log_text))
+
+
+def spec_with_variables(spec: dict, variables: dict[str, str]) -> tuple[dict, dict[str, list]]:
+    """``spec`` with the deck variables' values (``{name: text}``, :data:`DECK_VARIABLES`)
+    a run used, and the keys that differ from the planned spec: ``{key: [planned, ran]}``."""
     import copy
 
     ran = copy.deepcopy(spec)
     changed: dict[str, list] = {}
-    for name, value in echoed_variables(log_text).items():
+    for name, value in variables.items():
         key = DECK_VARIABLES.get(name)
         if key is None:
             continue
@@ -180,7 +186,12 @@ def finalize_plain_run(run_dir: Path, spec: dict) -> bool:
     """Turn a plain-``lmp`` run (log + bins.chunk) into fields.npz and an ok manifest.
 
     Returns False (and writes nothing) while the log is missing or incomplete.
+    A LIGGGHTS bundle run is finalized by :mod:`granwaves.liggghts.bundle`.
     """
+    from granwaves.liggghts.bundle import finalize_liggghts_run, is_liggghts_run
+
+    if is_liggghts_run(run_dir):
+        return finalize_liggghts_run(run_dir, spec)
     from granwaves import __version__
     from granwaves.deck import contact_mapping
     from granwaves.fields import fields_from_chunks

@@ -1,4 +1,5 @@
-"""Access to the LAMMPS input templates in ``lammps_templates/`` (and ``workflows/``).
+"""Access to the LAMMPS input templates in ``lammps_templates/``, the LIGGGHTS ones in
+``liggghts_templates/`` (and ``workflows/``).
 
 A template is a commented LAMMPS input with ``@{name}`` placeholders (LAMMPS keeps
 ``${name}`` for its own variables). A recipe file may hold named sections: a line
@@ -42,6 +43,11 @@ def shipped_dir(name: str) -> Path:
 def template_dir() -> Path:
     """The folder holding the ``*.lmp`` templates."""
     return shipped_dir("lammps_templates")
+
+
+def liggghts_template_dir() -> Path:
+    """The folder holding the LIGGGHTS ``*.lmp`` templates (granwaves.liggghts.deck)."""
+    return shipped_dir("liggghts_templates")
 
 
 def read_template(name: str) -> str:

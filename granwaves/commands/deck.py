@@ -12,6 +12,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
     p.add_argument("spec", help="scenario file, or a sweep file (one bundle, a job array)")
     p.add_argument("-o", "--output", required=True, help="bundle directory")
+    p.add_argument(
+        "--engine",
+        default="lammps",
+        choices=("lammps", "liggghts"),
+        help="decks for plain LAMMPS (default) or plain LIGGGHTS",
+    )
     add_set_option(p, "(repeatable; scenario files only)")
 
 
@@ -23,8 +29,12 @@ def is_sweep_file(path: str) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
-    from granwaves.bundle import write_single_bundle, write_sweep_bundle
     from granwaves.errors import InputError
+
+    if args.engine == "liggghts":
+        from granwaves.liggghts.bundle import write_single_bundle, write_sweep_bundle
+    else:
+        from granwaves.bundle import write_single_bundle, write_sweep_bundle
 
     out = Path(args.output)
     if is_sweep_file(args.spec):
@@ -39,5 +49,6 @@ def run(args: argparse.Namespace) -> int:
         from granwaves.scenario import load
 
         write_single_bundle(load(args.spec, args.sets), out, args.spec)
-        sys.stderr.write(f"granwaves deck: -> {out} (lmp -in deck.lmp, or sbatch job.sbatch)\n")
+        code = "liggghts" if args.engine == "liggghts" else "lmp"
+        sys.stderr.write(f"granwaves deck: -> {out} ({code} -in deck.lmp, or sbatch job.sbatch)\n")
     return 0

@@ -1,4 +1,4 @@
-"""``granwaves run SPEC.toml [-o DIR] [--engine lammps|numpy] [--set KEY=VALUE]...``"""
+"""``granwaves run SPEC.toml [-o DIR] [--engine lammps|numpy|liggghts] [--set KEY=VALUE]...``"""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
     p.add_argument("spec", help="scenario file (TOML); see workflows/tube.toml")
     p.add_argument("-o", "--output", help="run directory (default: runs/<spec name>)")
-    p.add_argument("--engine", default="lammps", help="lammps (default) or numpy")
+    p.add_argument("--engine", default="lammps", help="lammps (default), numpy or liggghts")
     add_set_option(p)
     p.add_argument("--np", type=int, default=1, help="MPI ranks (mpiexec -n NP lmp -in deck.lmp)")
     p.add_argument(

@@ -34,7 +34,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="override a scenario key in every point, e.g. --set run.steps=20000 "
         "(repeatable; a key the sweep varies is refused)",
     )
-    p.add_argument("--engine", default="lammps", help="lammps (default) or numpy")
+    p.add_argument("--engine", default="lammps", help="lammps (default), numpy or liggghts")
     p.add_argument("--plots", action="store_true", help="draw density/velocity.png per run")
     p.add_argument("--no-wait", action="store_true", help="slurm: submit and return")
     p.add_argument(

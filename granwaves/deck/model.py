@@ -271,6 +271,14 @@ class DeckModel:
     run: RunSettings
     classes: RadiusClasses | None = None
     contact_classes: dict = field(default_factory=dict, compare=False)
+    #: the resolved scenario the model was built from: for engines that write their own
+    #: deck language from it (LIGGGHTS' contact law needs the paper's coefficients)
+    spec: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def packing(self) -> Packing:
+        """The starting discs as a :class:`~granwaves.packing.Packing`."""
+        p = self.particles
+        return Packing(p.x, p.v, p.radius, p.density, p.mass_convention)
 
 
 def contact_mapping(spec: dict) -> tuple[LammpsContact, LammpsContact]:
@@ -374,6 +382,7 @@ def build_model(spec: dict, packing: Packing, geom: Geometry | None = None) -> D
         run=settings,
         classes=classes,
         contact_classes=summary,
+        spec=spec,
     )
 
 

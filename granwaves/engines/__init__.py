@@ -1,7 +1,8 @@
 """Simulation engines behind one interface (as ASE puts many codes behind one Calculator).
 
 ``get_engine("lammps")`` runs the deck through the ``lammps`` Python module;
-``get_engine("numpy")`` runs the same model in the pure-numpy reference DEM. Each
+``get_engine("numpy")`` runs the same model in the pure-numpy reference DEM;
+``get_engine("liggghts")`` runs a LIGGGHTS deck of it (:mod:`granwaves.liggghts`). Each
 engine opens :class:`~granwaves.engines.base.Session` s of a rendered deck; what it can
 do is its row of :data:`~granwaves.engines.base.ENGINE_CAPABILITIES`.
 """
@@ -18,7 +19,7 @@ from granwaves.engines.base import (
 )
 from granwaves.errors import InputError
 
-ENGINES = ("lammps", "numpy")
+ENGINES = ("lammps", "numpy", "liggghts")
 
 
 def get_engine(name: str, ranks: int = 1) -> Engine:
@@ -37,6 +38,10 @@ def get_engine(name: str, ranks: int = 1) -> Engine:
         engine = NumpyEngine()
         engine.ranks = ranks  # refused by engine.check (its capabilities: one process)
         return engine
+    if name == "liggghts":
+        from granwaves.liggghts.engine import LiggghtsEngine
+
+        return LiggghtsEngine(ranks)
     raise InputError(f"unknown engine {name!r}; choose one of: {', '.join(ENGINES)}")
 
 

@@ -54,7 +54,8 @@ class Capabilities:
     deck); ``snapshot``: in-memory state; ``max_ranks``: MPI ranks (1 = serial only);
     ``integrators``: ``run.integrator`` values; ``rotation``: ``run.rotation = true``;
     ``radius_classes``: ``run.radius_classes >= 1``; ``open_bottom``: ``geometry.boundary =
-    "open"``; ``lid``: the periodic hopper with theta > 0 (its block-region lid).
+    "open"``; ``lid``: the periodic hopper with theta > 0 (its block-region lid);
+    ``masses``: ``particles.mass`` conventions.
     """
 
     incremental: bool = True
@@ -65,6 +66,7 @@ class Capabilities:
     radius_classes: bool = True
     open_bottom: bool = True
     lid: bool = True
+    masses: tuple[str, ...] = ("disc", "sphere")
 
 
 #: what each engine can do: the one table the scenario is checked against (an engine
@@ -74,6 +76,9 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
     "lammps": Capabilities(max_ranks=1024),
     # the reference DEM: one process, Verlet or Gear, no nve/sphere, no lid
     "numpy": Capabilities(integrators=("verlet", "gear5"), rotation=False, lid=False),
+    # LIGGGHTS 3.8 as a subprocess (granwaves.liggghts): one run of the whole deck, no
+    # in-memory state, Verlet (fix nve, nve/sphere); 2-d LIGGGHTS gives discs disc masses
+    "liggghts": Capabilities(incremental=False, snapshot=False, max_ranks=1024, masses=("disc",)),
 }
 
 #: the scenario key and value behind each boolean capability, for the error message
@@ -108,6 +113,12 @@ def check_capabilities(engine: str, caps: Capabilities, spec: dict, ranks: int =
         raise InputError(
             f"run.integrator = {integrator!r} is not available with the {engine} engine "
             f"(it has {known})" + _elsewhere(lambda c: integrator in c.integrators)
+        )
+    mass = spec["particles"].get("mass", "disc")
+    if mass not in caps.masses:
+        raise InputError(
+            f"particles.mass = {mass!r} is not available with the {engine} engine"
+            + _elsewhere(lambda c: mass in c.masses)
         )
     g = spec["geometry"]
     wants = {
