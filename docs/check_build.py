@@ -27,7 +27,7 @@ def problems(html: Path, since: datetime) -> list[str]:
         found.append("tutorial.html has no 'tutorial executed' output: the notebook did not run")
     elif datetime.fromisoformat(stamp.group(1)) < since:
         found.append(f"the tutorial's outputs are from {stamp.group(1)}, before this build")
-    for needle in ("verdict:", "discs per sample:"):
+    for needle in ("verdict of the leading branch:", "discs per sample:"):
         if needle not in tutorial:
             found.append(f"tutorial.html lacks the output {needle!r}")
     images = re.findall(r'<img [^>]*src="(_images/[^"]+\.png)"', tutorial)

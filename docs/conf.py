@@ -35,6 +35,7 @@ exclude_patterns = [
     "report/runs",
     "report/fdtube",
     "report/errors.log",
+    "calibration/*.md",  # the calibrations' own summary.md files (docs/calibration.md cites them)
     "**/.ipynb_checkpoints",
 ]
 

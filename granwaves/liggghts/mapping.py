@@ -182,8 +182,11 @@ def restitution_table(
 
 
 def disc_mass(density: float, radius: float) -> float:
-    """2-d disc mass (LIGGGHTS with dimension 2 sets m = density pi r^2, checked)."""
-    return density * math.pi * radius * radius
+    """2-d disc mass (LIGGGHTS with dimension 2 sets m = density pi r^2, checked):
+    :func:`granwaves.geometry.particle_mass` for discs."""
+    from granwaves.geometry import particle_mass
+
+    return float(particle_mass(np.asarray(radius, dtype=float), density, "disc"))
 
 
 def type_radii(radius_mean: float, class_radii: tuple[float, ...] | None) -> np.ndarray:
