@@ -23,11 +23,30 @@ from granwaves.sweep.plan import load_plan
 WORKFLOWS = Path(__file__).resolve().parent.parent / "workflows"
 
 
+def _deck_shape(spec: dict) -> str:
+    """What decides a deck's structure: every key but the seed, the start's agitation, the
+    density and the time step it sets (run.dt_from_contact: dt, steps, sample_every), which
+    change numbers in the deck, never its commands or layout."""
+    import json
+
+    p = {k: v for k, v in spec["particles"].items() if k not in ("seed", "init_velocity_sd")}
+    p.pop("density")
+    run = {k: v for k, v in spec["run"].items() if k not in ("dt", "steps", "sample_every")}
+    return json.dumps({**spec, "particles": p, "run": run}, sort_keys=True, default=str)
+
+
 def _specs():
     for path in sorted(WORKFLOWS.glob("*.toml")):
-        if "base" in scenario.read_toml(path):
+        table = scenario.read_toml(path)
+        if "target" in table:  # a calibration targets file (granwaves calibrate), no scenario
+            continue
+        if "base" in table:
+            seen = set()
             for k, point in enumerate(load_plan(path)):
-                yield f"{path.stem}[{k}]", point.spec
+                shape = _deck_shape(point.spec)
+                if shape not in seen:  # the calibration grids repeat a deck ~100 times
+                    seen.add(shape)
+                    yield f"{path.stem}[{k}]", point.spec
         else:
             yield path.stem, scenario.load(path)
     for k in (1, 3):  # radius classes on the tube and on the lid of the periodic hopper
