@@ -401,9 +401,10 @@ def sweep(
     again resumes. ``executor="slurm"`` submits one job array (``wait=False``: return
     at once; :func:`collect_sweep` later).
     """
-    from granwaves.engines import get_engine
-    from granwaves.sweep.plan import load_plan, swept_keys, write_plan
-    from granwaves.sweep.table import write_table
+    import pandas as pd
+
+    from granwaves.sweep.batch import run_sweep
+    from granwaves.sweep.plan import load_plan
 
     out = _path(directory, "the sweep directory")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
@@ -416,32 +417,19 @@ def sweep(
     else:
         source = _path(plan_or_path, "the sweep file")
     points = load_plan(source)
-    checker = get_engine(engine)
-    for p in points:
-        checker.check(p.spec)
-    out.mkdir(parents=True, exist_ok=True)
-    keys = swept_keys(points)
-    write_plan(out, points, str(source))
-    write_table(out, keys, points)
-    if executor == "slurm":
-        from granwaves.sweep import slurm
-
-        slurm.check_reachable()
-        job = slurm.submit(out.resolve(), len(points), engine, list(sbatch_args or []))
-        if not wait:
-            return write_table(out, keys, points)
-        slurm.wait(job)
-    else:
-        from granwaves.sweep.execute import run_local
-
-        bar = _run_bar(len(points), progress)
-
-        def done(row: dict) -> None:
-            write_table(out, keys, points)
-            bar(row)
-
-        run_local(out, points, min(jobs, len(points)), engine, plots, done)
-    return write_table(out, keys, points)
+    rows = run_sweep(
+        points,
+        out,
+        str(source),
+        jobs=jobs,
+        executor=executor,
+        engine=engine,
+        plots=plots,
+        wait=wait,
+        sbatch_args=list(sbatch_args or []),
+        on_row=_run_bar(len(points), progress),
+    )
+    return pd.DataFrame(rows)
 
 
 def _run_bar(total: int, progress: bool):

@@ -65,48 +65,36 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("give a sweep file, or --collect DIR")
     if args.jobs < 1:
         raise InputError(f"-j must be at least 1, got {args.jobs}")
-    from granwaves.engines import get_engine
-    from granwaves.sweep.plan import load_plan, swept_keys, write_plan
-    from granwaves.sweep.table import status_counts, write_results
+    from granwaves.sweep.batch import run_sweep
+    from granwaves.sweep.plan import load_plan
+    from granwaves.sweep.table import status_counts
 
     points = load_plan(args.sweep, args.sets)
-    engine = get_engine(args.engine)
-    for p in points:
-        engine.check(p.spec)
     out = Path(args.output) if args.output else Path("sweeps") / Path(args.sweep).stem
-    out.mkdir(parents=True, exist_ok=True)
-    keys = swept_keys(points)
-    write_plan(out, points, str(args.sweep))
-    write_results(out, keys, points)
 
-    if args.executor == "slurm":
-        from granwaves.sweep import slurm
-
-        slurm.check_reachable()
-        job = slurm.submit(out.resolve(), len(points), args.engine, args.sbatch_arg)
+    def submitted(job: str) -> None:
         sys.stderr.write(
             f"granwaves sweep: submitted SLURM job array {job} ({len(points)} tasks) for {out}\n"
         )
         if args.no_wait:
             sys.stderr.write(f"collect later with: granwaves sweep --collect {out}\n")
-            return 0
-        slurm.wait(job)
-    else:
-        from granwaves.sweep.execute import run_local
 
-        bar = _bar(len(points), args.quiet)
-
-        def done(row: dict) -> None:
-            write_results(out, keys, points)
-            bar(row)
-
-        try:
-            run_local(out, points, min(args.jobs, len(points)), args.engine, args.plots, done)
-        except KeyboardInterrupt:
-            write_results(out, keys, points)  # the table as the run directories now are
-            raise
-    table = write_results(out, keys, points)
-    return _summary(out, table, status_counts(table))
+    rows = run_sweep(
+        points,
+        out,
+        str(args.sweep),
+        jobs=args.jobs,
+        executor=args.executor,
+        engine=args.engine,
+        plots=args.plots,
+        wait=not args.no_wait,
+        sbatch_args=args.sbatch_arg,
+        on_row=_bar(len(points), args.quiet),
+        on_submit=submitted,
+    )
+    if args.executor == "slurm" and args.no_wait:
+        return 0
+    return _summary(out, rows, status_counts(rows))
 
 
 def _lines(total: int):
