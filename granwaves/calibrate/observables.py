@@ -154,13 +154,10 @@ def evaluate_point(run_dirs: list[str | Path]) -> dict[str, Any]:
     """Run directories of one scenario point (its seeds) -> its observables.
 
     This is the calibration's only link to the analysis: the per-point analysis of
-    :mod:`granwaves.analysis.pipeline` (wave branches across runs, validity) when the
-    package has it, else :func:`evaluate_point_from_files` on what ``analyze`` wrote.
+    :func:`granwaves.analysis.pipeline.analyze_point` (wave branches across runs,
+    between-run errors, validity, regimes), the same as ``granwaves analyze DIR...``.
     """
-    try:
-        from granwaves.analysis.pipeline import analyze_point
-    except ImportError:
-        return evaluate_point_from_files(run_dirs)
+    from granwaves.analysis.pipeline import analyze_point
     started = [Path(d) for d in run_dirs if _started(d)]
     if not started:
         return _nothing(len(run_dirs))
@@ -234,7 +231,10 @@ def from_point_analysis(analysis: Any, n_dirs: int) -> dict[str, Any]:
 
 
 def evaluate_point_from_files(run_dirs: list[str | Path]) -> dict[str, Any]:
-    """:func:`evaluate_point` from each run's ``analysis.json`` (today's ``analyze``)."""
+    """Observables from each run's written ``analysis.json`` alone (one dominant wave per
+    run and direction, pooled here): a cheap evaluator for the chi2 machinery's tests on
+    synthetic files. Calibrations use :func:`evaluate_point`, whose branches are the
+    analysis' own."""
     runs, failed = [], []
     for d in run_dirs:
         d = Path(d)
