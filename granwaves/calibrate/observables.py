@@ -158,6 +158,7 @@ def evaluate_point(run_dirs: list[str | Path]) -> dict[str, Any]:
     between-run errors, validity, regimes), the same as ``granwaves analyze DIR...``.
     """
     from granwaves.analysis.pipeline import analyze_point
+
     started = [Path(d) for d in run_dirs if _started(d)]
     if not started:
         return _nothing(len(run_dirs))

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from granwaves.validate import cases, common
+from granwaves.validate import cases, common, tube_cases
 
 #: impact speeds of the collision cases (cm/s): below, at and above the reference speed
 SPEEDS = (3.0, 10.0, 30.0, 100.0)
@@ -124,11 +124,11 @@ def tube(workdir: Path, steps: int, blocks: int, cache: dict | None = None) -> d
             t0 = time.perf_counter()
             common.run_engine(spec, dirs[label], label, "verlet")
             cache[key] = (
-                cases.tube_statistics(dirs[label], spec, blocks),
+                tube_cases.tube_statistics(dirs[label], spec, blocks),
                 time.perf_counter() - t0,
             )
         stats[label], walls[label] = cache[key]
-    _, comparison = cases.compare_statistics(stats["lammps"], stats["liggghts"], blocks)
+    _, comparison = tube_cases.compare_statistics(stats["lammps"], stats["liggghts"], blocks)
     ok = all(comparison[k]["passed"] for k in CHECKED if k in comparison)
     speeds = {label: impact_speeds(dirs[label] / "dump.lammpstrj", spec) for label in dirs}
     contacts = {label: wall_contacts(dirs[label] / "dump.lammpstrj", spec) for label in dirs}

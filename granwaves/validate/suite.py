@@ -27,7 +27,7 @@ import traceback
 from collections.abc import Callable
 from pathlib import Path
 
-from granwaves.validate import cases
+from granwaves.validate import cases, tube_cases
 
 QUICK = {"many_body_steps": 6000, "tube_steps": 40000, "tube_blocks": 10, "gear": False}
 FULL = {"many_body_steps": 20000, "tube_steps": 100000, "tube_blocks": 20, "gear": True}
@@ -45,14 +45,14 @@ def plan(quick: bool) -> list[tuple[str, Callable[[Path, dict], dict]]]:
         ("many_body", lambda w, c: cases.many_body(w, 0.0, steps)),
         ("many_body_friction", lambda w, c: cases.many_body(w, 0.5, steps)),
         ("hopper_open", lambda w, c: cases.hopper(w, steps)),
-        ("tube_225", lambda w, c: cases.tube(w, p["tube_steps"], p["tube_blocks"], cache=c)),
+        ("tube_225", lambda w, c: tube_cases.tube(w, p["tube_steps"], p["tube_blocks"], cache=c)),
     ]
     out += _liggghts_plan(p)
     if p["gear"]:
         out.append(
             (
                 "gear5_integrator",
-                lambda w, c: cases.gear_integrator(w, p["tube_steps"], p["tube_blocks"], c),
+                lambda w, c: tube_cases.gear_integrator(w, p["tube_steps"], p["tube_blocks"], c),
             )
         )
     return out
