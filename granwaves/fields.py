@@ -117,6 +117,14 @@ class Fields:
         """Total count over total area, averaged over samples (<n_i> = N / L for W = 1)."""
         return float(np.mean(self.count.sum(axis=1)) / self.area.sum())
 
+    def cm_velocity(self) -> np.ndarray:
+        """The centre-of-mass velocity v_cm(t): count-weighted mean vy per sample (cm/s;
+        NaN for a sample with no disc in the bins)."""
+        total = self.count.sum(axis=1)
+        vsum = (np.where(self.count > 0, self.vy, 0.0) * self.count).sum(axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(total > 0, vsum / total, np.nan)
+
     def mean_vy(self) -> float:
         """Particle-weighted mean vertical velocity over the record (cm/s)."""
         v = np.where(self.count > 0, self.vy, 0.0)

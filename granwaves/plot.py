@@ -35,12 +35,8 @@ MISSING_RGB = (222, 120, 120)
 
 
 def relative_velocity(fields: Fields) -> np.ndarray:
-    """v_i - v_cm per sample (NaN in empty bins); v_cm weights bins by their counts."""
-    total = fields.count.sum(axis=1)
-    vsum = np.nansum(np.where(fields.count > 0, fields.vy, 0.0) * fields.count, axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        v_cm = np.where(total > 0, vsum / total, np.nan)
-    return fields.vy - v_cm[:, None]
+    """v_i - v_cm per sample (NaN in empty bins; v_cm: :meth:`Fields.cm_velocity`)."""
+    return fields.vy - fields.cm_velocity()[:, None]
 
 
 def density_bounds(fields: Fields) -> tuple[float, float]:

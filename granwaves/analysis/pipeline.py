@@ -34,7 +34,6 @@ from granwaves.analysis.kinetic import chord_slope, compare, judge
 from granwaves.analysis.regimes import (
     INVALID,
     REGIMES,
-    centre_of_mass_velocity,
     flow_regime,
     stagnant_zones,
 )
@@ -143,7 +142,7 @@ def analyze_run(run: Run, opts: AnalysisOptions | None = None) -> RunAnalysis:
     opts = opts or AnalysisOptions()
     fields = run.fields.skip_transient(opts.skip)
     validity = check_validity(fields, run.spec)
-    v_cm = centre_of_mass_velocity(fields)
+    v_cm = fields.cm_velocity()
     flow = block_mean(v_cm)
     tau_flow = autocorrelation_time(v_cm)
     regime = flow_regime(fields)

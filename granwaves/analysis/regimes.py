@@ -43,14 +43,6 @@ class RegimeOptions:
     slow_fraction: float = 0.2  # ... and |vy| below this times |v_cm| (or stop_speed)
 
 
-def centre_of_mass_velocity(fields: Fields) -> np.ndarray:
-    """Count-weighted mean vy per sample (NaN for an empty system)."""
-    total = fields.count.sum(axis=1)
-    vsum = (np.where(fields.count > 0, fields.vy, 0.0) * fields.count).sum(axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(total > 0, vsum / total, np.nan)
-
-
 def _acceleration(t: np.ndarray, v: np.ndarray) -> tuple[float, float]:
     """Least-squares slope dv/dt and its error, the residuals' correlation included:
     the OLS error times sqrt(2 tau) (tau of the residuals, in samples)."""
@@ -70,7 +62,7 @@ def _acceleration(t: np.ndarray, v: np.ndarray) -> tuple[float, float]:
 def flow_regime(fields: Fields, opts: RegimeOptions | None = None) -> dict:
     """ "static column", "accelerating", "steady waves" or "undetermined", with the figures."""
     opts = opts or RegimeOptions()
-    v = centre_of_mass_velocity(fields)
+    v = fields.cm_velocity()
     ok = np.isfinite(v)
     t, v = fields.time[ok], v[ok]
     if len(v) < 4 * opts.blocks:
@@ -137,7 +129,7 @@ def stagnant_zones(fields: Fields, opts: RegimeOptions | None = None) -> dict:
     opts = opts or RegimeOptions()
     n = fields.density
     mean_n = np.nanmean(n)
-    v_cm = np.abs(centre_of_mass_velocity(fields))
+    v_cm = np.abs(fields.cm_velocity())
     slow = np.maximum(opts.slow_fraction * np.nan_to_num(v_cm), opts.stop_speed)[:, None]
     stagnant = (n > opts.dense_factor * mean_n) & (np.abs(np.nan_to_num(fields.vy)) < slow)
     centres = 0.5 * (fields.edges[1:] + fields.edges[:-1])

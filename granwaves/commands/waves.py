@@ -70,7 +70,6 @@ def _describe(result: dict) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from granwaves.analysis.fieldsio import load_fields
-    from granwaves.analysis.regimes import centre_of_mass_velocity
     from granwaves.analysis.waves import measure_waves
     from granwaves.rundir import _jsonable
     from granwaves.stats import autocorrelation_time
@@ -78,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     opts = _options(args)
     fields = load_fields(args.fields).skip_transient(args.skip)
     # the same blocks as analyze: at least 2 tau of the pattern and of the flow velocity
-    tau_flow = autocorrelation_time(centre_of_mass_velocity(fields))
+    tau_flow = autocorrelation_time(fields.cm_velocity())
     result = measure_waves(fields, opts, fields_tau=tau_flow).as_dict()
     result["file"] = str(args.fields)
     result["steady_state_filter"] = {

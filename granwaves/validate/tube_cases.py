@@ -44,7 +44,7 @@ def tube_statistics(run_dir: Path, spec: dict, blocks: int) -> dict:
     f = Fields.load(run_dir / FIELDS_FILE)
     keep = f.time >= TRANSIENT_S
     count = f.count[keep].astype(float)
-    u = (count * np.nan_to_num(f.vy[keep])).sum(axis=1) / count.sum(axis=1)
+    u = f.cm_velocity()[keep]
     n = len(u) // blocks * blocks
     per_block_sd = u[:n].reshape(blocks, -1).std(axis=1, ddof=1)
     out = {
