@@ -182,30 +182,28 @@ def parameter_points(sweeps: list[Sweep], params: list[str]) -> list[tuple]:
 def run_sweeps(
     sweeps: list[Sweep], jobs: int, engine: str, executor: str, sbatch_args: list[str]
 ) -> None:
-    """Run (or resume) every sweep with granwaves.sweep's executors."""
-    from granwaves.sweep.execute import run_local
-    from granwaves.sweep.plan import write_plan
-    from granwaves.sweep.results import write_table
+    """Run (or resume) every sweep as ``granwaves sweep`` does (granwaves.sweep.batch);
+    on SLURM every job array is submitted first, then all are waited for."""
+    from granwaves.sweep.batch import run_sweep
+    from granwaves.sweep.table import write_results
 
+    submitted: list[str] = []
     for s in sweeps:
-        s.directory.mkdir(parents=True, exist_ok=True)
-        write_plan(s.directory, s.points, str(s.path))
-        write_table(s.directory, s.keys, s.points)
-    if executor == "slurm":
+        run_sweep(
+            s.points,
+            s.directory,
+            str(s.path),
+            jobs=jobs,
+            executor=executor,
+            engine=engine,
+            wait=False,
+            sbatch_args=sbatch_args,
+            on_submit=submitted.append,
+        )
+    if submitted:
         from granwaves.sweep import slurm
 
-        slurm.check_reachable()
-        jobs_ids = [
-            slurm.submit(s.directory.resolve(), len(s.points), engine, sbatch_args) for s in sweeps
-        ]
-        for job in jobs_ids:
+        for job in submitted:
             slurm.wait(job)
-    else:
         for s in sweeps:
-
-            def done(row: dict, s: Sweep = s) -> None:
-                write_table(s.directory, s.keys, s.points)
-
-            run_local(s.directory, s.points, min(jobs, len(s.points)), engine, False, done)
-    for s in sweeps:
-        write_table(s.directory, s.keys, s.points)
+            write_results(s.directory, s.keys, s.points)
