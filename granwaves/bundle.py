@@ -10,8 +10,11 @@ what LAMMPS left (``bins.chunk``, ``log.lammps``) into fields, manifests and res
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import Any
 
 from granwaves.errors import InputError
 from granwaves.rundir import (
@@ -67,50 +70,95 @@ turns them into `fields.npz`, `manifest.json`, `analysis.json` and `results.csv`
 """
 
 
-def write_single_bundle(spec: dict, directory: Path, source: str) -> Path:
+@dataclass(frozen=True)
+class BundleKind:
+    """What differs between a plain-LAMMPS and a plain-LIGGGHTS bundle: the job scripts,
+    the README, the command a user types, and how a scenario becomes a deck (checked
+    as ``granwaves run --engine ...`` would check it): ``decks(spec) -> (deck, spec)``."""
+
+    job_script: str
+    array_script: str
+    readme: str
+    single_hint: str
+    run_hint: str
+    decks: Callable[[dict], tuple[Any, dict]]
+
+
+def _lammps_deck(spec: dict) -> tuple[Any, dict]:
     from granwaves.runner import prepare
-    from granwaves.scenario import to_toml
 
     prepared = prepare(spec, "lammps")
+    return prepared.deck, prepared.spec
+
+
+LAMMPS_BUNDLE = BundleKind(
+    JOB_SCRIPT,
+    ARRAY_SCRIPT,
+    README,
+    "mpirun -np 4 lmp -in deck.lmp",
+    "lmp -in deck.lmp",
+    _lammps_deck,
+)
+
+
+def bundle_kind(engine: str) -> BundleKind:
+    """The bundle for ``engine`` (``lammps`` or ``liggghts``)."""
+    if engine == "liggghts":
+        from granwaves.liggghts.bundle import LIGGGHTS_BUNDLE
+
+        return LIGGGHTS_BUNDLE
+    if engine != "lammps":
+        raise InputError(f"--engine {engine!r}: bundles are for lammps or liggghts")
+    return LAMMPS_BUNDLE
+
+
+def write_single_bundle(spec: dict, directory: Path, source: str, engine: str = "lammps") -> Path:
+    """One scenario: deck.lmp, particles.data, spec.toml, job.sbatch, README.md."""
+    from granwaves.scenario import to_toml
+
+    kind = bundle_kind(engine)
+    deck, run_spec = kind.decks(spec)
     directory.mkdir(parents=True, exist_ok=True)
-    prepared.deck.write(directory)
-    atomic_write_text(directory / SPEC_FILE, to_toml(prepared.spec))
-    atomic_write_text(directory / "job.sbatch", JOB_SCRIPT)
+    deck.write(directory)
+    atomic_write_text(directory / SPEC_FILE, to_toml(run_spec))
+    atomic_write_text(directory / "job.sbatch", kind.job_script)
     (directory / "job.sbatch").chmod(0o755)
-    body = "Run it:\n\n    sbatch job.sbatch            # or: mpirun -np 4 lmp -in deck.lmp"
-    atomic_write_text(directory / "README.md", _readme(source, body, str(directory)))
+    body = f"Run it:\n\n    sbatch job.sbatch            # or: {kind.single_hint}"
+    atomic_write_text(directory / "README.md", _readme(kind, source, body, str(directory)))
     return directory
 
 
-def write_sweep_bundle(points, directory: Path, source: str) -> Path:
-    from granwaves.runner import prepare
+def write_sweep_bundle(points, directory: Path, source: str, engine: str = "lammps") -> Path:
+    """A sweep: runs/<run_id>/{deck.lmp, particles.data, spec.toml}, run_ids.txt and a
+    job array (array.sbatch); every point is checked before anything is written."""
     from granwaves.scenario import to_toml
     from granwaves.sweep.plan import write_plan
 
-    prepared = [(p, prepare(p.spec, "lammps")) for p in points]  # all checked first
-    for p, run in prepared:
+    kind = bundle_kind(engine)
+    decks = [(p, *kind.decks(p.spec)) for p in points]  # all checked first
+    for p, deck, run_spec in decks:
         run_dir = directory / "runs" / p.run_id
         run_dir.mkdir(parents=True, exist_ok=True)
-        run.deck.write(run_dir)
-        atomic_write_text(run_dir / SPEC_FILE, to_toml(run.spec))
+        deck.write(run_dir)
+        atomic_write_text(run_dir / SPEC_FILE, to_toml(run_spec))
     atomic_write_text(directory / "run_ids.txt", "".join(f"{p.run_id}\n" for p in points))
     atomic_write_text(
-        directory / "array.sbatch", ARRAY_SCRIPT.replace("@LAST@", str(len(points) - 1))
+        directory / "array.sbatch", kind.array_script.replace("@LAST@", str(len(points) - 1))
     )
     (directory / "array.sbatch").chmod(0o755)
     write_plan(directory, points, source)
     body = (
         f"{len(points)} runs, one per line of `run_ids.txt`. Submit them as one job array:"
-        "\n\n    sbatch array.sbatch\n\nor run one by hand: `cd runs/<run_id> && lmp -in "
-        "deck.lmp`. Re-submitting skips runs whose log is complete."
+        f"\n\n    sbatch array.sbatch\n\nor run one by hand: `cd runs/<run_id> && "
+        f"{kind.run_hint}`. Re-submitting skips runs whose log is complete."
     )
-    atomic_write_text(directory / "README.md", _readme(source, body, str(directory)))
+    atomic_write_text(directory / "README.md", _readme(kind, source, body, str(directory)))
     return directory
 
 
-def _readme(source: str, body: str, collect_dir: str) -> str:
+def _readme(kind: BundleKind, source: str, body: str, collect_dir: str) -> str:
     date = datetime.now(UTC).strftime("%Y-%m-%d")
-    return README.format(date=date, source=source, body=body, collect_dir=collect_dir)
+    return kind.readme.format(date=date, source=source, body=body, collect_dir=collect_dir)
 
 
 #: deck index variable -> scenario key: what a ``lmp -in deck.lmp -var NAME VALUE`` changes

@@ -29,12 +29,8 @@ def is_sweep_file(path: str) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
+    from granwaves.bundle import write_single_bundle, write_sweep_bundle
     from granwaves.errors import InputError
-
-    if args.engine == "liggghts":
-        from granwaves.liggghts.bundle import write_single_bundle, write_sweep_bundle
-    else:
-        from granwaves.bundle import write_single_bundle, write_sweep_bundle
 
     out = Path(args.output)
     if is_sweep_file(args.spec):
@@ -43,12 +39,12 @@ def run(args: argparse.Namespace) -> int:
         from granwaves.sweep.plan import load_plan
 
         points = load_plan(args.spec)
-        write_sweep_bundle(points, out, args.spec)
+        write_sweep_bundle(points, out, args.spec, args.engine)
         sys.stderr.write(f"granwaves deck: {len(points)} runs -> {out} (sbatch array.sbatch)\n")
     else:
         from granwaves.scenario import load
 
-        write_single_bundle(load(args.spec, args.sets), out, args.spec)
+        write_single_bundle(load(args.spec, args.sets), out, args.spec, args.engine)
         code = "liggghts" if args.engine == "liggghts" else "lmp"
         sys.stderr.write(f"granwaves deck: -> {out} ({code} -in deck.lmp, or sbatch job.sbatch)\n")
     return 0

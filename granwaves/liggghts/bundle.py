@@ -13,7 +13,9 @@ from __future__ import annotations
 import re
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import Any
 
+from granwaves.bundle import BundleKind
 from granwaves.rundir import (
     FIELDS_FILE,
     LOG_FILE,
@@ -70,60 +72,26 @@ turns them into `fields.npz`, `manifest.json`, `analysis.json` and `results.csv`
 """
 
 
-def _deck(spec: dict):
-    """Check the scenario as ``granwaves run --engine liggghts`` would, then render."""
+def _deck(spec: dict) -> tuple[Any, dict]:
+    """Check the scenario as ``granwaves run --engine liggghts`` would (the capabilities
+    table and the LIGGGHTS decks' own limits; no binary needed here), then render it;
+    the spec as run (a ``file`` start's count) comes back beside the deck."""
+    from granwaves.engines.base import ENGINE_CAPABILITIES, check_capabilities
     from granwaves.liggghts.deck import check_supported, render_liggghts_deck
     from granwaves.packing import make_packing
 
+    check_capabilities("liggghts", ENGINE_CAPABILITIES["liggghts"], spec)
     check_supported(spec)
     packing = make_packing(spec)
-    if spec["particles"]["init"] == "file":
-        spec["particles"]["count"] = packing.count
-    return render_liggghts_deck(spec, packing)
+    run_spec = spec
+    if spec["particles"]["count"] != packing.count:  # init = "file": the file decides
+        run_spec = {**spec, "particles": {**spec["particles"], "count": packing.count}}
+    return render_liggghts_deck(run_spec, packing), run_spec
 
 
-def write_single_bundle(spec: dict, directory: Path, source: str) -> Path:
-    from granwaves.scenario import to_toml
-
-    deck = _deck(spec)
-    directory.mkdir(parents=True, exist_ok=True)
-    deck.write(directory)
-    atomic_write_text(directory / SPEC_FILE, to_toml(spec))
-    atomic_write_text(directory / "job.sbatch", JOB_SCRIPT)
-    (directory / "job.sbatch").chmod(0o755)
-    body = "Run it:\n\n    sbatch job.sbatch            # or: liggghts -in deck.lmp"
-    atomic_write_text(directory / "README.md", _readme(source, body, str(directory)))
-    return directory
-
-
-def write_sweep_bundle(points, directory: Path, source: str) -> Path:
-    from granwaves.scenario import to_toml
-    from granwaves.sweep.plan import write_plan
-
-    decks = [(p, _deck(p.spec)) for p in points]  # all checked before anything is written
-    for p, deck in decks:
-        run_dir = directory / "runs" / p.run_id
-        run_dir.mkdir(parents=True, exist_ok=True)
-        deck.write(run_dir)
-        atomic_write_text(run_dir / SPEC_FILE, to_toml(p.spec))
-    atomic_write_text(directory / "run_ids.txt", "".join(f"{p.run_id}\n" for p in points))
-    atomic_write_text(
-        directory / "array.sbatch", ARRAY_SCRIPT.replace("@LAST@", str(len(points) - 1))
-    )
-    (directory / "array.sbatch").chmod(0o755)
-    write_plan(directory, points, source)
-    body = (
-        f"{len(points)} runs, one per line of `run_ids.txt`. Submit them as one job array:"
-        "\n\n    sbatch array.sbatch\n\nor run one by hand: `cd runs/<run_id> && liggghts -in "
-        "deck.lmp`. Re-submitting skips runs whose log is complete."
-    )
-    atomic_write_text(directory / "README.md", _readme(source, body, str(directory)))
-    return directory
-
-
-def _readme(source: str, body: str, collect_dir: str) -> str:
-    date = datetime.now(UTC).strftime("%Y-%m-%d")
-    return README.format(date=date, source=source, body=body, collect_dir=collect_dir)
+LIGGGHTS_BUNDLE = BundleKind(
+    JOB_SCRIPT, ARRAY_SCRIPT, README, "liggghts -in deck.lmp", "liggghts -in deck.lmp", _deck
+)
 
 
 def is_liggghts_run(run_dir: Path) -> bool:
