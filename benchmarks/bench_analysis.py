@@ -50,7 +50,7 @@ def time_analysis(run_dir: Path, repeats: int) -> tuple[float, float]:
     """Best-of-``repeats`` seconds of the analysis, without and with the figures."""
     from granwaves.analysis.fieldsio import load_run
     from granwaves.analysis.figures import plot_flux_density, plot_waves
-    from granwaves.analysis.report import analyze_runs
+    from granwaves.analysis.pipeline import analyze_runs
 
     run = load_run(run_dir)
     analyze_runs([run])  # warm caches (numpy FFT plans, imports)
@@ -61,7 +61,7 @@ def time_analysis(run_dir: Path, repeats: int) -> tuple[float, float]:
             a = analyze_runs([run])
             t1 = time.perf_counter()
             plot_flux_density(a, Path(tmp) / "f.png")
-            plot_waves(a["runs"][0], Path(tmp) / "w.png")
+            plot_waves(a.runs[0], Path(tmp) / "w.png")
             t2 = time.perf_counter()
             plain.append(t1 - t0)
             with_figs.append(t2 - t0)
