@@ -242,7 +242,6 @@ def finalize_plain_run(run_dir: Path, spec: dict) -> bool:
         return finalize_liggghts_run(run_dir, spec)
     from granwaves import __version__
     from granwaves.deck import contact_mapping
-    from granwaves.fields import fields_from_chunks
     from granwaves.scenario import spec_hash
 
     log = run_dir / LOG_FILE
@@ -260,36 +259,56 @@ def finalize_plain_run(run_dir: Path, spec: dict) -> bool:
         "collected": datetime.now(UTC).isoformat(timespec="seconds"),
     }
     if errors:
-        atomic_write_json(
-            run_dir / MANIFEST_FILE, {"status": "failed", "error": errors[-1], **manifest}
-        )
-        return True
+        return record_failed(run_dir, manifest, errors[-1])
     if "Total wall time" not in text:
         return False
     pair, wall = contact_mapping(spec)
+    coefficients = {"lammps_coefficients": {"pair": pair.as_dict(), "wall": wall.as_dict()}}
+    return record_collected(run_dir, spec, changed, manifest, loop_times(text), coefficients)
+
+
+def loop_times(log_text: str) -> list[float]:
+    """The ``Loop time of T on ...`` seconds of every run in a LAMMPS/LIGGGHTS log."""
+    return [float(m) for m in re.findall(r"^Loop time of ([0-9.eE+-]+) on", log_text, re.M)]
+
+
+def record_failed(run_dir: Path, manifest: dict, error: str) -> bool:
+    """A collected run that failed: its manifest with the reason (returns True: done)."""
+    atomic_write_json(run_dir / MANIFEST_FILE, {"status": "failed", "error": error, **manifest})
+    return True
+
+
+def record_collected(
+    run_dir: Path,
+    spec: dict,
+    changed: dict[str, list],
+    manifest: dict,
+    loops: list[float],
+    extra: dict | None = None,
+) -> bool:
+    """The end of collecting a plain-``lmp`` or plain-``liggghts`` run: ``bins.chunk`` ->
+    ``fields.npz`` (a damaged file makes the run failed), the spec as run when ``-var``
+    changed it (``changed``), and the ``ok`` manifest with steps, samples, wall time."""
+    from granwaves.fields import fields_from_chunks
+
     try:
-        fields = fields_from_chunks(bins, spec)
+        fields = fields_from_chunks(run_dir / BINS_FILE, spec)
     except InputError as exc:  # a damaged or cut bins file: the run failed
-        atomic_write_json(
-            run_dir / MANIFEST_FILE, {"status": "failed", "error": str(exc), **manifest}
-        )
-        return True
+        return record_failed(run_dir, manifest, str(exc))
     if changed:  # -var on the command line: record what ran, not what was planned
         from granwaves.scenario import to_toml
 
         atomic_write_text(run_dir / SPEC_FILE, to_toml(spec))
         manifest["command_line_variables"] = changed
     fields.save(run_dir / FIELDS_FILE)
-    loops = [float(m) for m in re.findall(r"^Loop time of ([0-9.eE+-]+) on", text, re.M)]
     wall_s = sum(loops) if loops else None
     steps = int(spec["run"]["steps"])
     manifest.update(
-        status="ok",
         steps=steps,
         samples=len(fields.time),
         wall_s=wall_s,
         steps_per_s=steps / wall_s if wall_s else None,
-        lammps_coefficients={"pair": pair.as_dict(), "wall": wall.as_dict()},
+        **(extra or {}),
     )
     atomic_write_json(run_dir / MANIFEST_FILE, {"status": "ok", **manifest})
     return True

@@ -17,12 +17,7 @@ from typing import Any
 
 from granwaves.bundle import BundleKind
 from granwaves.rundir import (
-    FIELDS_FILE,
     LOG_FILE,
-    MANIFEST_FILE,
-    SPEC_FILE,
-    atomic_write_json,
-    atomic_write_text,
 )
 
 JOB_SCRIPT = """#!/bin/bash
@@ -117,14 +112,12 @@ def finalize_liggghts_run(run_dir: Path, spec: dict) -> bool:
     Returns False (and writes nothing) while the log is missing or incomplete.
     """
     from granwaves import __version__
-    from granwaves.bundle import spec_with_variables
+    from granwaves.bundle import loop_times, record_collected, record_failed, spec_with_variables
     from granwaves.engines.base import BINS_FILE
-    from granwaves.errors import InputError
-    from granwaves.fields import fields_from_chunks
     from granwaves.geometry import Geometry
     from granwaves.liggghts.bins import SPATIAL_FILE, spatial_to_chunk
     from granwaves.liggghts.engine import liggghts_version
-    from granwaves.scenario import spec_hash, to_toml
+    from granwaves.scenario import spec_hash
 
     log = run_dir / LOG_FILE
     if not log.is_file():
@@ -140,34 +133,11 @@ def finalize_liggghts_run(run_dir: Path, spec: dict) -> bool:
         "collected": datetime.now(UTC).isoformat(timespec="seconds"),
     }
     if errors:
-        atomic_write_json(
-            run_dir / MANIFEST_FILE, {"status": "failed", "error": errors[-1], **manifest}
-        )
-        return True
-    loops = [float(m) for m in re.findall(r"^Loop time of ([0-9.eE+-]+) on", text, re.M)]
+        return record_failed(run_dir, manifest, errors[-1])
+    loops = loop_times(text)
     if not loops or not (run_dir / SPATIAL_FILE).is_file():
         return False
     geom = Geometry.from_spec(spec)
     nbins = len(geom.bin_edges(spec["run"]["bin_height"])) - 1
     spatial_to_chunk(run_dir / SPATIAL_FILE, run_dir / BINS_FILE, geom.length, nbins)
-    try:
-        fields = fields_from_chunks(run_dir / BINS_FILE, spec)
-    except InputError as exc:  # a damaged or cut bins file: the run failed
-        atomic_write_json(
-            run_dir / MANIFEST_FILE, {"status": "failed", "error": str(exc), **manifest}
-        )
-        return True
-    if changed:  # -var on the command line: record what ran, not what was planned
-        atomic_write_text(run_dir / SPEC_FILE, to_toml(spec))
-        manifest["command_line_variables"] = changed
-    fields.save(run_dir / FIELDS_FILE)
-    wall_s = sum(loops)
-    steps = int(spec["run"]["steps"])
-    manifest.update(
-        steps=steps,
-        samples=len(fields.time),
-        wall_s=wall_s,
-        steps_per_s=steps / wall_s if wall_s else None,
-    )
-    atomic_write_json(run_dir / MANIFEST_FILE, {"status": "ok", **manifest})
-    return True
+    return record_collected(run_dir, spec, changed, manifest, loops)
