@@ -7,8 +7,10 @@ Ratios printed (whole commands, start-up included, the paper's tube N = 225,
                                    ``lmp -in deck.lmp`` on the same deck;
   granwaves run --no-plot / lmp  : the same without pictures.
 
-The three variants alternate and the median of --repeats runs is used (noisy machines).
-Target: <= 1.10 with pictures (aim 1.05).
+The three variants alternate; each granwaves run is divided by the lmp run beside it
+and the median of these paired ratios is printed with a bootstrap 95% interval (the
+machine's speed drifts; pairing cancels the drift). Target: <= 1.10 with pictures
+(aim 1.05).
 
     python benchmarks/bench_run.py [--steps 100000] [--repeats 5]
 """
@@ -16,6 +18,7 @@ Target: <= 1.10 with pictures (aim 1.05).
 from __future__ import annotations
 
 import argparse
+import random
 import statistics
 import subprocess
 import sys
@@ -65,9 +68,21 @@ def main() -> None:
     print(f"paper's tube N=225, {args.steps} steps, median of {args.repeats} alternating runs")
     for k, v in med.items():
         print(f"  {k:<24} {v:7.3f} s   (runs: {', '.join(f'{t:.2f}' for t in times[k])})")
-    base = med["lmp -in deck.lmp"]
-    print(f"granwaves run (pictures) / lmp : {med['granwaves run'] / base:.3f}")
-    print(f"granwaves run --no-plot / lmp  : {med['granwaves run --no-plot'] / base:.3f}")
+    base = times["lmp -in deck.lmp"]
+    for name, label in (("granwaves run", "(pictures)"), ("granwaves run --no-plot", "--no-plot ")):
+        ratios = [a / b for a, b in zip(times[name], base, strict=True)]
+        lo, hi = median_interval(ratios)
+        print(
+            f"granwaves run {label} / lmp : {statistics.median(ratios):.3f} "
+            f"(median of the {len(ratios)} paired ratios; 95% interval {lo:.3f} ... {hi:.3f})"
+        )
+
+
+def median_interval(values: list[float], draws: int = 2000) -> tuple[float, float]:
+    """A bootstrap 95% interval of the median (the machine's noise, not a model of it)."""
+    rng = random.Random(0)
+    meds = sorted(statistics.median(rng.choices(values, k=len(values))) for _ in range(draws))
+    return meds[int(0.025 * draws)], meds[int(0.975 * draws) - 1]
 
 
 if __name__ == "__main__":

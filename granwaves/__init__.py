@@ -26,19 +26,10 @@ import importlib
 # (a package's first import would bind the name to the subpackage otherwise). The
 # subpackage itself is reached by ``from granwaves.sweep.plan import ...`` as before.
 from granwaves import sweep as _sweep_package  # noqa: F401
+from granwaves._version import __version__
 from granwaves.errors import InputError, RunFailed
 
 globals().pop("sweep", None)
-
-
-def _package_version() -> str:
-    """The installed distribution's version (pyproject.toml), read once on first use."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("granwaves")
-    except PackageNotFoundError:  # pragma: no cover - a source tree never installed
-        return "0+unknown"
 
 
 #: public name -> "module:attribute", resolved on first access
@@ -76,9 +67,6 @@ __all__ = ["InputError", "RunFailed", "__version__", *_LAZY, *_SUBMODULES]
 
 
 def __getattr__(name: str) -> object:
-    if name == "__version__":
-        globals()[name] = value = _package_version()
-        return value
     if name in _LAZY:
         module, attr = _LAZY[name].split(":")
         value = getattr(importlib.import_module(module), attr)

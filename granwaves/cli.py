@@ -64,12 +64,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"granwaves {__version__}")
         return 0
     name, rest = argv[0], argv[1:]
+    _one_blas_thread()
     if name not in COMMANDS:
         sys.stderr.write(
             f"granwaves: unknown command {name!r}; choose one of: {', '.join(COMMANDS)}\n"
         )
         return 2
     module = importlib.import_module(f"granwaves.commands.{name}")
+    if hasattr(module, "warm_up"):  # e.g. run: LAMMPS's libraries load while numpy imports
+        module.warm_up()
     parser = _Parser(prog=f"granwaves {name}", description=COMMANDS[name])
     module.add_arguments(parser)
     args = parser.parse_args(rest)
@@ -91,6 +94,18 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:  # an output that cannot be written (read-only, full, not a dir)
         sys.stderr.write(f"granwaves {name}: error: {_os_error_line(exc)}\n")
         return 2
+
+
+def _one_blas_thread() -> None:
+    """One OpenBLAS thread unless the user chose otherwise (before numpy is imported).
+
+    A command's linear algebra is small, and the simulation runs on its own cores;
+    OpenBLAS's default pool (one spinning thread per core) costs about 40 ms at import
+    and competes with LAMMPS and with the other points of a parallel sweep.
+    """
+    import os
+
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 def _quiet_library_warnings() -> None:

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import io
 import math
+import warnings
 import zipfile
 import zlib
 from dataclasses import dataclass, field, replace
@@ -315,47 +316,15 @@ def read_chunk_file(path: str | Path, dt: float) -> dict[str, np.ndarray]:
     with a missing or cut bin line, or a value that is not a number, is an
     InputError naming the file and the line.
     """
-    rows: list[list[float]] = []
-    steps: list[int] = []
-    nbins = None
-    width = None
     try:
-        fh = open(path)
+        text = Path(path).read_text()
     except FileNotFoundError:
         raise InputError(f"bins file {path} does not exist") from None
-    with fh:
-        for lineno, line in enumerate(fh, 1):
-            if line.startswith("#"):
-                continue
-            parts = line.split()
-            if not parts:
-                continue
-            try:
-                if len(parts) == 3:
-                    _check_sample_complete(path, steps, len(rows), nbins, lineno)
-                    steps.append(int(parts[0]))
-                    nbins = int(parts[1])
-                    continue
-                values = [float(v) for v in parts[2:]]
-            except ValueError:
-                raise InputError(
-                    f"bins file {path} line {lineno}: a value that is not a number (truncated?)"
-                ) from None
-            if nbins is None:
-                raise InputError(f"bins file {path} line {lineno}: a bin line before any sample")
-            width = len(values) if width is None else width
-            if len(values) != width or not line.endswith("\n"):
-                raise InputError(
-                    f"bins file {path} line {lineno}: a cut bin line "
-                    f"({len(values) + 2} columns, expected {width + 2}; truncated?)"
-                )
-            rows.append(values)
-    if nbins is None:
-        raise InputError(f"bins file {path} holds no samples")
-    _check_sample_complete(path, steps, len(rows), nbins, lineno + 1)
-    data = np.asarray(rows, dtype=float)
-    nt = len(steps)
-    data = data.reshape(nt, nbins, -1)
+    regular = _regular_chunks(text)
+    if regular is None:  # anything unusual: the line-by-line reader finds and names it
+        steps, data = _chunks_line_by_line(path, text)
+    else:
+        steps, data = regular
     count = np.rint(data[..., 0]).astype(np.int64)
     with np.errstate(invalid="ignore"):
         vy = np.where(count > 0, data[..., 1], np.nan)
@@ -367,6 +336,79 @@ def read_chunk_file(path: str | Path, dt: float) -> dict[str, np.ndarray]:
         "wall_fy": data[..., 2] * count,
         "mass": data[..., 3] * count,
     }
+
+
+def _regular_chunks(text: str) -> tuple[list[int], np.ndarray] | None:
+    """The fast reading of a well-formed file (numpy parses the numbers), else None.
+
+    Well-formed: every sample is a three-number header ``step nbins total`` and then
+    ``nbins`` lines numbered 1..nbins, all of one width, the file ending in a newline.
+    """
+    body = [ln for ln in text.split("\n") if ln.strip() and not ln.startswith("#")]
+    if not body or not text.endswith("\n"):
+        return None
+    head = body[0].split()
+    if len(head) != 3 or not head[1].isdigit() or int(head[1]) < 1:
+        return None
+    nbins = int(head[1])
+    if len(body) % (nbins + 1):
+        return None
+    headers = [h.split() for h in body[:: nbins + 1]]
+    del body[:: nbins + 1]
+    if any(len(h) != 3 or h[1] != head[1] or not h[0].isdigit() for h in headers):
+        return None
+    width = len(body[0].split())
+    try:  # a word that is not a number: ValueError (numpy 2), a short array (numpy 1)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            values = np.fromstring("\n".join(body), sep=" ")
+    except ValueError:
+        return None
+    if width < 3 or values.size != len(body) * width:
+        return None
+    rows = values.reshape(len(headers), nbins, width)
+    if not np.array_equal(rows[..., 0], np.broadcast_to(np.arange(1, nbins + 1), rows.shape[:2])):
+        return None  # a line with a missing and one with an extra value
+    return [int(h[0]) for h in headers], rows[..., 2:]
+
+
+def _chunks_line_by_line(path: str | Path, text: str) -> tuple[list[int], np.ndarray]:
+    """The careful reading: the first irregular line is an InputError naming it."""
+    rows: list[list[float]] = []
+    steps: list[int] = []
+    nbins = None
+    width = None
+    lineno = 0
+    for lineno, line in enumerate(text.splitlines(keepends=True), 1):
+        if line.startswith("#"):
+            continue
+        parts = line.split()
+        if not parts:
+            continue
+        try:
+            if len(parts) == 3:
+                _check_sample_complete(path, steps, len(rows), nbins, lineno)
+                steps.append(int(parts[0]))
+                nbins = int(parts[1])
+                continue
+            values = [float(v) for v in parts[2:]]
+        except ValueError:
+            raise InputError(
+                f"bins file {path} line {lineno}: a value that is not a number (truncated?)"
+            ) from None
+        if nbins is None:
+            raise InputError(f"bins file {path} line {lineno}: a bin line before any sample")
+        width = len(values) if width is None else width
+        if len(values) != width or not line.endswith("\n"):
+            raise InputError(
+                f"bins file {path} line {lineno}: a cut bin line "
+                f"({len(values) + 2} columns, expected {width + 2}; truncated?)"
+            )
+        rows.append(values)
+    if nbins is None:
+        raise InputError(f"bins file {path} holds no samples")
+    _check_sample_complete(path, steps, len(rows), nbins, lineno + 1)
+    return steps, np.asarray(rows, dtype=float).reshape(len(steps), nbins, -1)
 
 
 def _check_sample_complete(path, steps: list[int], nrows: int, nbins, lineno: int) -> None:

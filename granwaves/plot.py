@@ -14,6 +14,7 @@ then costs little more than the simulation (``benchmarks/bench_run.py``).
 
 from __future__ import annotations
 
+import functools
 import io
 import math
 from pathlib import Path
@@ -75,6 +76,16 @@ def _grey(values: np.ndarray, vmin: float, vmax: float, white_at_low: bool) -> n
     return np.rint(np.nan_to_num(level) * 255).astype(np.uint8)
 
 
+def warm_up() -> None:
+    """Import Pillow and load its fonts ahead of drawing (a runner does this in a thread
+    while the engine runs, so the pictures cost only their drawing at the end)."""
+    from PIL import Image, ImageDraw  # noqa: F401
+
+    Image.preinit()  # the PNG writer
+    _font(11), _font(13)  # the sizes spacetime_png draws with
+
+
+@functools.cache
 def _font(size: int):
     from PIL import ImageFont
 
@@ -146,7 +157,7 @@ def spacetime_png(
         draw.rectangle((bx, top + ph + 8, bx + bw, top + ph + 20), fill=MISSING_RGB)
         draw.text((bx + bw + 4, top + ph + 14), "empty", fill="black", font=small, anchor="lm")
     buf = io.BytesIO()
-    canvas.save(buf, format="PNG", optimize=False)
+    canvas.save(buf, format="PNG", compress_level=3)  # level 6 takes twice as long
     return buf.getvalue()
 
 
@@ -229,11 +240,14 @@ def check_bounds(d_lower: float | None, d_upper: float | None, v_limit: float | 
         raise InputError(f"--v-limit must be positive, got {v_limit}")
 
 
-def plot_run(directory: str | Path, **bounds) -> list[Path]:
-    """Draw ``density.png`` and ``velocity.png`` of a run directory; return their paths."""
+def plot_run(directory: str | Path, fields: Fields | None = None, **bounds) -> list[Path]:
+    """Draw ``density.png`` and ``velocity.png`` of a run directory; return their paths.
+
+    ``fields``: the run's fields when the caller holds them (else read from the directory).
+    """
     directory = Path(directory)
     check_bounds(bounds.get("d_lower"), bounds.get("d_upper"), bounds.get("v_limit"))
-    fields = Fields.load(directory / FIELDS_FILE)
+    fields = Fields.load(directory / FIELDS_FILE) if fields is None else fields
     title = run_title(directory)
     d_kw = {k: bounds[k] for k in ("d_lower", "d_upper") if bounds.get(k) is not None}
     v_kw = {k: bounds[k] for k in ("v_limit",) if bounds.get(k) is not None}

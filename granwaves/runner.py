@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import platform
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -55,6 +56,16 @@ def _progress_bar(total: int, quiet: bool):
         bar.update(done - bar.n)
 
     return update, bar.close
+
+
+def _warm_up_pictures() -> threading.Thread:
+    """Pillow imported and its fonts loaded in a thread while the engine runs (LAMMPS
+    releases the interpreter during a run), so only the drawing is left for the end."""
+    from granwaves.plot import warm_up
+
+    thread = threading.Thread(target=warm_up, name="granwaves-warm-up", daemon=True)
+    thread.start()
+    return thread
 
 
 @dataclass(frozen=True)
@@ -160,10 +171,13 @@ def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> di
     run.write_text(run.spec.name, to_toml(spec))
     deck.write(run.path)
     update, close = _progress_bar(deck.model.run.steps, quiet)
+    warming = _warm_up_pictures() if plot else None
     try:
         result = engine.run(run.path, deck, update)
     finally:
         close()
+        if warming is not None:
+            warming.join()
     fields = fields_from_chunks(run.bins, spec)
     fields.save(run.fields)
     run.manifest["versions"].update(result.versions)
@@ -181,5 +195,5 @@ def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> di
         from granwaves.plot import plot_run
 
         run.manifest.update(facts)  # the pictures read a complete manifest
-        plot_run(run.path)
+        plot_run(run.path, fields)
     return run.finish(**facts)

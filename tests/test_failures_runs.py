@@ -132,6 +132,35 @@ def test_cut_bins_file_fails_naming_file_and_line(tmp_path, short_tube_run):
         assert str(path) in str(err.value) and words[name] in str(err.value), str(err.value)
 
 
+def test_fast_bins_reader_agrees_and_sends_damage_to_the_careful_one(tmp_path, short_tube_run):
+    """The numpy reading of a well-formed bins file gives exactly the line-by-line
+    result; a damaged line in the middle (a value lost in one line and one too many
+    in the next, a word for a number) is still found and named by line."""
+    import numpy as np
+
+    from granwaves.errors import InputError
+    from granwaves.fields import _chunks_line_by_line, _regular_chunks, read_chunk_file
+
+    text = (short_tube_run / "bins.chunk").read_text()
+    fast = _regular_chunks(text)
+    assert fast is not None
+    careful = _chunks_line_by_line("bins.chunk", text)
+    assert fast[0] == careful[0] and np.array_equal(fast[1], careful[1])
+
+    lines = text.splitlines(keepends=True)
+    first_bin = next(k for k, ln in enumerate(lines) if not ln.startswith("#")) + 1
+    k = first_bin + 16 * 3  # a bin line of the fourth sample
+    moved = lines[k].rsplit(" ", 1)
+    swapped = lines[:k] + [moved[0] + "\n", lines[k + 1].rstrip("\n") + " " + moved[1]]
+    garbled = lines[:k] + [lines[k].replace(" ", " x ", 1)]
+    for name, damaged in {"swapped": swapped, "garbled": garbled}.items():
+        path = tmp_path / f"{name}.chunk"
+        path.write_text("".join(damaged + lines[len(damaged) :]))
+        assert _regular_chunks(path.read_text()) is None
+        with pytest.raises(InputError, match=f"line {k + 1}"):
+            read_chunk_file(path, dt=1e-4)
+
+
 def test_truncated_dump_fails_naming_the_frame(tmp_path, short_tube_run):
     run = tmp_path / "run"
     run.mkdir()

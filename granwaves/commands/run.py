@@ -31,6 +31,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the manifest as JSON")
 
 
+def warm_up() -> None:
+    """Load LAMMPS's shared libraries in a thread while the arguments and numpy load."""
+    from granwaves.engines.lammps_libs import preload_in_background
+
+    preload_in_background()
+
+
 def run(args: argparse.Namespace) -> int:
     """``granwaves run`` is :func:`granwaves.api.run` on :func:`granwaves.api.load_scenario`."""
     from granwaves.api import load_scenario

@@ -15,7 +15,6 @@ from __future__ import annotations
 import ctypes
 import os
 import re
-import site
 import sys
 import time
 from dataclasses import replace
@@ -25,24 +24,17 @@ import numpy as np
 
 from granwaves.deck import Deck
 from granwaves.engines.base import ENGINE_CAPABILITIES, Engine, EngineResult, Session, Snapshot
+from granwaves.engines.lammps_libs import load_libraries
 from granwaves.errors import InputError, RunFailed
 from granwaves.rundir import DECK_FILE, LOG_FILE
 
 _RUN_LINE = re.compile(r"^run\s+\$\{steps\}\s*$", re.MULTILINE)
 
 
-def _mpi_candidates() -> list[Path]:
-    prefixes = [sys.prefix, sys.base_prefix, site.getuserbase()]
-    return [Path(p) / "lib" / "libmpi.so.12" for p in prefixes]
-
-
 def load_lammps():
     """Import the ``lammps`` module after loading the MPI runtime it links against."""
     if "lammps" not in sys.modules:
-        for candidate in _mpi_candidates():
-            if candidate.is_file():
-                ctypes.CDLL(str(candidate), mode=ctypes.RTLD_GLOBAL)
-                break
+        load_libraries(with_lammps=False)  # dlopen is thread-safe: a preload may be at it
     import lammps
 
     return lammps
