@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 from conftest import granwaves
 
 from granwaves.calibrate.observables import evaluate_point
@@ -70,15 +71,18 @@ def test_synthetic_rho_is_recovered_within_its_uncertainty(tmp_path, tube_spec_f
     assert {"particles.density", "chi2", "chi2_flow150", "in_best_region"} <= set(header)
 
 
+@pytest.mark.parametrize("mass", ["disc", "sphere"])
 def test_wall_shear_damping_carries_the_weight_of_a_dense_frictionless_tube(
-    tmp_path, tube_spec_file
+    tmp_path, tube_spec_file, mass
 ):
     """In a steady frictionless tube only the walls' shear damping holds the column up:
-    the measured wall force equals the weight, and the wall discs move at g/(gamma_s f)."""
+    the measured wall force equals the weight, and the wall discs move at g/(gamma_s f).
+    With sphere masses (rho = 7.5: the discs' mean mass) the weight is the spheres'."""
     from granwaves.calibrate.walls import wall_contact
 
     out = tmp_path / "dense"
     sets = ["particles.count=337", "run.steps=40000", "run.sample_every=100"]
+    sets += ["particles.mass=sphere", "particles.density=7.5"] if mass == "sphere" else []
     granwaves(
         "run",
         tube_spec_file,

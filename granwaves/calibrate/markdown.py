@@ -16,9 +16,10 @@ def _v(x: Any, err: Any = None) -> str:
     return s
 
 
-def _at(point: dict[str, Any] | None) -> str:
+def point_text(point: dict[str, Any] | None, empty: str = "–") -> str:
+    """``density = 0.3, init_velocity_sd = 10`` for a parameter point."""
     if not point:
-        return "–"
+        return empty
     return ", ".join(
         f"{k.split('.', 1)[1]} = {v:g}" if isinstance(v, float) else f"{k.split('.', 1)[1]} = {v}"
         for k, v in point.items()
@@ -46,7 +47,7 @@ def summary_markdown(summary: dict[str, Any]) -> str:
     g = summary["goodness"]
     region = summary["region"]
     lines += [
-        f"Best point: {_at(summary['best'])}; chi2 = {g['chi2_min']:.4g} for "
+        f"Best point: {point_text(summary['best'])}; chi2 = {g['chi2_min']:.4g} for "
         f"{g['n_targets']} targets ({g['dof']} degrees of freedom"
         + (f", p = {g['p_value']:.2g}" if g.get("p_value") is not None else "")
         + f"). Best region ({summary['level']:.0%}, delta-chi2 = {region['delta']:.3g}): "
@@ -72,7 +73,7 @@ def summary_markdown(summary: dict[str, Any]) -> str:
         lines.append(
             f"| {t['name']} | {t['source']} | {_v(t['target'], t['target_err'])} | {got} "
             f"| {_v(t['chi2'])} | {_v(c.get('measured'), c.get('measured_err'))} "
-            f"| {_at(c.get('at'))} |"
+            f"| {point_text(c.get('at'))} |"
         )
     if summary.get("skipped_targets"):
         lines += [

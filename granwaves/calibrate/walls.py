@@ -21,7 +21,6 @@ each disc), transient skipped::
 from __future__ import annotations
 
 import json
-import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -29,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from granwaves import scenario
+from granwaves.geometry import particle_mass
 
 
 def wall_contact(run_dir: str | Path, skip: float = 0.1) -> dict[str, Any]:
@@ -43,7 +43,8 @@ def wall_contact(run_dir: str | Path, skip: float = 0.1) -> dict[str, Any]:
     start = int(len(d["step"]) * skip)
     fx, fy, vy = d[fx_key][start:], d[fy_key][start:], d["vy"][start:]
     r = d["radius"][start:]
-    mass = spec["particles"]["density"] * math.pi * r**2
+    p = spec["particles"]
+    mass = particle_mass(r, p["density"], p["mass"])
     touching = (fx != 0.0) | (fy != 0.0)
     f = float(touching.mean())
     v_w = float((vy * touching).sum() / max(touching.sum(), 1))

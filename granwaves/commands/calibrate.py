@@ -42,50 +42,30 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from granwaves.calibrate import figures, fit, workflow
-    from granwaves.calibrate.targets import load_targets
+    from granwaves.calibrate.calibration import calibrate
     from granwaves.errors import InputError
 
     if args.jobs < 1:
         raise InputError(f"-j must be at least 1, got {args.jobs}")
     if not 0 < args.level < 1:
         raise InputError(f"--level must be in (0, 1), got {args.level}")
-    targets = load_targets(args.targets)
     default = Path("calibrations") / (Path(args.sweeps[0]).stem + ("_quick" if args.quick else ""))
-    out = Path(args.output) if args.output else default
-    sweeps = workflow.load_sweeps(args.sweeps, out)
-    params = workflow.infer_parameters(sweeps, targets, args.parameter)
-    if args.quick:
-        for s in sweeps:
-            s.points = workflow.quick_points(s.points, params)
-    found, skipped = workflow.match_targets(targets, sweeps, params, args.skip_missing)
-    used = [t for t in targets if t.name in found]
-    from granwaves.engines import get_engine
-
-    engine = get_engine(args.engine)
-    for s in sweeps:
-        for p in s.points:
-            engine.check(p.spec)
-    n_runs = sum(len(s.points) for s in sweeps)
-    sys.stderr.write(
-        f"granwaves calibrate: {len(used)} targets, parameters {', '.join(params)}, "
-        f"{n_runs} runs in {len(sweeps)} sweep(s) -> {out}\n"
+    result = calibrate(
+        args.targets,
+        args.sweeps,
+        Path(args.output) if args.output else default,
+        args.jobs,
+        quick=args.quick,
+        engine=args.engine,
+        executor=args.executor,
+        sbatch_args=args.sbatch_arg,
+        parameters=args.parameter,
+        level=args.level,
+        collect=args.collect,
+        skip_missing=args.skip_missing,
+        announce=lambda line: sys.stderr.write(f"granwaves calibrate: {line}\n"),
     )
-    for name in skipped:
-        sys.stderr.write(f"  skipped target {name}: its point is in none of the sweeps\n")
-    out.mkdir(parents=True, exist_ok=True)
-    if not args.collect:
-        workflow.run_sweeps(sweeps, args.jobs, args.engine, args.executor, args.sbatch_arg)
-    points = workflow.parameter_points(sweeps, params)
-    rows, summary = fit.run_fit(used, found, params, points, args.level)
-    summary["skipped_targets"] = skipped
-    summary["quick"] = bool(args.quick)
-    summary["sweeps"] = [str(s.path) for s in sweeps]
-    drawn = figures.chi2_maps(rows, summary, out) if summary["region"]["best"] is not None else []
-    p = figures.measured_vs_target(summary, out)
-    summary["figures"] = [str(x) for x in drawn + ([p] if p else [])]
-    fit.write_outputs(out, rows, summary)
-    return _report(out, rows, summary)
+    return _report(result.out, result.rows, result.summary)
 
 
 def _report(out: Path, rows: list[dict], summary: dict) -> int:

@@ -11,6 +11,7 @@ a verdict ("agrees" / "differs" with the reason) and the figures.
 * :mod:`.hoppers`      Fig. mdhop, Table vhop, Fig. dhopper, Fig. mdohop
 * :mod:`.questions`    open questions (a) and (c)
 * :mod:`.contact_law`  the paper-exact contact law
+* :mod:`.unstated`     what the paper left unstated: the calibration (issue 15)
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from granwaves.report.hoppers import hopper_sections
 from granwaves.report.questions import question_a, question_c
 from granwaves.report.theory import fig_dvsk
 from granwaves.report.tubes import fig_dtube, tube_sections
+from granwaves.report.unstated import what_the_paper_left_unstated
 
 STUDIES = (
     fig_dvsk,
@@ -34,4 +36,5 @@ STUDIES = (
     question_b,
     question_c,
     paper_exact_contact,
+    what_the_paper_left_unstated,
 )
