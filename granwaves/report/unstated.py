@@ -418,6 +418,7 @@ def speed_gap_section(ctx: Context, found: dict[str, Found]) -> Section:
                 f"N = {counts[-1]} against {max(dilute) / min(dilute):.2g}x at N = "
                 f"{counts[0]}, so kn/m barely moves a dense flow"
             )
+        why += _wave_trend(found.get("paper"))
         why += _gravity_reach(found.get("gravity"))
     else:
         why = (
@@ -427,13 +428,33 @@ def speed_gap_section(ctx: Context, found: dict[str, Found]) -> Section:
     return Section(
         "unstated_speed_gap",
         "What the paper left unstated: why our dense flows are 2.5-4x slower",
-        "Table vdense's N = 337 upward wave moves at 113 +- 4 cm/s; ours at 25-40",
+        "Table vdense's N = 337 upward wave moves at 113 +- 4 cm/s",
         "; ".join(text) + need,
         "answered" if verdict_ok else "differs",
         why,
         [],
         wf.command() + " ; python -m granwaves.calibrate.walls " + str(wf.directory / "runs" / "*"),
         rows,
+    )
+
+
+def _wave_trend(paper: Found | None, target: str = "vdense_N337") -> str:
+    """``; the N = 337 wave itself does depend on kn/m: V1 at rho = R1 ... V2 at R2``."""
+    if paper is None:
+        return ""
+    by_rho: dict[float, list[float]] = {}
+    for r in paper.result.rows:
+        if r.get(f"{target}_status") == "ok" and "particles.density" in r:
+            by_rho.setdefault(r["particles.density"], []).append(r[target])
+    if len(by_rho) < 2:
+        return ""
+    lo, hi = min(by_rho), max(by_rho)
+    light = max(by_rho[lo])
+    return (
+        f"; the N = 337 wave itself does follow kn/m: {light:.1f} cm/s at rho = {lo:g} "
+        f"against {max(by_rho[hi]):.1f} at rho = {hi:g} (the faster of the agitations), "
+        + ("still below" if light < PAPER_DENSE_WAVE else "reaching")
+        + f" the paper's {PAPER_DENSE_WAVE:g} at the lightest discs tried"
     )
 
 
