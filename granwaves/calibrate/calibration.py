@@ -8,7 +8,7 @@ the pictures into the calibration directory and returns what it wrote.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -23,8 +23,6 @@ class Calibration:
     out: Path
     rows: list[dict[str, Any]]
     summary: dict[str, Any]
-    n_runs: int = 0
-    skipped: list[str] = field(default_factory=list)
 
     @property
     def failed_runs(self) -> int:
@@ -88,4 +86,4 @@ def calibrate(
     picture = figures.measured_vs_target(summary, out)
     summary["figures"] = [str(x) for x in drawn + ([picture] if picture else [])]
     fit.write_outputs(out, rows, summary)
-    return Calibration(out, rows, summary, n_runs, skipped)
+    return Calibration(out, rows, summary)

@@ -6,6 +6,10 @@ import argparse
 import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from granwaves.calibrate.calibration import Calibration
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -65,11 +69,12 @@ def run(args: argparse.Namespace) -> int:
         skip_missing=args.skip_missing,
         announce=lambda line: sys.stderr.write(f"granwaves calibrate: {line}\n"),
     )
-    return _report(result.out, result.rows, result.summary)
+    return _report(result)
 
 
-def _report(out: Path, rows: list[dict], summary: dict) -> int:
-    failed = sum(r["n_failed_runs"] for r in rows)
+def _report(result: Calibration) -> int:
+    """One paragraph on stderr: the best point, its intervals, the runs that failed."""
+    out, summary, failed = result.out, result.summary, result.failed_runs
     if summary.get("best") is None:
         sys.stderr.write(
             f"granwaves calibrate: no parameter point has every target evaluated "
