@@ -18,21 +18,15 @@ from __future__ import annotations
 
 import argparse
 import shutil
-import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
+
+from side_by_side import alternate, print_medians
 
 HERE = Path(__file__).resolve().parent
 BIN = Path(sys.executable).parent
-
-
-def timed(cmd: list[str], cwd: Path) -> float:
-    t0 = time.perf_counter()
-    subprocess.run(cmd, cwd=cwd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return time.perf_counter() - t0
 
 
 def main() -> None:
@@ -95,14 +89,9 @@ def main() -> None:
                 tmp / "gwplot",
             ),
         }
-        times: dict[str, list[float]] = {k: [] for k in variants}
-        for _ in range(args.repeats):
-            for name, (cmd, cwd) in variants.items():
-                times[name].append(timed(cmd, cwd))
-    med = {k: statistics.median(v) for k, v in times.items()}
-    print(f"paper's tube N=225, {args.steps} steps, median of {args.repeats} alternating runs")
-    for k, v in med.items():
-        print(f"  {k:<7} {v:7.3f} s   (runs: {', '.join(f'{t:.2f}' for t in times[k])})")
+        times = alternate(variants, args.repeats)
+    title = f"paper's tube N=225, {args.steps} steps, median of {args.repeats} alternating runs"
+    med = print_medians(times, title, width=7)
     print(f"speed-up tuned deck over naive deck : {med['naive'] / med['tuned']:.3f}x")
     print(f"granwaves run --no-plot / lmp -in   : {med['gw'] / med['tuned']:.3f}")
     print(f"plot cost (granwaves run - --no-plot): {med['gwplot'] - med['gw']:.3f} s")

@@ -18,22 +18,15 @@ machine's speed drifts; pairing cancels the drift). Target: <= 1.10 with picture
 from __future__ import annotations
 
 import argparse
-import random
-import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
+
+from side_by_side import alternate, paired_median, print_medians
 
 HERE = Path(__file__).resolve().parent
 BIN = Path(sys.executable).parent
-
-
-def timed(cmd: list[str], cwd: Path) -> float:
-    t0 = time.perf_counter()
-    subprocess.run(cmd, cwd=cwd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return time.perf_counter() - t0
 
 
 def main() -> None:
@@ -60,29 +53,16 @@ def main() -> None:
                 tmp,
             ),
         }
-        times: dict[str, list[float]] = {k: [] for k in variants}
-        for _ in range(args.repeats):
-            for name, (cmd, cwd) in variants.items():
-                times[name].append(timed(cmd, cwd))
-    med = {k: statistics.median(v) for k, v in times.items()}
-    print(f"paper's tube N=225, {args.steps} steps, median of {args.repeats} alternating runs")
-    for k, v in med.items():
-        print(f"  {k:<24} {v:7.3f} s   (runs: {', '.join(f'{t:.2f}' for t in times[k])})")
+        times = alternate(variants, args.repeats)
+    title = f"paper's tube N=225, {args.steps} steps, median of {args.repeats} alternating runs"
+    print_medians(times, title)
     base = times["lmp -in deck.lmp"]
     for name, label in (("granwaves run", "(pictures)"), ("granwaves run --no-plot", "--no-plot ")):
-        ratios = [a / b for a, b in zip(times[name], base, strict=True)]
-        lo, hi = median_interval(ratios)
+        ratio, lo, hi = paired_median(times[name], base)
         print(
-            f"granwaves run {label} / lmp : {statistics.median(ratios):.3f} "
-            f"(median of the {len(ratios)} paired ratios; 95% interval {lo:.3f} ... {hi:.3f})"
+            f"granwaves run {label} / lmp : {ratio:.3f} "
+            f"(median of the {len(base)} paired ratios; 95% interval {lo:.3f} ... {hi:.3f})"
         )
-
-
-def median_interval(values: list[float], draws: int = 2000) -> tuple[float, float]:
-    """A bootstrap 95% interval of the median (the machine's noise, not a model of it)."""
-    rng = random.Random(0)
-    meds = sorted(statistics.median(rng.choices(values, k=len(values))) for _ in range(draws))
-    return meds[int(0.025 * draws)], meds[int(0.975 * draws) - 1]
 
 
 if __name__ == "__main__":
