@@ -1,3 +1,3 @@
-from granwaves.cli import main
+from granwaves.cli import console
 
-raise SystemExit(main())
+console()

@@ -308,23 +308,27 @@ def load_fields(path: str | Path) -> Fields:
     return validate(raw, src)
 
 
-def read_chunk_file(path: str | Path, dt: float) -> dict[str, np.ndarray]:
+def read_chunk_file(
+    path: str | Path, dt: float, parsed: tuple[list[int], np.ndarray] | None = None
+) -> dict[str, np.ndarray]:
     """Parse a ``fix ave/chunk`` file with columns Chunk Coord1 Ncount vy f_walls[3] mass.
 
     Returns ``step`` (nt), ``count`` (nt, nb) and per-bin ``vy`` (mean, NaN if
     empty), ``wall_fy`` and ``mass`` (sums: the file holds per-atom means). A sample
     with a missing or cut bin line, or a value that is not a number, is an
-    InputError naming the file and the line.
+    InputError naming the file and the line. ``parsed``: the file's (steps, data) as
+    :func:`regular_chunks` reads them, when already read (by a
+    :class:`~granwaves.bins_follower.BinsFollower` during the run).
     """
-    try:
-        text = Path(path).read_text()
-    except FileNotFoundError:
-        raise InputError(f"bins file {path} does not exist") from None
-    regular = _regular_chunks(text)
-    if regular is None:  # anything unusual: the line-by-line reader finds and names it
-        steps, data = _chunks_line_by_line(path, text)
-    else:
-        steps, data = regular
+    if parsed is None:
+        try:
+            text = Path(path).read_text()
+        except FileNotFoundError:
+            raise InputError(f"bins file {path} does not exist") from None
+        parsed = regular_chunks(text)
+        if parsed is None:  # anything unusual: the line-by-line reader finds and names it
+            parsed = _chunks_line_by_line(path, text)
+    steps, data = parsed
     count = np.rint(data[..., 0]).astype(np.int64)
     with np.errstate(invalid="ignore"):
         vy = np.where(count > 0, data[..., 1], np.nan)
@@ -338,7 +342,7 @@ def read_chunk_file(path: str | Path, dt: float) -> dict[str, np.ndarray]:
     }
 
 
-def _regular_chunks(text: str) -> tuple[list[int], np.ndarray] | None:
+def regular_chunks(text: str) -> tuple[list[int], np.ndarray] | None:
     """The fast reading of a well-formed file (numpy parses the numbers), else None.
 
     Well-formed: every sample is a three-number header ``step nbins total`` and then
@@ -467,14 +471,16 @@ def outflow_at(steps: np.ndarray, directory: str | Path, periodic: bool) -> np.n
     return log["n_out"][[row[int(s)] for s in steps]]
 
 
-def fields_from_chunks(path: str | Path, spec: dict) -> Fields:
+def fields_from_chunks(
+    path: str | Path, spec: dict, parsed: tuple[list[int], np.ndarray] | None = None
+) -> Fields:
     """The run's ``fields.npz`` content from the in-run bins file (and, for an open
-    bottom, from the outflow log next to it)."""
+    bottom, from the outflow log next to it); ``parsed`` as in :func:`read_chunk_file`."""
     from granwaves.geometry import Geometry
 
     geom = Geometry.from_spec(spec)
     edges = geom.bin_edges(spec["run"]["bin_height"])
-    chunks = read_chunk_file(path, spec["run"]["dt"])
+    chunks = read_chunk_file(path, spec["run"]["dt"], parsed)
     if chunks["count"].shape[1] != len(edges) - 1:
         raise InputError(
             f"bins file {path} has {chunks['count'].shape[1]} bins, the spec {len(edges) - 1}"

@@ -58,14 +58,44 @@ def _progress_bar(total: int, quiet: bool):
     return update, bar.close
 
 
-def _warm_up_pictures() -> threading.Thread:
-    """Pillow imported and its fonts loaded in a thread while the engine runs (LAMMPS
-    releases the interpreter during a run), so only the drawing is left for the end."""
-    from granwaves.plot import warm_up
+class BesideTheRun:
+    """Work done on a second core while the engine integrates (LAMMPS lets go of the
+    interpreter during a run): the bins file parsed as it is written
+    (:class:`granwaves.bins_follower.BinsFollower`) and, with pictures, Pillow imported
+    and its fonts loaded; what is left at the end is the last samples and the drawing.
 
-    thread = threading.Thread(target=warm_up, name="granwaves-warm-up", daemon=True)
-    thread.start()
-    return thread
+    :meth:`progress` wraps the engine's progress callback and starts the work at the
+    first report, when the integration is under way (earlier, the thread would compete
+    with the main thread's set-up for the interpreter).
+    """
+
+    def __init__(self, bins: Path, pictures: bool) -> None:
+        self._bins, self._pictures, self._follower = bins, pictures, None
+        self._thread: threading.Thread | None = None
+
+    def progress(self, update):
+        def started_then(done: int) -> None:
+            if self._thread is None:
+                self._thread = threading.Thread(target=self._start, daemon=True)
+                self._thread.start()
+            update(done)
+
+        return started_then
+
+    def _start(self) -> None:
+        from granwaves.bins_follower import BinsFollower
+
+        self._follower = BinsFollower(self._bins).start()
+        if self._pictures:
+            from granwaves.plot import warm_up
+
+            warm_up()
+
+    def finish(self):
+        """The bins as read so far and to the end, (steps, data), or None: read the file."""
+        if self._thread is not None:
+            self._thread.join()
+        return self._follower.finish() if self._follower is not None else None
 
 
 @dataclass(frozen=True)
@@ -164,36 +194,59 @@ def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> di
     """The part of :func:`run_scenario` after the ``running`` manifest is written."""
     import numpy as np
 
-    from granwaves.fields import fields_from_chunks
     from granwaves.scenario import to_toml
 
     engine, deck, spec = prepared.engine, prepared.deck, prepared.spec
     run.write_text(run.spec.name, to_toml(spec))
     deck.write(run.path)
     update, close = _progress_bar(deck.model.run.steps, quiet)
-    warming = _warm_up_pictures() if plot else None
+    beside = BesideTheRun(run.bins, pictures=plot)
     try:
-        result = engine.run(run.path, deck, update)
+        result = engine.run(run.path, deck, beside.progress(update))
     finally:
         close()
-        if warming is not None:
-            warming.join()
-    fields = fields_from_chunks(run.bins, spec)
-    fields.save(run.fields)
-    run.manifest["versions"].update(result.versions)
-    run.manifest["versions"]["numpy"] = np.__version__
-    steps_per_s = result.steps / result.wall_s if result.wall_s > 0 else None
-    facts = dict(
-        steps=result.steps,
-        samples=len(fields.time),
-        wall_s=result.wall_s,
-        steps_per_s=steps_per_s,
-        finished=datetime.now(UTC).isoformat(timespec="seconds"),
-        **result.info,
-    )
-    if plot:
-        from granwaves.plot import plot_run
+        parsed = beside.finish()
+    from granwaves.fields import fields_from_chunks
 
-        run.manifest.update(facts)  # the pictures read a complete manifest
-        plot_run(run.path, fields)
+    fields = fields_from_chunks(run.bins, spec, parsed)
+    saving = Concurrently(fields.save, run.fields)  # zlib lets go: the pictures meanwhile
+    try:
+        run.manifest["versions"].update(result.versions)
+        run.manifest["versions"]["numpy"] = np.__version__
+        steps_per_s = result.steps / result.wall_s if result.wall_s > 0 else None
+        facts = dict(
+            steps=result.steps,
+            samples=len(fields.time),
+            wall_s=result.wall_s,
+            steps_per_s=steps_per_s,
+            finished=datetime.now(UTC).isoformat(timespec="seconds"),
+            **result.info,
+        )
+        if plot:
+            from granwaves.plot import plot_run
+
+            run.manifest.update(facts)  # the pictures read a complete manifest
+            plot_run(run.path, fields)
+    finally:
+        saving.wait()
     return run.finish(**facts)
+
+
+class Concurrently:
+    """``fn(*args)`` started in a thread; :meth:`wait` joins it and raises its error."""
+
+    def __init__(self, fn, *args) -> None:
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._call, args=(fn, args), daemon=True)
+        self._thread.start()
+
+    def _call(self, fn, args) -> None:
+        try:
+            fn(*args)
+        except BaseException as exc:  # handed to the waiting thread
+            self._error = exc
+
+    def wait(self) -> None:
+        self._thread.join()
+        if self._error is not None:
+            raise self._error

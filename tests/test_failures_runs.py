@@ -139,10 +139,10 @@ def test_fast_bins_reader_agrees_and_sends_damage_to_the_careful_one(tmp_path, s
     import numpy as np
 
     from granwaves.errors import InputError
-    from granwaves.fields import _chunks_line_by_line, _regular_chunks, read_chunk_file
+    from granwaves.fields import _chunks_line_by_line, read_chunk_file, regular_chunks
 
     text = (short_tube_run / "bins.chunk").read_text()
-    fast = _regular_chunks(text)
+    fast = regular_chunks(text)
     assert fast is not None
     careful = _chunks_line_by_line("bins.chunk", text)
     assert fast[0] == careful[0] and np.array_equal(fast[1], careful[1])
@@ -156,7 +156,7 @@ def test_fast_bins_reader_agrees_and_sends_damage_to_the_careful_one(tmp_path, s
     for name, damaged in {"swapped": swapped, "garbled": garbled}.items():
         path = tmp_path / f"{name}.chunk"
         path.write_text("".join(damaged + lines[len(damaged) :]))
-        assert _regular_chunks(path.read_text()) is None
+        assert regular_chunks(path.read_text()) is None
         with pytest.raises(InputError, match=f"line {k + 1}"):
             read_chunk_file(path, dt=1e-4)
 

@@ -5,21 +5,40 @@
 ``get_engine("liggghts")`` runs a LIGGGHTS deck of it (:mod:`granwaves.liggghts`). Each
 engine opens :class:`~granwaves.engines.base.Session` s of a rendered deck; what it can
 do is its row of :data:`~granwaves.engines.base.ENGINE_CAPABILITIES`.
+
+The names of :mod:`granwaves.engines.base` are imported on first use, so that
+:mod:`granwaves.engines.lammps_libs` (loaded first by ``granwaves run``) does not wait
+for numpy.
 """
 
 from __future__ import annotations
 
-from granwaves.engines.base import (
-    ENGINE_CAPABILITIES,
-    Capabilities,
-    Engine,
-    EngineResult,
-    Session,
-    Snapshot,
-)
+from typing import TYPE_CHECKING
+
 from granwaves.errors import InputError
 
+if TYPE_CHECKING:
+    from granwaves.engines.base import Engine
+
 ENGINES = ("lammps", "numpy", "liggghts")
+
+_FROM_BASE = (
+    "ENGINE_CAPABILITIES",
+    "Capabilities",
+    "Engine",
+    "EngineResult",
+    "Session",
+    "Snapshot",
+)
+
+
+def __getattr__(name: str):
+    """``from granwaves.engines import Engine`` etc.: the name from engines.base."""
+    if name in _FROM_BASE:
+        from granwaves.engines import base
+
+        return getattr(base, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def get_engine(name: str, ranks: int = 1) -> Engine:
