@@ -386,8 +386,10 @@ def _processes_in(directory: Path) -> list[int]:
     return found
 
 
+@pytest.mark.parametrize("ranks", [1, 2])
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
-def test_killed_mpi_run_leaves_no_orphans(tmp_path, tube_spec_file, sig):
+def test_killed_run_leaves_no_orphans(tmp_path, tube_spec_file, sig, ranks):
+    """--np 2: mpiexec, its proxy and the ranks; one rank: the LAMMPS worker process."""
     run = (tmp_path / "r").resolve()
     proc = subprocess.Popen(
         [
@@ -397,7 +399,7 @@ def test_killed_mpi_run_leaves_no_orphans(tmp_path, tube_spec_file, sig):
             "-o",
             run,
             "--np",
-            "2",
+            str(ranks),
             "--no-plot",
             "--quiet",
             "--set",
@@ -408,8 +410,9 @@ def test_killed_mpi_run_leaves_no_orphans(tmp_path, tube_spec_file, sig):
         stderr=subprocess.PIPE,
         text=True,
     )
-    _wait_for(lambda: (run / "log.lammps").exists() and len(_processes_in(run)) >= 3, 60)
-    assert len(_processes_in(run)) >= 3  # mpiexec, its proxy, two ranks
+    least = 3 if ranks > 1 else 1
+    _wait_for(lambda: (run / "log.lammps").exists() and len(_processes_in(run)) >= least, 60)
+    assert len(_processes_in(run)) >= least
     proc.send_signal(sig)
     proc.wait(timeout=30)
     _wait_for(lambda: not _processes_in(run), 15)

@@ -32,14 +32,25 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def warm_up() -> None:
-    """Load LAMMPS's shared libraries in a thread while the arguments and numpy load."""
-    from granwaves.engines.lammps_libs import preload_in_background
+    """Start the LAMMPS worker process now: its Python, libraries and ``import lammps``
+    load on the second core while this process reads the scenario and packs the discs
+    (it is stopped unused if the run goes elsewhere or the input is refused)."""
+    from granwaves.engines import lammps_worker
 
-    preload_in_background()
+    lammps_worker.prestart()
 
 
 def run(args: argparse.Namespace) -> int:
     """``granwaves run`` is :func:`granwaves.api.run` on :func:`granwaves.api.load_scenario`."""
+    from granwaves.engines import lammps_worker
+
+    try:
+        return _run(args)
+    finally:
+        lammps_worker.discard_spare()  # not taken: refused input, another engine, --np > 1
+
+
+def _run(args: argparse.Namespace) -> int:
     from granwaves.api import load_scenario
     from granwaves.api import run as run_api
     from granwaves.engines.lammps_engine import check_ranks

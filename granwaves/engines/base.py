@@ -14,12 +14,15 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
-
-from granwaves.deck import Deck
 from granwaves.errors import InputError
 from granwaves.rundir import BINS_FILE  # noqa: F401  (re-exported: the in-run bins file)
+
+if TYPE_CHECKING:  # annotations only: this module loads without numpy
+    import numpy as np
+
+    from granwaves.deck import Deck
 
 #: progress(steps_done) is called as the run advances.
 Progress = Callable[[int], None]
@@ -170,6 +173,12 @@ def chunk_size(steps: int) -> int:
     return max(1000, steps // 100)
 
 
+def chunks(steps: int) -> list[int]:
+    """The ``advance`` sizes of a whole run of ``steps`` (one, of 0 steps, for 0)."""
+    size = chunk_size(steps)
+    return [min(size, steps - done) for done in range(0, steps, size)] or [0]
+
+
 class Engine(ABC):
     """An engine opens sessions of a rendered deck inside a run directory.
 
@@ -199,10 +208,9 @@ class Engine(ABC):
                 session.advance(steps)
                 progress(steps)
                 return session.close()
-            done, first = 0, True
-            while first or done < steps:
-                n = min(chunk_size(steps), steps - done)
+            done = 0
+            for n in chunks(steps):
                 session.advance(n)
-                done, first = done + n, False
+                done += n
                 progress(done)
             return session.close()

@@ -20,30 +20,25 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
 from granwaves.deck import Deck
-from granwaves.engines.base import ENGINE_CAPABILITIES, Engine, EngineResult, Session, Snapshot
-from granwaves.engines.lammps_libs import load_libraries
+from granwaves.engines.base import (
+    ENGINE_CAPABILITIES,
+    Engine,
+    EngineResult,
+    Progress,
+    Session,
+    chunks,
+)
+from granwaves.engines.lammps_session import (  # noqa: F401  (re-exported)
+    LammpsSession,
+    error_line,
+    load_lammps,
+    new_lammps,
+)
 from granwaves.errors import InputError, RunFailed
 from granwaves.rundir import DECK_FILE, LOG_FILE
 
 _RUN_LINE = re.compile(r"^run\s+\$\{steps\}\s*$", re.MULTILINE)
-
-
-def load_lammps():
-    """Import the ``lammps`` module after loading the MPI runtime it links against."""
-    if "lammps" not in sys.modules:
-        load_libraries(with_lammps=False)  # dlopen is thread-safe: a preload may be at it
-    import lammps
-
-    return lammps
-
-
-def new_lammps(log_file: str = "none"):
-    """A LAMMPS instance that writes its log to ``log_file`` and nothing to the screen."""
-    lammps = load_lammps()
-    return lammps.lammps(cmdargs=["-log", log_file, "-screen", "none", "-nocite"])
 
 
 def split_run(deck_text: str) -> str:
@@ -52,16 +47,6 @@ def split_run(deck_text: str) -> str:
     if not matches:
         raise RunFailed("deck.lmp has no final 'run ${steps}' line")
     return deck_text[: matches[-1].start()]
-
-
-def error_line(log_path: Path, fallback: str) -> str:
-    """LAMMPS's own ERROR line from the log, else ``fallback``."""
-    try:
-        lines = log_path.read_text(errors="replace").splitlines()
-    except OSError:
-        return fallback
-    errors = [ln for ln in lines if ln.startswith("ERROR")]
-    return errors[-1] if errors else fallback
 
 
 def mpi_command(np: int) -> list[str]:
@@ -146,97 +131,6 @@ def _raise_interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
-class LammpsSession(Session):
-    """LAMMPS in-process through the ``lammps`` module, cwd = ``directory`` while open.
-
-    ``setup``: the commands that build the system (a deck without its final ``run``, or
-    any LAMMPS input); ``wall_fixes``: the fixes whose per-atom arrays hold the wall force.
-    ``advance(n)`` is ``run n pre yes post no`` the first time and ``run n pre no post no``
-    after: the same integration as one ``run`` (tested against ``lmp -in deck.lmp``).
-    :meth:`command`, :meth:`atoms`, :meth:`set_atoms` and :meth:`fix_array` reach the
-    instance itself (validation set-ups).
-    """
-
-    def __init__(
-        self,
-        directory: Path,
-        setup: str = "",
-        wall_fixes: tuple[str, ...] = (),
-        log_file: str = LOG_FILE,
-    ) -> None:
-        self.directory = Path(directory).resolve()
-        self.walls, self.log_file = tuple(wall_fixes), log_file
-        self._cwd: str | None = os.getcwd()
-        os.chdir(self.directory)
-        self.lmp = None
-        self.step, self._first, self.wall_s = 0, True, 0.0
-        try:
-            self.lmp = new_lammps(log_file)
-            self.version = str(self.lmp.version())
-            if setup:
-                self.command(setup)
-        except BaseException:
-            self.abort()
-            raise
-
-    def command(self, text: str) -> None:
-        """LAMMPS command(s) ``text``; a failure is RunFailed with LAMMPS's ERROR line."""
-        t0 = time.perf_counter()
-        try:
-            self.lmp.commands_string(text)
-        except Exception as exc:
-            message = str(exc)
-            self.abort()
-            raise RunFailed(error_line(self.directory / self.log_file, message)) from None
-        self.wall_s += time.perf_counter() - t0
-
-    def advance(self, n: int) -> None:
-        self.command(f"run {n} pre {'yes' if self._first else 'no'} post no")
-        self.step += n
-        self._first = False
-
-    def _order(self) -> np.ndarray:
-        n = self.lmp.get_natoms()
-        return np.argsort(np.asarray(self.lmp.numpy.extract_atom("id")[:n]))
-
-    def atoms(self, name: str) -> np.ndarray:
-        """Per-atom array ``name`` (x, v: the x and y columns) in atom-id order, a copy."""
-        order = self._order()
-        arr = np.asarray(self.lmp.numpy.extract_atom(name))[: len(order)]
-        arr = arr[:, :2] if arr.ndim == 2 else arr
-        return np.array(arr[order], dtype=float)
-
-    def set_atoms(self, name: str, values: np.ndarray) -> None:
-        """Write ``values`` (id order) into LAMMPS's own array ``name`` (no text rounding)."""
-        arr = self.lmp.numpy.extract_atom(name)
-        arr[self._order(), :2] = values
-
-    def fix_array(self, fix: str) -> np.ndarray:
-        """The per-atom array of fix ``fix`` (e.g. ``wall/gran ... contacts``), id order."""
-        order = self._order()
-        return np.array(np.asarray(self.lmp.numpy.extract_fix(fix, 1, 2))[: len(order)][order])
-
-    def snapshot(self) -> Snapshot:
-        order = self._order()
-        ids = np.asarray(self.lmp.numpy.extract_atom("id")[: len(order)])[order]
-        fw = sum(self.fix_array(f)[:, 1:3] for f in self.walls)
-        fw = np.zeros((len(ids), 2)) if isinstance(fw, int) else fw
-        step = int(self.lmp.get_thermo("step"))
-        return Snapshot(step, ids, self.atoms("x"), self.atoms("v"), np.array(fw, dtype=float))
-
-    def close(self) -> EngineResult:
-        self.abort()
-        return EngineResult(steps=self.step, wall_s=self.wall_s, versions={"lammps": self.version})
-
-    def abort(self) -> None:
-        if self.lmp is not None:
-            self.lmp.close()
-            self.lmp = None
-        if self._cwd is not None:
-            os.chdir(self._cwd)
-            self._cwd = None
-
-
 class MpiSession(Session):
     """``mpiexec -n NP lmp -in deck.lmp``: one ``advance`` runs the whole deck."""
 
@@ -272,8 +166,14 @@ class MpiSession(Session):
 
 
 class LammpsEngine(Engine):
-    """The production engine: LAMMPS ``pair_style granular``, in-process on one rank,
-    or ``mpiexec -n NP lmp -in deck.lmp`` (the same deck) for ``np > 1``."""
+    """The production engine: LAMMPS ``pair_style granular`` on one rank, or
+    ``mpiexec -n NP lmp -in deck.lmp`` (the same deck) for ``np > 1``.
+
+    A whole run (:meth:`run`) on one rank goes to a
+    :class:`~granwaves.engines.lammps_worker.LammpsWorker`, a process without numpy
+    (whose libraries would slow LAMMPS's dump by 3.5 %); :meth:`open` gives an
+    in-process :class:`LammpsSession`, whose arrays a validation reads.
+    """
 
     name = "lammps"
     capabilities = ENGINE_CAPABILITIES["lammps"]
@@ -291,3 +191,13 @@ class LammpsEngine(Engine):
         setup += "".join(f"{c}\n" for c in extra_commands)
         walls = tuple(fix for fix, _ in deck.model.walls.fixes)
         return LammpsSession(directory, setup, walls)
+
+    def run(self, directory: Path, deck: Deck, progress: Progress) -> EngineResult:
+        if self.np > 1:
+            return super().run(directory, deck, progress)
+        from granwaves.engines import lammps_worker
+
+        directory = Path(directory)
+        setup = split_run((directory / DECK_FILE).read_text())
+        worker = lammps_worker.take()
+        return worker.run(directory, setup, chunks(deck.model.run.steps), progress)

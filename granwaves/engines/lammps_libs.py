@@ -1,11 +1,8 @@
 """Find and load LAMMPS's shared libraries (the mpich wheel's ``libmpi.so.12`` and the
 lammps wheel's ``liblammps.so``) without importing numpy or the ``lammps`` module.
 
-:func:`load_libraries` is what :func:`granwaves.engines.lammps_engine.load_lammps` does
-first; :func:`preload_in_background` does it in a thread at the start of ``granwaves
-run``, through libc's ``dlopen`` called as a foreign function (which lets go of the
-interpreter, where ``ctypes.CDLL`` holds it), so the libraries are mapped while Python
-reads the scenario and imports numpy, instead of after.
+:func:`load_libraries` is what :func:`granwaves.engines.lammps_session.load_lammps` does
+first (in-process, and in the worker process of :mod:`granwaves.engines.lammps_worker`).
 
 Loading ``libmpi`` runs the constructors of UCX, the mpich wheel's transport layer. Its
 memory-event hooks (``UCX_MEM_EVENTS``: patching ``mmap``/``brk`` so that a registration
@@ -22,7 +19,6 @@ import importlib.util
 import os
 import site
 import sys
-import threading
 from pathlib import Path
 
 #: UCX settings for the load of libmpi in this process (a user's own value wins)
@@ -53,47 +49,15 @@ def library_paths(with_lammps: bool = True) -> list[Path]:
     return [p for p in paths if p is not None]
 
 
-def load_libraries(with_lammps: bool = True, dlopen=None) -> None:
+def load_libraries(with_lammps: bool = True) -> None:
     """Load libmpi and (``with_lammps``) liblammps, RTLD_GLOBAL so that liblammps finds
-    libmpi; a library that is not there is left to ``import lammps`` to report.
-
-    ``dlopen(path)`` loads one library (default ``ctypes.CDLL``); UCX's memory hooks
-    are off for the load (see the module's docstring).
-    """
-    load = dlopen or (lambda path: ctypes.CDLL(str(path), mode=ctypes.RTLD_GLOBAL))
+    libmpi; a library that is not there is left to ``import lammps`` to report. UCX's
+    memory hooks are off for the load (see the module's docstring)."""
     added = {k: v for k, v in UCX_FOR_ONE_RANK.items() if k not in os.environ}
     os.environ.update(added)
     try:
         for path in library_paths(with_lammps):
-            load(path)
+            ctypes.CDLL(str(path), mode=ctypes.RTLD_GLOBAL)
     finally:
         for key in added:
             os.environ.pop(key, None)
-
-
-def _libc_dlopen():
-    """libc's ``dlopen`` as a ctypes foreign function: calling it releases the GIL."""
-    libc = ctypes.CDLL(None)
-    dlopen = libc.dlopen
-    dlopen.argtypes, dlopen.restype = [ctypes.c_char_p, ctypes.c_int], ctypes.c_void_p
-
-    def load(path: Path) -> None:
-        if not dlopen(os.fsencode(path), ctypes.RTLD_GLOBAL | os.RTLD_NOW):
-            raise OSError(f"cannot load {path}")
-
-    return load
-
-
-def _quietly_load() -> None:
-    try:
-        load_libraries(dlopen=_libc_dlopen())
-    except (OSError, AttributeError):  # the real load (load_lammps) reports it
-        pass
-
-
-def preload_in_background() -> threading.Thread:
-    """Start :func:`load_libraries` in a daemon thread; the run joins nothing: the
-    ``import lammps`` that follows finds the libraries loaded (or loads them itself)."""
-    thread = threading.Thread(target=_quietly_load, name="granwaves-lammps-libs", daemon=True)
-    thread.start()
-    return thread

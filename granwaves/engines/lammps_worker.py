@@ -1,0 +1,184 @@
+"""The one-rank LAMMPS run of a run directory, in a worker process that never loads numpy.
+
+Why a process of its own: numpy's wheels bring OpenBLAS, which brings libgfortran and
+libquadmath, and libquadmath's constructor registers printf handlers for ``%Q``
+(``register_printf_specifier``). Once any handler is registered, glibc formats every
+``printf`` through its slow path, and LAMMPS writes the dump with ``fprintf``: in a
+process that has imported numpy the paper's tube (dump every 100 steps) integrates
+3.5 % slower than in ``lmp`` (``benchmarks/bench_run.py``; the same with no dump).
+The worker (``python -m granwaves.engines.lammps_worker``) imports ``lammps`` and
+nothing that imports numpy, and runs :class:`~granwaves.engines.lammps_session.LammpsSession`
+exactly as the engine would in-process. It is started before the parent imports numpy
+(:func:`prestart`, called by ``granwaves run``), so its own start-up — Python, the
+LAMMPS libraries, ``import lammps`` — happens on the second core while the parent reads
+the scenario and packs the discs.
+
+Messages are JSON lines: the parent sends one job (directory, log file, set-up
+commands, chunk sizes) on the worker's stdin; the worker answers ``{"version"}``,
+``{"done": step}`` after every chunk, then ``{"finished": wall_s}`` or
+``{"failed": LAMMPS's ERROR line}``, on a copy of its stdout (LAMMPS's own stdout goes
+to /dev/null). The worker ignores Ctrl-C (the parent stops it) and dies with its parent
+(``PR_SET_PDEATHSIG``), so a killed ``granwaves run`` leaves no LAMMPS behind.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+from granwaves.engines.base import EngineResult
+from granwaves.errors import RunFailed
+from granwaves.rundir import LOG_FILE
+
+#: the worker ``granwaves run`` started ahead of its run (see :func:`prestart`)
+_spare: LammpsWorker | None = None
+
+
+class LammpsWorker:
+    """The parent's side: start the worker process, hand it one run, follow it."""
+
+    def __init__(self) -> None:
+        self._stderr = tempfile.TemporaryFile()
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", __name__, str(os.getpid())],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=self._stderr,
+            text=True,
+        )
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def run(
+        self,
+        directory: Path,
+        setup: str,
+        chunks: list[int],
+        progress: Callable[[int], None],
+        log_file: str = LOG_FILE,
+    ) -> EngineResult:
+        """Run ``setup`` then ``chunks`` in ``directory``; ``progress(step)`` per chunk."""
+        job = {"directory": str(Path(directory).resolve()), "log": log_file}
+        job.update(setup=setup, chunks=chunks)
+        version = "?"
+        try:
+            self.proc.stdin.write(json.dumps(job) + "\n")
+            self.proc.stdin.close()
+            for line in self.proc.stdout:
+                message = json.loads(line)
+                if "version" in message:
+                    version = message["version"]
+                elif "done" in message:
+                    progress(message["done"])
+                elif "failed" in message:
+                    raise RunFailed(message["failed"])
+                elif "finished" in message:
+                    return EngineResult(
+                        steps=sum(chunks), wall_s=message["finished"], versions={"lammps": version}
+                    )
+            raise RunFailed(self._died())
+        except BrokenPipeError:
+            raise RunFailed(self._died()) from None
+        finally:
+            self.stop()
+
+    def _died(self) -> str:
+        code = self.proc.wait()
+        self._stderr.seek(0)
+        tail = self._stderr.read().decode(errors="replace").strip().splitlines()[-1:]
+        how = f"signal {-code}" if code < 0 else f"exit code {code}"
+        return f"the LAMMPS worker process ended ({how}) before the run finished" + (
+            f": {tail[0]}" if tail else ""
+        )
+
+    def stop(self) -> None:
+        """End the worker (at once if it is still running) and reap it."""
+        for stream in (self.proc.stdin, self.proc.stdout):
+            try:
+                stream.close()
+            except OSError:
+                pass
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait()
+        self._stderr.close()
+
+
+def prestart() -> None:
+    """Start a worker now, for the run this process is about to make."""
+    global _spare
+    if _spare is None:
+        _spare = LammpsWorker()
+
+
+def take() -> LammpsWorker:
+    """The worker :func:`prestart` started, else a new one."""
+    global _spare
+    worker, _spare = _spare, None
+    if worker is not None and worker.alive():
+        return worker
+    if worker is not None:
+        worker.stop()
+    return LammpsWorker()
+
+
+def discard_spare() -> None:
+    """Stop a prestarted worker no run took (bad input, another engine)."""
+    global _spare
+    worker, _spare = _spare, None
+    if worker is not None:
+        worker.stop()
+
+
+# ---- the worker process ------------------------------------------------------------------
+def _die_with_parent(parent: int) -> None:
+    """SIGKILL when the parent dies (even by SIGKILL), and no run if it already has."""
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    if os.getppid() != parent:
+        raise SystemExit(0)
+
+
+def main(parent: int) -> int:
+    reply = os.fdopen(os.dup(1), "w", buffering=1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)  # whatever LAMMPS prints does not mix with the replies
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides; it stops us
+    _die_with_parent(parent)
+
+    from granwaves.engines.lammps_libs import load_libraries
+    from granwaves.engines.lammps_session import LammpsSession, load_lammps
+
+    def send(**message) -> None:
+        reply.write(json.dumps(message) + "\n")
+
+    try:
+        load_libraries()  # libraries and module now, while the parent prepares the run
+        load_lammps()
+        line = sys.stdin.readline()
+        if not line:  # the parent had no run for us
+            return 0
+        job = json.loads(line)
+        session = LammpsSession(Path(job["directory"]), job["setup"], log_file=job["log"])
+        send(version=session.version)
+        for n in job["chunks"]:
+            session.advance(n)
+            send(done=session.step)
+        send(finished=session.close().wall_s)
+    except RunFailed as exc:
+        send(failed=str(exc))
+    except Exception as exc:  # reported to the parent, which records the run as failed
+        send(failed=f"LAMMPS worker: {type(exc).__name__}: {exc}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(int(sys.argv[1])))
