@@ -166,6 +166,22 @@ def run_scenario(
     manifest) when the run fails after starting: the engine, a damaged output, a
     file that cannot be written.
     """
+    from granwaves.engines import lammps_worker
+
+    if engine_name == "lammps" and ranks == 1:
+        lammps_worker.prestart()  # its start-up beside the packing (granwaves run: earlier)
+    return _run_scenario(spec, directory, engine_name, quiet, plot, ranks, overwrite)
+
+
+def _run_scenario(
+    spec: dict,
+    directory: str | Path,
+    engine_name: str,
+    quiet: bool,
+    plot: bool,
+    ranks: int,
+    overwrite: bool,
+) -> dict:
     prepared = prepare(spec, engine_name, ranks)
     run = RunDir(directory)
     manifest = manifest_base(prepared.spec, engine_name, prepared.deck)

@@ -74,3 +74,28 @@ def test_a_worker_that_dies_mid_run_is_a_recorded_failure(tmp_path, tube_spec_fi
     assert "Traceback" not in err and "LAMMPS worker process ended (signal 9)" in err, err
     manifest = json.loads((run / "manifest.json").read_text())
     assert manifest["status"] == "failed" and "signal 9" in manifest["error"]
+
+
+def test_runs_in_one_process_share_a_worker_and_match_a_fresh_process(
+    tmp_path, tube_spec_file, short_tube_run
+):
+    """A sweep's pool process runs its points one after another in one worker: each
+    point is a fresh LAMMPS instance, so it is the run a fresh process makes."""
+    from conftest import SHORT_TUBE
+
+    import granwaves as gw
+    from granwaves.engines import lammps_worker
+
+    overrides = dict(s.split("=", 1) for s in SHORT_TUBE)
+    scenario = gw.load_scenario(tube_spec_file, {k: int(v) for k, v in overrides.items()})
+    pids = []
+    for name in ("a", "b"):
+        gw.run(scenario, tmp_path / name, progress=False, plot=False)
+        pids.append(lammps_worker._spare.proc.pid)
+    assert pids[0] == pids[1]
+    fresh = (short_tube_run / "dump.lammpstrj").read_bytes()
+    for name in ("a", "b"):
+        assert (tmp_path / name / "dump.lammpstrj").read_bytes() == fresh
+        assert (tmp_path / name / "bins.chunk").read_bytes() == (
+            short_tube_run / "bins.chunk"
+        ).read_bytes()

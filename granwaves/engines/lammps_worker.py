@@ -13,12 +13,15 @@ exactly as the engine would in-process. It is started before the parent imports 
 LAMMPS libraries, ``import lammps`` — happens on the second core while the parent reads
 the scenario and packs the discs.
 
-Messages are JSON lines: the parent sends one job (directory, log file, set-up
+Messages are JSON lines: the parent sends a job (directory, log file, set-up
 commands, chunk sizes) on the worker's stdin; the worker answers ``{"version"}``,
 ``{"done": step}`` after every chunk, then ``{"finished": wall_s}`` or
 ``{"failed": LAMMPS's ERROR line}``, on a copy of its stdout (LAMMPS's own stdout goes
-to /dev/null). The worker ignores Ctrl-C (the parent stops it) and dies with its parent
-(``PR_SET_PDEATHSIG``), so a killed ``granwaves run`` leaves no LAMMPS behind.
+to /dev/null). A worker whose run finished waits for the next job, so the points of a
+sweep run one after another in one worker per pool process (a fresh LAMMPS instance
+each); one whose run failed is stopped. The worker ignores Ctrl-C (the parent stops
+it) and dies with its parent (``PR_SET_PDEATHSIG``), so a killed ``granwaves run``
+leaves no LAMMPS behind.
 """
 
 from __future__ import annotations
@@ -45,6 +48,7 @@ class LammpsWorker:
     """The parent's side: start the worker process, hand it one run, follow it."""
 
     def __init__(self) -> None:
+        self.owner = os.getpid()
         self._stderr = tempfile.TemporaryFile()
         self.proc = subprocess.Popen(
             [sys.executable, "-m", __name__, str(os.getpid())],
@@ -55,7 +59,7 @@ class LammpsWorker:
         )
 
     def alive(self) -> bool:
-        return self.proc.poll() is None
+        return self.proc.poll() is None and self.owner == os.getpid()
 
     def run(
         self,
@@ -68,10 +72,10 @@ class LammpsWorker:
         """Run ``setup`` then ``chunks`` in ``directory``; ``progress(step)`` per chunk."""
         job = {"directory": str(Path(directory).resolve()), "log": log_file}
         job.update(setup=setup, chunks=chunks)
-        version = "?"
+        version, finished = "?", False
         try:
             self.proc.stdin.write(json.dumps(job) + "\n")
-            self.proc.stdin.close()
+            self.proc.stdin.flush()
             for line in self.proc.stdout:
                 message = json.loads(line)
                 if "version" in message:
@@ -81,6 +85,7 @@ class LammpsWorker:
                 elif "failed" in message:
                     raise RunFailed(message["failed"])
                 elif "finished" in message:
+                    finished = True
                     return EngineResult(
                         steps=sum(chunks), wall_s=message["finished"], versions={"lammps": version}
                     )
@@ -88,7 +93,10 @@ class LammpsWorker:
         except BrokenPipeError:
             raise RunFailed(self._died()) from None
         finally:
-            self.stop()
+            if finished:
+                _keep(self)  # idle, for the next run
+            else:
+                self.stop()  # a worker whose run failed is not reused
 
     def _died(self) -> str:
         code = self.proc.wait()
@@ -113,10 +121,20 @@ class LammpsWorker:
 
 
 def prestart() -> None:
-    """Start a worker now, for the run this process is about to make."""
+    """Start a worker now, for the run this process is about to make (or keep the idle
+    one a finished run left: a sweep's points share one per pool process)."""
+    global _spare
+    if _spare is None or not _spare.alive():
+        _spare = LammpsWorker()
+
+
+def _keep(worker: LammpsWorker) -> None:
+    """An idle worker after a finished run waits for the next one."""
     global _spare
     if _spare is None:
-        _spare = LammpsWorker()
+        _spare = worker
+    else:
+        worker.stop()
 
 
 def take() -> LammpsWorker:
@@ -125,17 +143,26 @@ def take() -> LammpsWorker:
     worker, _spare = _spare, None
     if worker is not None and worker.alive():
         return worker
-    if worker is not None:
+    if worker is not None and worker.owner == os.getpid():
         worker.stop()
     return LammpsWorker()
 
 
 def discard_spare() -> None:
-    """Stop a prestarted worker no run took (bad input, another engine)."""
+    """Stop the idle worker (``granwaves run`` at its end; refused input)."""
     global _spare
     worker, _spare = _spare, None
-    if worker is not None:
+    if worker is not None and worker.owner == os.getpid():
         worker.stop()
+
+
+def _forget_spare() -> None:
+    """In a forked child (a sweep's pool): the parent's worker is the parent's."""
+    global _spare
+    _spare = None
+
+
+os.register_at_fork(after_in_child=_forget_spare)
 
 
 # ---- the worker process ------------------------------------------------------------------
@@ -163,16 +190,14 @@ def main(parent: int) -> int:
     try:
         load_libraries()  # libraries and module now, while the parent prepares the run
         load_lammps()
-        line = sys.stdin.readline()
-        if not line:  # the parent had no run for us
-            return 0
-        job = json.loads(line)
-        session = LammpsSession(Path(job["directory"]), job["setup"], log_file=job["log"])
-        send(version=session.version)
-        for n in job["chunks"]:
-            session.advance(n)
-            send(done=session.step)
-        send(finished=session.close().wall_s)
+        for line in sys.stdin:  # one job per line, until the parent closes the pipe
+            job = json.loads(line)
+            session = LammpsSession(Path(job["directory"]), job["setup"], log_file=job["log"])
+            send(version=session.version)
+            for n in job["chunks"]:
+                session.advance(n)
+                send(done=session.step)
+            send(finished=session.close().wall_s)
     except RunFailed as exc:
         send(failed=str(exc))
     except Exception as exc:  # reported to the parent, which records the run as failed
