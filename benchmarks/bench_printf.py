@@ -19,6 +19,7 @@ without the dump (``-var dump_every 0``), where the two must agree.
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import tempfile
@@ -27,6 +28,9 @@ from pathlib import Path
 from side_by_side import paired_median
 
 HERE = Path(__file__).resolve().parent
+#: one OpenBLAS thread, as ``granwaves`` sets it (its default pool, one thread per core,
+#: slows a LAMMPS beside it on its own, with or without a dump)
+ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
 BIN = Path(sys.executable).parent
 
 IN_PROCESS = """
@@ -73,7 +77,7 @@ def main() -> None:
                         cmd += ["-log", str(log), *extra]
                     else:
                         cmd = [sys.executable, "-c", IN_PROCESS, name, str(log), *extra]
-                    subprocess.run(cmd, cwd=deck, check=True, stdout=subprocess.DEVNULL)
+                    subprocess.run(cmd, cwd=deck, env=ENV, check=True, stdout=subprocess.DEVNULL)
                     loops[name].append(loop_time(log))
             print(f"paper's tube N=225, {args.steps} steps, {label}, {args.repeats} rounds")
             print(f"  lmp loop time (median)  {sorted(loops['lmp'])[args.repeats // 2]:.3f} s")

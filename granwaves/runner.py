@@ -12,13 +12,18 @@ import platform
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from granwaves import __version__
 from granwaves.errors import InputError, RunFailed
 from granwaves.rundir import RunDir
+
+if TYPE_CHECKING:
+    import numpy as np
 
 #: without a terminal (a SLURM log, nohup), a progress line every this many percent
 PROGRESS_LINE_PERCENT = 5
@@ -73,7 +78,7 @@ class BesideTheRun:
         self._bins, self._pictures, self._follower = bins, pictures, None
         self._thread: threading.Thread | None = None
 
-    def progress(self, update):
+    def progress(self, update: Callable[[int], None]) -> Callable[[int], None]:
         def started_then(done: int) -> None:
             if self._thread is None:
                 self._thread = threading.Thread(target=self._start, daemon=True)
@@ -91,7 +96,7 @@ class BesideTheRun:
 
             warm_up()
 
-    def finish(self):
+    def finish(self) -> tuple[list[int], np.ndarray] | None:
         """The bins as read so far and to the end, (steps, data), or None: read the file."""
         if self._thread is not None:
             self._thread.join()
@@ -170,18 +175,6 @@ def run_scenario(
 
     if engine_name == "lammps" and ranks == 1:
         lammps_worker.prestart()  # its start-up beside the packing (granwaves run: earlier)
-    return _run_scenario(spec, directory, engine_name, quiet, plot, ranks, overwrite)
-
-
-def _run_scenario(
-    spec: dict,
-    directory: str | Path,
-    engine_name: str,
-    quiet: bool,
-    plot: bool,
-    ranks: int,
-    overwrite: bool,
-) -> dict:
     prepared = prepare(spec, engine_name, ranks)
     run = RunDir(directory)
     manifest = manifest_base(prepared.spec, engine_name, prepared.deck)
@@ -251,12 +244,12 @@ def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> di
 class Concurrently:
     """``fn(*args)`` started in a thread; :meth:`wait` joins it and raises its error."""
 
-    def __init__(self, fn, *args) -> None:
+    def __init__(self, fn: Callable[..., object], *args: object) -> None:
         self._error: BaseException | None = None
         self._thread = threading.Thread(target=self._call, args=(fn, args), daemon=True)
         self._thread.start()
 
-    def _call(self, fn, args) -> None:
+    def _call(self, fn: Callable[..., object], args: tuple) -> None:
         try:
             fn(*args)
         except BaseException as exc:  # handed to the waiting thread

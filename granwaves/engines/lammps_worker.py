@@ -5,7 +5,9 @@ libquadmath, and libquadmath's constructor registers printf handlers for ``%Q``
 (``register_printf_specifier``). Once any handler is registered, glibc formats every
 ``printf`` through its slow path, and LAMMPS writes the dump with ``fprintf``: in a
 process that has imported numpy the paper's tube (dump every 100 steps) integrates
-3.5 % slower than in ``lmp`` (``benchmarks/bench_run.py``; the same with no dump).
+3-4 % slower than without it; without a dump the two agree (``benchmarks/bench_printf.py``).
+(numpy's OpenBLAS with its default thread pool slows LAMMPS by 7 % even without a dump;
+``granwaves`` asks for one thread, and the worker loads no OpenBLAS at all.)
 The worker (``python -m granwaves.engines.lammps_worker``) imports ``lammps`` and
 nothing that imports numpy, and runs :class:`~granwaves.engines.lammps_session.LammpsSession`
 exactly as the engine would in-process. It is started before the parent imports numpy
