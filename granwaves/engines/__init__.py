@@ -64,13 +64,4 @@ def get_engine(name: str, ranks: int = 1) -> Engine:
     raise InputError(f"unknown engine {name!r}; choose one of: {', '.join(ENGINES)}")
 
 
-__all__ = [
-    "ENGINES",
-    "ENGINE_CAPABILITIES",
-    "Capabilities",
-    "Engine",
-    "EngineResult",
-    "Session",
-    "Snapshot",
-    "get_engine",
-]
+__all__ = ["ENGINES", *_FROM_BASE, "get_engine"]

@@ -1,13 +1,9 @@
-"""Run a deck in-process through the ``lammps`` Python module.
+"""The LAMMPS engine: one rank (sessions in-process, whole runs in the worker process
+of :mod:`granwaves.engines.lammps_worker`) or ``mpiexec -n NP lmp -in deck.lmp``.
 
-The mpich wheel puts ``libmpi.so.12`` in ``<prefix>/lib``, which is not on the
-loader's path; :func:`load_lammps` loads it with RTLD_GLOBAL before importing
-``lammps`` so no user ever sets LD_LIBRARY_PATH (docs/design.md, "Installing LAMMPS").
-
-:class:`LammpsSession` runs the deck without its final ``run ${steps}`` and then
-advances in chunks (``run N pre no post no`` after the first) so a progress bar can
-follow; this is the same integration as one ``run`` (tested against ``lmp -in
-deck.lmp``). :class:`MpiSession` runs ``mpiexec -n NP lmp -in deck.lmp`` in one go.
+:class:`~granwaves.engines.lammps_session.LammpsSession` (re-exported here) is the
+in-process session; :class:`MpiSession` runs ``mpiexec -n NP lmp -in deck.lmp`` in
+one go; :func:`check_ranks` refuses more ranks than cores.
 """
 
 from __future__ import annotations

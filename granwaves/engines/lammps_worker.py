@@ -47,7 +47,7 @@ _spare: LammpsWorker | None = None
 
 
 class LammpsWorker:
-    """The parent's side: start the worker process, hand it one run, follow it."""
+    """The parent's side: start the worker process, hand it runs, follow them."""
 
     def __init__(self) -> None:
         self.owner = os.getpid()
@@ -79,7 +79,10 @@ class LammpsWorker:
             self.proc.stdin.write(json.dumps(job) + "\n")
             self.proc.stdin.flush()
             for line in self.proc.stdout:
-                message = json.loads(line)
+                try:
+                    message = json.loads(line)
+                except ValueError:  # a line cut by the worker's death
+                    break
                 if "version" in message:
                     version = message["version"]
                 elif "done" in message:
@@ -126,6 +129,8 @@ def prestart() -> None:
     """Start a worker now, for the run this process is about to make (or keep the idle
     one a finished run left: a sweep's points share one per pool process)."""
     global _spare
+    if _spare is not None and not _spare.alive() and _spare.owner == os.getpid():
+        _spare.stop()  # it died while idle: reap it
     if _spare is None or not _spare.alive():
         _spare = LammpsWorker()
 
