@@ -71,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 2
     module = importlib.import_module(f"granwaves.commands.{name}")
-    if hasattr(module, "warm_up"):  # e.g. run: LAMMPS's libraries load while numpy imports
+    if hasattr(module, "warm_up"):  # e.g. run: the LAMMPS worker starts before numpy loads
         module.warm_up()
     parser = _Parser(prog=f"granwaves {name}", description=COMMANDS[name])
     module.add_arguments(parser)
