@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from granwaves.fields import regular_chunks
+from granwaves.fields import is_sample_line, regular_chunks
 
 
 class BinsFollower:
@@ -29,7 +29,6 @@ class BinsFollower:
         self.path, self.poll_s = Path(path), poll_s
         self._file = None
         self._pending = b""
-        self._read = 0  # bytes read from the file
         self._steps: list[int] = []
         self._blocks: list[np.ndarray] = []
         self._header: str | None = None  # the nbins word of the first sample's header
@@ -80,9 +79,7 @@ class BinsFollower:
                 self._file = open(self.path, "rb")  # noqa: SIM115 (closed by finish)
             except FileNotFoundError:
                 return
-        data = self._file.read()
-        self._read += len(data)
-        self._pending += data
+        self._pending += self._file.read()
 
     def _parse_whole_samples(self) -> None:
         """Parse the pending text up to the end of its last complete sample."""
@@ -91,7 +88,7 @@ class BinsFollower:
             return
         text = self._pending[:end].decode()  # a newline never sits inside a UTF-8 character
         lines = text.split("\n")[:-1]
-        body = [i for i, ln in enumerate(lines) if _is_body(ln)]
+        body = [i for i, ln in enumerate(lines) if is_sample_line(ln)]
         if not body:
             return
         head = lines[body[0]].split()
@@ -128,13 +125,11 @@ class BinsFollower:
             return False
         now = os.stat(self.path)
         mine = os.fstat(self._file.fileno())
-        return (now.st_ino, now.st_dev) == (mine.st_ino, mine.st_dev) and now.st_size == self._read
-
-
-def _is_body(line: str) -> bool:
-    """A sample's header or bin line (what the fast reader keeps: not blank, no ``#``)."""
-    return bool(line.strip()) and not line.startswith("#")
+        return (now.st_ino, now.st_dev) == (
+            mine.st_ino,
+            mine.st_dev,
+        ) and now.st_size == self._file.tell()
 
 
 def _body_lines(text: str) -> list[str]:
-    return [ln for ln in text.split("\n") if _is_body(ln)]
+    return [ln for ln in text.split("\n") if is_sample_line(ln)]

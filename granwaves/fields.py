@@ -342,13 +342,18 @@ def read_chunk_file(
     }
 
 
+def is_sample_line(line: str) -> bool:
+    """A sample's header or bin line: what the fast reader keeps (not blank, no ``#``)."""
+    return bool(line.strip()) and not line.startswith("#")
+
+
 def regular_chunks(text: str) -> tuple[list[int], np.ndarray] | None:
     """The fast reading of a well-formed file (numpy parses the numbers), else None.
 
     Well-formed: every sample is a three-number header ``step nbins total`` and then
     ``nbins`` lines numbered 1..nbins, all of one width, the file ending in a newline.
     """
-    body = [ln for ln in text.split("\n") if ln.strip() and not ln.startswith("#")]
+    body = [ln for ln in text.split("\n") if is_sample_line(ln)]
     if not body or not text.endswith("\n"):
         return None
     head = body[0].split()

@@ -129,10 +129,7 @@ def prestart() -> None:
     """Start a worker now, for the run this process is about to make (or keep the idle
     one a finished run left: a sweep's points share one per pool process)."""
     global _spare
-    if _spare is not None and not _spare.alive() and _spare.owner == os.getpid():
-        _spare.stop()  # it died while idle: reap it
-    if _spare is None or not _spare.alive():
-        _spare = LammpsWorker()
+    _spare = take()
 
 
 def _keep(worker: LammpsWorker) -> None:
@@ -145,7 +142,8 @@ def _keep(worker: LammpsWorker) -> None:
 
 
 def take() -> LammpsWorker:
-    """The worker :func:`prestart` started, else a new one."""
+    """The worker :func:`prestart` started (or a finished run left), else a new one; a
+    spare that died while idle is reaped."""
     global _spare
     worker, _spare = _spare, None
     if worker is not None and worker.alive():
