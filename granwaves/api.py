@@ -450,18 +450,11 @@ def _run_bar(total: int, progress: bool):
 def collect_sweep(directory: PathLike) -> pandas.DataFrame:
     """Rebuild and return ``directory/results.csv`` from what the runs (or a cluster
     running plain ``lmp`` on a bundle) left; finished runs without an analysis get one."""
-    from granwaves.bundle import finalize_plain_run
-    from granwaves.sweep.execute import analyze_run
+    from granwaves.sweep.collect import collect_points
     from granwaves.sweep.plan import read_plan
-    from granwaves.sweep.results import is_finished
     from granwaves.sweep.table import write_table
 
     out = _path(directory, "the sweep directory")
     keys, points = read_plan(out)
-    for p in points:
-        run_dir = out / "runs" / p.run_id
-        if not is_finished(run_dir, p) and finalize_plain_run(run_dir, p.spec):
-            analyze_run(run_dir)
-        elif is_finished(run_dir, p) and not (run_dir / "analysis.json").exists():
-            analyze_run(run_dir)
+    collect_points(out, points)  # damaged runs kept aside, one set of analysis options
     return write_table(out, keys, points)

@@ -310,6 +310,11 @@ def record_collected(
         steps_per_s=steps / wall_s if wall_s else None,
         **(extra or {}),
     )
+    from granwaves.integrity import HASHES_KEY, output_hashes
+    from granwaves.sweep.results import fields_mean_vy
+
+    manifest.update(mean_vy=fields_mean_vy(fields))
+    manifest[HASHES_KEY] = output_hashes(run_dir)  # what the collected manifest vouches for
     atomic_write_json(run_dir / MANIFEST_FILE, {"status": "ok", **manifest})
     return True
 

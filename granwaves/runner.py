@@ -232,13 +232,33 @@ def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> di
             **result.info,
         )
         if plot:
-            from granwaves.plot import plot_run
-
             run.manifest.update(facts)  # the pictures read a complete manifest
-            plot_run(run.path, fields)
+            facts["warnings"] = draw_pictures(run.path, fields)
     finally:
         saving.wait()
+    from granwaves.integrity import HASHES_KEY, output_hashes
+    from granwaves.sweep.results import fields_mean_vy
+
+    facts["mean_vy"] = fields_mean_vy(fields)  # the sweep's table reads it here, not the npz
+    facts[HASHES_KEY] = output_hashes(run.path)  # what this manifest vouches for
     return run.finish(**facts)
+
+
+def draw_pictures(directory: Path, fields) -> list[str]:
+    """density.png and velocity.png; they are secondary outputs: a picture that cannot
+    be drawn or written is a warning naming the file (stderr and the manifest), and
+    the run, whose physics outputs are complete, stays ``ok``."""
+    from granwaves.plot import plot_run
+
+    try:
+        plot_run(directory, fields)
+    except Exception as exc:  # noqa: BLE001 - no picture may fail a complete run
+        where = getattr(exc, "filename", None) or "density.png / velocity.png"
+        reason = getattr(exc, "strerror", None) or f"{type(exc).__name__}: {exc}"
+        warning = f"picture not written: {where}: {reason}"
+        sys.stderr.write(f"granwaves run: warning: {warning}\n")
+        return [warning]
+    return []
 
 
 class Concurrently:

@@ -24,6 +24,7 @@ from granwaves.fields import (  # noqa: F401 - re-exported for the analysis modu
     save_fields,
     validate,
 )
+from granwaves.integrity import Integrity, require_intact
 from granwaves.rundir import DUMP_FILE, FIELDS_FILE, MANIFEST_FILE, SPEC_FILE
 
 
@@ -62,6 +63,7 @@ class Run:
     spec: dict[str, Any] | None
     manifest: dict[str, Any] | None
     fields_origin: str  # "fields.npz" or "dump.lammpstrj"
+    integrity: Integrity | None = None  # the manifest's hashes against the files
 
     @property
     def particle_count(self) -> float:
@@ -76,8 +78,12 @@ class Run:
         return self.path.name
 
 
-def load_run(run_dir: str | Path) -> Run:
-    """Load a run directory: ``fields.npz``, or else fields binned from ``dump.lammpstrj``."""
+def load_run(run_dir: str | Path, accept_modified: bool = False) -> Run:
+    """Load a run directory: ``fields.npz``, or else fields binned from ``dump.lammpstrj``.
+
+    Files that differ from the hashes the manifest recorded are refused (InputError
+    naming each) unless ``accept_modified`` (:func:`granwaves.integrity.require_intact`).
+    """
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise InputError(f"run directory {run_dir} does not exist or is not a directory")
@@ -87,11 +93,12 @@ def load_run(run_dir: str | Path) -> Run:
             f"{run_dir}/manifest.json: run status is {manifest.get('status')!r}, not 'ok'; "
             "nothing to analyze"
         )
+    integrity = require_intact(run_dir, manifest, accept_modified)
     spec = read_spec(run_dir)
     fields_path = run_dir / FIELDS_FILE
     dump_path = run_dir / DUMP_FILE
     if fields_path.exists():
-        return Run(run_dir, load_fields(fields_path), spec, manifest, FIELDS_FILE)
+        return Run(run_dir, load_fields(fields_path), spec, manifest, FIELDS_FILE, integrity)
     if dump_path.exists():
         if spec is None:
             raise InputError(
@@ -100,5 +107,6 @@ def load_run(run_dir: str | Path) -> Run:
             )
         from granwaves.dumpbins import fields_from_dump
 
-        return Run(run_dir, fields_from_dump(dump_path, spec), spec, manifest, DUMP_FILE)
+        fields = fields_from_dump(dump_path, spec)
+        return Run(run_dir, fields, spec, manifest, DUMP_FILE, integrity)
     raise InputError(f"{run_dir}: neither fields.npz nor dump.lammpstrj found; nothing to analyze")

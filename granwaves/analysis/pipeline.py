@@ -297,8 +297,13 @@ def analyze_runs(runs: list[Run], opts: AnalysisOptions | None = None, failed: i
     ``failed``: runs of the point that failed after starting (e.g. LAMMPS "Lost atoms");
     they count as invalid in the regime fractions.
     """
+    from granwaves.analysis.identity import distinct_runs
+    from granwaves.analysis.provenance import options_record
+
     opts = opts or AnalysisOptions()
     t0 = time.perf_counter()
+    distinct = distinct_runs(runs)  # a run listed twice, linked or copied counts once
+    runs = distinct.runs
     per_run = [analyze_run(r, opts) for r in runs]
     valid = [r for r in per_run if r.valid]
     record = float(np.mean([r.record_s for r in valid])) if valid else math.nan
@@ -311,13 +316,29 @@ def analyze_runs(runs: list[Run], opts: AnalysisOptions | None = None, failed: i
         ),
         regime_fractions=regime_fractions(per_run, failed),
     )
+    analysis.provenance = {
+        "analysis_options": options_record(opts),
+        "run_identity": {
+            "duplicates_dropped": distinct.duplicates,
+            "replica_groups": distinct.replica_groups,
+        },
+        "integrity": {str(r.path): r.integrity.to_json() for r in runs if r.integrity},
+    }
+    analysis.notices = distinct.notices + [
+        f"{r.path}: analysed with modified files ({'; '.join(r.integrity.modified)})"
+        for r in runs
+        if r.integrity is not None and r.integrity.accepted
+    ]
     analysis.timing["analysis_s"] = time.perf_counter() - t0
     return analysis
 
 
-def analyze_point(run_dirs: list[str | Path], opts: AnalysisOptions | None = None) -> Analysis:
+def analyze_point(
+    run_dirs: list[str | Path], opts: AnalysisOptions | None = None, accept_modified: bool = False
+) -> Analysis:
     """The runs of one sweep point -> branches, mean flow (between-run error), regime
-    fractions and growth rates. Directories of failed runs count as invalid."""
+    fractions and growth rates. Directories of failed runs count as invalid; modified
+    files are refused unless ``accept_modified`` (:mod:`granwaves.integrity`)."""
     from granwaves.analysis.fieldsio import load_run, read_manifest
 
     runs, failed = [], 0
@@ -326,7 +347,7 @@ def analyze_point(run_dirs: list[str | Path], opts: AnalysisOptions | None = Non
         if manifest is not None and manifest.get("status") == "failed":
             failed += 1
             continue
-        runs.append(load_run(d))
+        runs.append(load_run(d, accept_modified))
     return analyze_runs(runs, opts, failed)
 
 

@@ -255,6 +255,9 @@ class Analysis:
     timing: dict[str, float] = field(default_factory=dict)
     figures: list[str] = field(default_factory=list)
     outputs: list[str] = field(default_factory=list)
+    #: options, run identity and file integrity behind the numbers (issue 24)
+    provenance: dict[str, Any] = field(default_factory=dict)
+    notices: list[str] = field(default_factory=list)
 
     @property
     def valid_runs(self) -> list[RunAnalysis]:
@@ -335,12 +338,14 @@ class Analysis:
             "timing": self.timing,
             "figures": self.figures,
             "outputs": self.outputs,
+            "notices": self.notices,
+            **self.provenance,
         }
         if len(self.runs) == 1:
             run = out["runs"][0]
             for key in SINGLE_RUN_KEYS:  # one run: its results at the top level too
                 out[key] = run.get(key)
-            out["summary"] = self.summary()
+            out["summary"] = {**self.summary(), **_provenance_columns(self.provenance)}
         return _jsonable(out)
 
 
@@ -363,6 +368,17 @@ SINGLE_RUN_KEYS = (
     "contrast_growth_rate",
     "contrast_growth_rate_err",
 )
+
+
+def _provenance_columns(provenance: dict[str, Any]) -> dict[str, Any]:
+    """The sweep table's columns saying how a row was made: the options id, and whether
+    files modified after the run were analysed anyway."""
+    integrity = list((provenance.get("integrity") or {}).values())
+    return {
+        "analysis_options": (provenance.get("analysis_options") or {}).get("id"),
+        "modified_files_accepted": any(i.get("accepted_modified") for i in integrity),
+        "integrity_checked": all(i.get("checked") for i in integrity) if integrity else False,
+    }
 
 
 def finite(v: float | None) -> bool:

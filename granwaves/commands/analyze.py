@@ -44,6 +44,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--degree", type=int, default=None, help="fit degree (default: AICc, 1-4)")
     p.add_argument("--max-bins-per-sample", type=float, default=1.0, help="aliasing guard (1.0)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument(
+        "--accept-modified",
+        action="store_true",
+        help="analyse runs whose files differ from the hashes their manifest recorded "
+        "(refused otherwise); the outputs then say so",
+    )
 
 
 def _options(args: argparse.Namespace):
@@ -88,10 +94,12 @@ def run(args: argparse.Namespace) -> int:
     if len(args.directories) > 1 and not args.output:
         raise InputError("several run directories are analysed together: give -o OUT")
     opts = _options(args)
-    runs = [load_run(d) for d in args.directories]
+    runs = [load_run(d, args.accept_modified) for d in args.directories]
     out = Path(args.output) if args.output else Path(args.directories[0])
     analysis = analyze_runs(runs, opts)
     data = write_outputs(analysis, out, figures=not args.no_figures)
+    for notice in analysis.notices:
+        sys.stderr.write(f"granwaves analyze: notice: {notice}\n")
     short = [r for r in analysis.runs if r.wave_status.startswith("not enough")]
     if args.json:
         print(json.dumps(data))

@@ -10,11 +10,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--d-lower", type=float, help="density drawn white (default 0)")
     p.add_argument("--d-upper", type=float, help="density drawn black, above --d-lower (30)")
     p.add_argument("--v-limit", type=float, help="v - v_cm drawn white/black at +-v, positive (60)")
+    p.add_argument(
+        "--accept-modified",
+        action="store_true",
+        help="draw a run whose files differ from the hashes its manifest recorded",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from granwaves.analysis.fieldsio import read_manifest
+    from granwaves.integrity import require_intact
     from granwaves.plot import plot_run
 
+    directory = Path(args.directory)
+    if directory.is_dir():  # the files the pictures show are the run's own
+        require_intact(directory, read_manifest(directory), args.accept_modified)
     for path in plot_run(
         args.directory, d_lower=args.d_lower, d_upper=args.d_upper, v_limit=args.v_limit
     ):

@@ -159,15 +159,25 @@ def _collect(directory: Path, args: argparse.Namespace) -> int:
     from granwaves.errors import InputError
     from granwaves.rundir import MANIFEST_FILE, SPEC_FILE
     from granwaves.scenario import load
+    from granwaves.sweep.collect import collect_points
     from granwaves.sweep.execute import analyze_run
     from granwaves.sweep.plan import read_plan
-    from granwaves.sweep.results import is_finished
     from granwaves.sweep.table import status_counts, write_results
 
     if not directory.is_dir():
         raise InputError(f"--collect {directory}: no such directory")
     if not (directory / "sweep_plan.json").is_file() and (directory / SPEC_FILE).is_file():
+        from granwaves.sweep.collect import _read
+
         spec = load(directory / SPEC_FILE)
+        found, problem = _read(directory / MANIFEST_FILE)
+        if problem != "missing" and "collected" not in (found or {}):
+            raise InputError(
+                f"{directory}/manifest.json: "
+                + (f"is {problem}; " if found is None else "was written by a granwaves run; ")
+                + "--collect rewrites only the manifests it wrote itself (plain-lmp bundle "
+                "runs); rerun the run, or analyse it with granwaves analyze"
+            )
         if not finalize_plain_run(directory, spec):
             raise InputError(f"{directory}: the run has not finished (log.lammps incomplete)")
         from granwaves.sweep.results import read_json
@@ -180,11 +190,9 @@ def _collect(directory: Path, args: argparse.Namespace) -> int:
         sys.stderr.write(f"granwaves sweep: collected {directory}\n")
         return 0
     keys, points = read_plan(directory)
-    for p in points:
-        run_dir = directory / "runs" / p.run_id
-        if not is_finished(run_dir, p) and finalize_plain_run(run_dir, p.spec):
-            analyze_run(run_dir)
-        elif is_finished(run_dir, p) and not (run_dir / "analysis.json").exists():
-            analyze_run(run_dir)
+    done = collect_points(directory, points)
+    for what, names in done.items():
+        if what in ("kept aside", "analysed"):
+            sys.stderr.write(f"granwaves sweep: {what}: {', '.join(names)}\n")
     table = write_results(directory, keys, points)
     return _summary(directory, table, status_counts(table))

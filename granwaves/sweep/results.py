@@ -25,16 +25,26 @@ def read_json(path: Path) -> dict | None:
         return None
 
 
-def mean_vy(run_dir: Path) -> float | None:
-    """Count-weighted mean vertical velocity over the second half of the samples (cm/s)."""
-    import numpy as np
-
+def mean_vy(run_dir: Path, manifest: dict | None = None) -> float | None:
+    """Count-weighted mean vertical velocity over the second half of the samples (cm/s):
+    the manifest's ``mean_vy`` (recorded at the run's end), else from ``fields.npz``
+    (run directories written before it was recorded)."""
     from granwaves.fields import Fields
 
+    manifest = manifest if manifest is not None else read_json(run_dir / MANIFEST_FILE) or {}
+    if "mean_vy" in manifest:
+        return manifest["mean_vy"]
     try:
         f = Fields.load(run_dir / FIELDS_FILE)
     except Exception:
         return None
+    return fields_mean_vy(f)
+
+
+def fields_mean_vy(f) -> float | None:
+    """:func:`mean_vy` of a :class:`~granwaves.fields.Fields` in memory."""
+    import numpy as np
+
     half = f.count[len(f.count) // 2 :]
     vy = np.nan_to_num(f.vy[len(f.vy) // 2 :])
     total = half.sum()
@@ -71,14 +81,16 @@ def summarize_run(run_dir: Path) -> dict[str, Any]:
     if manifest.get("error"):
         row["error"] = manifest["error"]
     if row["status"] == "ok":
-        row["mean_vy"] = mean_vy(run_dir)
+        row["mean_vy"] = mean_vy(run_dir, manifest)
         extra = analysis_columns(read_json(run_dir / "analysis.json"))
         row.update(extra)
     return row
 
 
 def is_finished(run_dir: Path, point: Point) -> bool:
-    """True when the run directory holds a successful run of exactly this scenario."""
+    """True when the run directory holds a successful, undamaged run of exactly this
+    scenario (the files its manifest vouches for unchanged, :mod:`granwaves.integrity`)."""
+    from granwaves.integrity import check_run
     from granwaves.scenario import spec_hash
 
     manifest = read_json(run_dir / MANIFEST_FILE)
@@ -87,6 +99,7 @@ def is_finished(run_dir: Path, point: Point) -> bool:
         and manifest.get("status") == "ok"
         and manifest.get("spec_hash") == spec_hash(point.spec)
         and (run_dir / FIELDS_FILE).is_file()
+        and not check_run(run_dir, manifest).modified  # a damaged point is run again
     )
 
 
