@@ -393,13 +393,18 @@ def sweep(
     wait: bool = True,
     sbatch_args: list[str] | None = None,
     progress: bool = False,
+    overwrite: bool = False,
+    array_limit: int | None = None,
 ) -> pandas.DataFrame:
     """Run a sweep (a sweep file, or the same as a dict) into ``directory``; the results.
 
     Returns the ``results.csv`` table (one row per run, its ``status`` and ``error``;
     a failed run does not stop the others). Finished runs are kept, so calling it
     again resumes. ``executor="slurm"`` submits one job array (``wait=False``: return
-    at once; :func:`collect_sweep` later).
+    at once; :func:`collect_sweep` later; ``array_limit``: at most that many tasks at
+    once). ``progress=True`` shows a bar, on the SLURM path too (from the run manifests).
+    A directory holding another sweep, a run or other files is refused unless
+    ``overwrite``; a refused sweep given as a dict leaves no ``sweep.toml`` behind.
     """
     import pandas as pd
 
@@ -411,25 +416,49 @@ def sweep(
         raise InputError(f"jobs must be a positive integer, got {jobs!r}")
     if executor not in ("local", "slurm"):
         raise InputError(f"executor must be 'local' or 'slurm', got {executor!r}")
+    if array_limit is not None and (
+        isinstance(array_limit, bool) or not isinstance(array_limit, int) or array_limit < 1
+    ):
+        raise InputError(f"array_limit must be a positive integer, got {array_limit!r}")
+    created: list[Path] = []
     if isinstance(plan_or_path, Mapping):
+        created = [d for d in (out, *out.parents) if not d.exists()]
+        had_plan = (out / "sweep.toml").exists()
         out.mkdir(parents=True, exist_ok=True)
+        if not had_plan:
+            created.insert(0, out / "sweep.toml")
         source = _plan_file(plan_or_path, out)
     else:
         source = _path(plan_or_path, "the sweep file")
-    points = load_plan(source)
-    rows = run_sweep(
-        points,
-        out,
-        str(source),
-        jobs=jobs,
-        executor=executor,
-        engine=engine,
-        plots=plots,
-        wait=wait,
-        sbatch_args=list(sbatch_args or []),
-        on_row=_run_bar(len(points), progress),
-    )
+    try:
+        points = load_plan(source)
+        rows = run_sweep(
+            points,
+            out,
+            str(source),
+            jobs=jobs,
+            executor=executor,
+            engine=engine,
+            plots=plots,
+            wait=wait,
+            sbatch_args=list(sbatch_args or []),
+            on_row=_run_bar(len(points), progress),
+            overwrite=overwrite,
+            array_limit=array_limit,
+        )
+    except InputError:
+        _remove_created(created)  # a refused plan leaves nothing of its own
+        raise
     return pd.DataFrame(rows)
+
+
+def _remove_created(created: list[Path]) -> None:
+    """Remove the sweep.toml and the empty folders a refused ``sweep(dict)`` made."""
+    for path in created:
+        try:
+            path.unlink() if path.is_file() else path.rmdir()
+        except OSError:
+            return
 
 
 def _run_bar(total: int, progress: bool):

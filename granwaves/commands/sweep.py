@@ -49,6 +49,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="DIR",
         help="rebuild DIR/results.csv from what the runs (or a cluster) left",
     )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="sweep into a directory holding another sweep, a run or other files",
+    )
+    p.add_argument(
+        "--array-limit",
+        type=int,
+        metavar="N",
+        help="slurm: at most N array tasks at once (sbatch --array=0-M%%N)",
+    )
+    p.add_argument(
+        "--wait-timeout",
+        type=float,
+        metavar="S",
+        help="slurm: stop waiting after S seconds (the array goes on; --collect later)",
+    )
     p.add_argument("--task", metavar="DIR", help=argparse.SUPPRESS)
     p.add_argument("--index", type=int, help=argparse.SUPPRESS)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -65,6 +82,10 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("give a sweep file, or --collect DIR")
     if args.jobs < 1:
         raise InputError(f"-j must be at least 1, got {args.jobs}")
+    if args.array_limit is not None and args.array_limit < 1:
+        raise InputError(f"--array-limit must be at least 1, got {args.array_limit}")
+    if args.wait_timeout is not None and not args.wait_timeout > 0:
+        raise InputError(f"--wait-timeout must be positive, got {args.wait_timeout}")
     from granwaves.sweep.batch import run_sweep
     from granwaves.sweep.plan import load_plan
     from granwaves.sweep.table import status_counts
@@ -91,6 +112,9 @@ def run(args: argparse.Namespace) -> int:
         sbatch_args=args.sbatch_arg,
         on_row=_bar(len(points), args.quiet),
         on_submit=submitted,
+        overwrite=args.overwrite,
+        array_limit=args.array_limit,
+        wait_timeout_s=args.wait_timeout,
     )
     if args.executor == "slurm" and args.no_wait:
         return 0

@@ -1,5 +1,6 @@
-"""One sweep, start to table: check every point, write the plan, run it (local pool or
-a SLURM job array), keep ``results.csv`` true after every run. ``granwaves sweep`` and
+"""One sweep, start to table: check every point, claim the directory, write the plan, run
+it (local pool or a SLURM job array), keep ``results.csv`` up to date as points finish
+(:class:`~granwaves.sweep.bookkeeping.ResultsTable`). ``granwaves sweep`` and
 :func:`granwaves.sweep` (the API) are both this function."""
 
 from __future__ import annotations
@@ -8,8 +9,9 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from granwaves.sweep.bookkeeping import ResultsTable
+from granwaves.sweep.ownership import claim_sweep_directory
 from granwaves.sweep.plan import Point, swept_keys, write_plan
-from granwaves.sweep.table import write_results
 
 
 def run_sweep(
@@ -25,44 +27,61 @@ def run_sweep(
     sbatch_args: Sequence[str] = (),
     on_row: Callable[[dict], None] | None = None,
     on_submit: Callable[[str], None] | None = None,
+    overwrite: bool = False,
+    array_limit: int | None = None,
+    wait_timeout_s: float | None = None,
 ) -> list[dict[str, Any]]:
     """Run ``points`` into ``out`` (``out/runs/<run_id>/``); return the table's rows.
 
-    Every point is checked against the engine before anything runs (InputError naming
-    the key). Finished runs are kept, so a second call resumes. ``on_row(row)`` follows
-    each finished run (local executor); ``on_submit(job_id)`` the SLURM submission.
-    On an interrupt the table is rewritten as the run directories are, then re-raised.
+    Every point is checked against the engine, and ``out`` claimed
+    (:func:`~granwaves.sweep.ownership.claim_sweep_directory`: another sweep's, a run's
+    or foreign files are refused unless ``overwrite``), before anything runs. Finished
+    runs are kept, so a second call resumes. ``on_row(row)`` follows each finished run
+    (local executor, and SLURM tasks as their manifests appear); ``on_submit(job_id)``
+    the SLURM submission (``array_limit``: at most that many tasks at once, ``%N``;
+    ``wait_timeout_s``: give up waiting after that long). On an interrupt the table is
+    written as the run directories are, then re-raised.
     """
     from granwaves.engines import get_engine
 
     checker = get_engine(engine)
     for p in points:
         checker.check(p.spec)
+    claim_sweep_directory(out, points, overwrite, source)
     out.mkdir(parents=True, exist_ok=True)
     keys = swept_keys(points)
     write_plan(out, points, source)
-    write_results(out, keys, points)
+    table = ResultsTable(out, keys, points)
+    table.write()
+
+    def done(row: dict) -> None:
+        if not row.get("skipped"):  # a finished run's row is not built again
+            table.update(row["run_id"])
+            table.write(force=False)
+        if on_row is not None:
+            on_row(row)
+
     if executor == "slurm":
         from granwaves.sweep import slurm
 
         slurm.check_reachable()
-        job = slurm.submit(out.resolve(), len(points), engine, list(sbatch_args))
+        job = slurm.submit(out.resolve(), len(points), engine, list(sbatch_args), array_limit)
         if on_submit is not None:
             on_submit(job)
         if not wait:
-            return write_results(out, keys, points)
-        slurm.wait(job)
+            return table.write()
+        progress = slurm.ManifestProgress(out, points, done)
+        try:
+            slurm.wait(job, timeout_s=wait_timeout_s, on_poll=lambda n: progress.poll())
+        finally:
+            progress.poll()
+            table.write()
     else:
         from granwaves.sweep.execute import run_local
-
-        def done(row: dict) -> None:
-            write_results(out, keys, points)
-            if on_row is not None:
-                on_row(row)
 
         try:
             run_local(out, points, min(jobs, len(points)), engine, plots, done)
         except KeyboardInterrupt:
-            write_results(out, keys, points)  # the table as the run directories now are
+            table.write()  # the table as the run directories now are
             raise
-    return write_results(out, keys, points)
+    return table.write()

@@ -38,7 +38,10 @@ def run_point(sweep_dir: Path, point: Point, engine: str = "lammps", plot: bool 
         if not mine:
             return {"run_id": point.run_id, "status": "busy", "skipped": True}
         if is_finished(run_dir, point):
-            return {"run_id": point.run_id, **summarize_run(run_dir), "skipped": True}
+            from granwaves.sweep.collect import ensure_analysis
+
+            reanalysed = ensure_analysis(run_dir)  # one set of analysis options per table
+            return {"run_id": point.run_id, **summarize_run(run_dir), "skipped": not reanalysed}
         from granwaves.runner import run_scenario
 
         global _RUNNING

@@ -19,10 +19,12 @@ BASE_COLUMNS = ("status", "wave_speed", "wave_speed_err", "mean_vy", "wall_s", "
 
 
 def read_json(path: Path) -> dict | None:
+    """The JSON object in ``path``; None when missing, unreadable or not an object."""
     try:
-        return json.loads(path.read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):  # ValueError: bad JSON or bytes that are not UTF-8
         return None
+    return data if isinstance(data, dict) else None
 
 
 def mean_vy(run_dir: Path, manifest: dict | None = None) -> float | None:

@@ -21,19 +21,35 @@ from granwaves.sweep.results import (
 )
 
 
+def point_row(sweep_dir: Path, keys: list[str], p: Point) -> dict[str, Any]:
+    """The row of one planned run: run_id, swept values, status, results."""
+    row: dict[str, Any] = {"run_id": p.run_id}
+    row.update({k: p.values.get(k, lookup(p.spec, k)) for k in keys})
+    summary = summarize_run(Path(sweep_dir) / "runs" / p.run_id)
+    for col in BASE_COLUMNS:
+        row[col] = summary.pop(col, None)
+    row.update(summary)
+    return row
+
+
 def table_rows(sweep_dir: Path, keys: list[str], points: list[Point]) -> list[dict[str, Any]]:
     """One row per planned run, in plan order: run_id, swept values, status, results."""
-    rows = []
-    for p in points:
-        row: dict[str, Any] = {"run_id": p.run_id}
-        row.update({k: p.values.get(k, lookup(p.spec, k)) for k in keys})
-        summary = summarize_run(Path(sweep_dir) / "runs" / p.run_id)
-        for col in BASE_COLUMNS:
-            row[col] = summary.pop(col, None)
-        row.update(summary)
-        rows.append(row)
+    rows = [point_row(sweep_dir, keys, p) for p in points]
     add_regime_fractions(rows, [k for k in keys if k != "particles.seed"])
     return rows
+
+
+def csv_text(rows: list[dict[str, Any]]) -> str:
+    """The rows as CSV, one column for every key any row has (first-seen order)."""
+    columns: dict[str, None] = {}
+    for row in rows:
+        columns.update(dict.fromkeys(row))
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(columns), lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: _cell(row.get(k)) for k in columns})
+    return buf.getvalue()
 
 
 def _cell(value: Any) -> Any:
@@ -45,15 +61,7 @@ def _cell(value: Any) -> Any:
 def write_results(sweep_dir: Path, keys: list[str], points: list[Point]) -> list[dict[str, Any]]:
     """Rebuild and atomically write ``DIR/results.csv``; return its rows."""
     rows = table_rows(sweep_dir, keys, points)
-    columns: dict[str, None] = {}
-    for row in rows:
-        columns.update(dict.fromkeys(row))
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(columns), lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: _cell(row.get(k)) for k in columns})
-    atomic_write_text(Path(sweep_dir) / RESULTS_FILE, buf.getvalue())
+    atomic_write_text(Path(sweep_dir) / RESULTS_FILE, csv_text(rows))
     return rows
 
 
