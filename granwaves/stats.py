@@ -237,6 +237,21 @@ class RunMean:
     chi2_dof: float | None  # scatter of the runs against their mean, in their own errors
     between_runs: bool  # err is the scatter between runs (n_runs >= 2)
 
+    def __float__(self) -> float:
+        """``float(branch.speed)`` is ``branch["speed"]`` (NaN when there is no mean)."""
+        return math.nan if self.mean is None else float(self.mean)
+
+    def __format__(self, spec: str) -> str:
+        """``f"{m:.3g}"`` formats the mean like a float; ``f"{m}"`` gives "mean ± err"."""
+        if spec:
+            return format(float(self), spec)
+        return str(self)
+
+    def __str__(self) -> str:
+        if self.mean is None:
+            return "n/a"
+        return f"{self.mean:.4g}" + (f" ± {self.err:.2g}" if self.err is not None else "")
+
     def to_json(self) -> dict:
         return {
             "mean": self.mean,

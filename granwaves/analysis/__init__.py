@@ -27,3 +27,9 @@ Modules (matplotlib is imported only by figures; dumps are binned by granwaves.d
 
 #: fraction of the record dropped as transient, by ``analyze`` and ``waves`` alike
 DEFAULT_SKIP = 0.1
+
+
+def direction_of(speed: float) -> str:
+    """The one sign convention of every command (docs/design.md): speeds are lab-frame,
+    positive up, and a wave is "up" if and only if its reported speed is > 0."""
+    return "up" if speed > 0 else "down"

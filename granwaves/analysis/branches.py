@@ -11,7 +11,8 @@ valid runs of a point are grouped by speed (single linkage, :func:`group_waves`)
 2. a run contributes at most one wave to a branch: where a group holds several waves of
    one run, it keeps that run's strongest, and the run's other waves are grouped again
    among themselves (they are other branches);
-3. the branch's direction is the sign of its mean speed ("up" > 0, lab frame).
+3. the branch's direction is the sign of its mean speed ("up" > 0, lab frame); waves of
+   opposite signs are never linked, so every member of an "up" branch moves up.
 
 Each branch reports the mean speed over the runs that show it with the standard error
 *between* runs, the within-run errors, chi2/dof of the runs about their mean, the runs'
@@ -25,6 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from granwaves.analysis import direction_of
 from granwaves.analysis.kinetic import Comparison, judge
 from granwaves.stats import RunMean, mean_over_runs
 
@@ -35,6 +37,8 @@ LINK_FRACTION = 0.25
 
 
 def _linked(a, b) -> bool:
+    if (a.speed > 0) != (b.speed > 0):  # one branch, one direction ("up" iff speed > 0)
+        return False
     ea = a.speed_err if a.speed_err is not None else 0.0
     eb = b.speed_err if b.speed_err is not None else 0.0
     tol = max(LINK_SPEED, LINK_FRACTION * max(abs(a.speed), abs(b.speed)), 3 * math.hypot(ea, eb))
@@ -153,7 +157,7 @@ def build_branches(runs: list, record_s: float) -> list[Branch]:
         verdict, reasons = judge(vs_flow, vs_tangent, vs_chord, growth.mean, growth.err, record_s)
         out.append(
             Branch(
-                direction="up" if (speed.mean or 0.0) > 0 else "down",
+                direction=direction_of(speed.mean or 0.0),
                 speed=speed,
                 runs=[runs[i].label for i, _ in members],
                 n_runs_total=sum(1 for r in runs if r.valid),

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from granwaves.analysis import DEFAULT_SKIP
+from granwaves.analysis import DEFAULT_SKIP, direction_of
 from granwaves.analysis.branches import build_branches
 from granwaves.analysis.character import CharacterOptions, characterise
 from granwaves.analysis.fieldsio import Fields, Run
@@ -109,7 +109,7 @@ def _wave_tests(
         character["correlation_verdict"] = character.pop("verdict")
         tests.append(
             WaveTest(
-                direction="up" if speed > 0 else "down",
+                direction=direction_of(speed),
                 speed=speed,
                 speed_err=err,
                 method=w["method"],

@@ -66,7 +66,11 @@ class Wave:
 
     @property
     def direction(self) -> str:
-        return "up" if self.full_record_speed > 0 else "down"
+        # the reported speed's sign (the block mean), not the full-record fit's: a slow
+        # wave's two can differ in sign, and "up" must mean speed > 0 everywhere
+        from granwaves.analysis import direction_of
+
+        return direction_of(self.speed if self.speed is not None else self.full_record_speed)
 
     def as_dict(self) -> dict:
         d = asdict(self)
