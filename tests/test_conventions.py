@@ -32,7 +32,7 @@ def test_a_wave_is_up_iff_its_reported_speed_is_positive():
 
 def test_branches_never_mix_directions():
     """Speeds [-3.30, 2.33, 6.60] (closer than the 5 cm/s link): "up" holds only > 0."""
-    groups = group_waves([(0, _W(-3.30)), (1, _W(2.33)), (2, _W(6.60))])
+    groups = group_waves([(0, _W(-3.30, 2.0)), (1, _W(2.33, 1.0)), (2, _W(6.60, 1.0))])
     signs = [{w.speed > 0 for _, w in g} for g in groups]
     assert all(len(s) == 1 for s in signs) and len(groups) == 2
 
