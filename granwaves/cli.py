@@ -131,16 +131,18 @@ def _quiet_library_warnings() -> None:
 
 
 def _terminate_as_interrupt() -> None:
-    """SIGTERM (``kill``, SLURM's time limit) ends a command like Ctrl-C: a started run
-    is recorded ``failed`` ("interrupted"), a sweep's table is rewritten; exit 130."""
+    """SIGTERM (``kill``, SLURM's time limit) and SIGHUP (a closed terminal or ssh
+    session) end a command like Ctrl-C: a started run is recorded ``failed``
+    ("interrupted"), a sweep's table is rewritten; exit 130."""
     import signal
 
     def interrupt(signum, frame) -> None:
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a second SIGTERM ends at once
+        signal.signal(signum, signal.SIG_DFL)  # a second one ends at once
         raise KeyboardInterrupt
 
-    if signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
-        signal.signal(signal.SIGTERM, interrupt)
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        if signal.getsignal(sig) == signal.SIG_DFL:
+            signal.signal(sig, interrupt)
 
 
 def _os_error_line(exc: OSError) -> str:

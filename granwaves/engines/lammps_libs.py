@@ -61,3 +61,24 @@ def load_libraries(with_lammps: bool = True) -> None:
     finally:
         for key in added:
             os.environ.pop(key, None)
+
+
+def finalize_mpi() -> bool:
+    """``MPI_Finalize`` in this process, if LAMMPS initialised MPI and it is not finalised.
+
+    A one-rank LAMMPS instance initialises MPI itself (``MPI_Init`` in ``lammps_open``),
+    and MPICH then maps a 1 MiB shared-memory segment ``/dev/shm/mpich_shm_<pid>_0``
+    that only ``MPI_Finalize`` removes: a process that ends without it (the worker, a
+    sweep's pool process) leaves the file behind. ``lmp`` and ``mpiexec`` finalise. Called
+    at the end of the LAMMPS worker and at exit of a process that ran LAMMPS itself.
+    """
+    path = next((c for c in mpi_candidates() if c.is_file()), None)
+    if path is None or "lammps" not in sys.modules:
+        return False
+    lib = ctypes.CDLL(str(path), mode=ctypes.RTLD_GLOBAL)  # the handle already loaded
+    flag = ctypes.c_int(0)
+    if lib.MPI_Initialized(ctypes.byref(flag)) != 0 or not flag.value:
+        return False
+    if lib.MPI_Finalized(ctypes.byref(flag)) != 0 or flag.value:
+        return False
+    return lib.MPI_Finalize() == 0

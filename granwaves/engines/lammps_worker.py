@@ -51,6 +51,8 @@ class LammpsWorker:
 
     def __init__(self) -> None:
         self.owner = os.getpid()
+        self._idle = True  # waiting for a job (stdin EOF ends it)
+        _stop_spare_at_exit()
         self._stderr = tempfile.TemporaryFile()
         self.proc = subprocess.Popen(
             [sys.executable, "-m", __name__, str(os.getpid())],
@@ -75,6 +77,7 @@ class LammpsWorker:
         job = {"directory": str(Path(directory).resolve()), "log": log_file}
         job.update(setup=setup, chunks=chunks)
         version, finished = "?", False
+        self._idle = False
         try:
             self.proc.stdin.write(json.dumps(job) + "\n")
             self.proc.stdin.flush()
@@ -98,6 +101,7 @@ class LammpsWorker:
         except BrokenPipeError:
             raise RunFailed(self._died()) from None
         finally:
+            self._idle = finished
             if finished:
                 _keep(self)  # idle, for the next run
             else:
@@ -113,16 +117,44 @@ class LammpsWorker:
         )
 
     def stop(self) -> None:
-        """End the worker (at once if it is still running) and reap it."""
+        """End the worker and reap it: an idle one leaves when its stdin closes, a running
+        one on SIGTERM after its current chunk; both finalise MPI first, so no
+        ``/dev/shm/mpich_shm_*`` file is left (SIGKILL only if it does not end in
+        :data:`STOP_WAIT_S`)."""
+        running = not self._idle
         for stream in (self.proc.stdin, self.proc.stdout):
             try:
                 stream.close()
             except OSError:
                 pass
-        if self.proc.poll() is None:
+        if self.proc.poll() is None and running:
+            self.proc.terminate()
+        try:
+            self.proc.wait(STOP_WAIT_S)
+        except subprocess.TimeoutExpired:
             self.proc.kill()
-        self.proc.wait()
+            self.proc.wait()
         self._stderr.close()
+
+
+#: how long :meth:`LammpsWorker.stop` waits for the worker to finalise MPI and leave (s)
+STOP_WAIT_S = 10.0
+_exit_hook_pid: int | None = None
+
+
+def _stop_spare_at_exit() -> None:
+    """Stop the idle worker when this process ends (a sweep's pool process or an API
+    session too: forked children run multiprocessing's finalizers, not atexit), so the
+    worker finalises MPI rather than die by PR_SET_PDEATHSIG."""
+    global _exit_hook_pid
+    if _exit_hook_pid == os.getpid():
+        return
+    _exit_hook_pid = os.getpid()
+    import atexit
+    from multiprocessing import util
+
+    atexit.register(discard_spare)
+    util.Finalize(None, discard_spare, exitpriority=100)
 
 
 def prestart() -> None:
@@ -184,6 +216,8 @@ def main(parent: int) -> int:
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, 1)  # whatever LAMMPS prints does not mix with the replies
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides; it stops us
+    signal.signal(signal.SIGHUP, signal.SIG_IGN)  # a closed terminal: the parent decides
+    signal.signal(signal.SIGTERM, _stop)  # how the parent stops a running worker
     _die_with_parent(parent)
 
     from granwaves.engines.lammps_libs import load_libraries
@@ -192,6 +226,7 @@ def main(parent: int) -> int:
     def send(**message) -> None:
         reply.write(json.dumps(message) + "\n")
 
+    session = None
     try:
         load_libraries()  # libraries and module now, while the parent prepares the run
         load_lammps()
@@ -205,9 +240,26 @@ def main(parent: int) -> int:
             send(finished=session.close().wall_s)
     except RunFailed as exc:
         send(failed=str(exc))
+    except _Stopped:
+        pass  # the parent stops us (its run was interrupted): no reply is read any more
     except Exception as exc:  # reported to the parent, which records the run as failed
         send(failed=f"LAMMPS worker: {type(exc).__name__}: {exc}")
+    finally:
+        if session is not None:
+            session.abort()
+        from granwaves.engines.lammps_libs import finalize_mpi
+
+        finalize_mpi()  # MPICH's /dev/shm segment goes with MPI_Finalize
     return 0
+
+
+class _Stopped(BaseException):
+    """SIGTERM from the parent: leave the run between two chunks, finalise MPI."""
+
+
+def _stop(signum, frame) -> None:
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a second one ends at once
+    raise _Stopped
 
 
 if __name__ == "__main__":

@@ -100,6 +100,7 @@ def _worker_init() -> None:
     SIGINT or SIGTERM stops the worker's points (:func:`_stop_worker`)."""
     signal.signal(signal.SIGINT, _stop_worker)
     signal.signal(signal.SIGTERM, _stop_worker)  # scancel, kill: the same
+    signal.signal(signal.SIGHUP, _stop_worker)  # a closed terminal: the same
     if sys.platform.startswith("linux"):
         import ctypes
 
