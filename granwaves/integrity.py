@@ -48,12 +48,15 @@ def output_hashes(run_dir: str | Path, names: tuple[str, ...] = VOUCHED) -> dict
 @dataclass(frozen=True)
 class Integrity:
     """What :func:`check_run` found: ``checked`` false when the manifest holds no hashes
-    (``note`` says why), else ``modified`` lists each file that differs, one line each."""
+    (``note`` says why), else ``modified`` lists each file that differs, one line each,
+    and ``missing`` the vouched-for files no longer there (a dump deleted to save space:
+    not an error; an analysis that needs a file finds it missing by itself)."""
 
     checked: bool
     modified: tuple[str, ...] = ()
     note: str = ""
     accepted: bool = False  # analysed anyway (ACCEPT_FLAG)
+    missing: tuple[str, ...] = ()  # vouched for, now absent (a dump deleted to save space)
 
     @property
     def intact(self) -> bool:
@@ -65,6 +68,7 @@ class Integrity:
             "intact": self.intact,
             "modified": list(self.modified),
             "accepted_modified": self.accepted,
+            "missing": list(self.missing),
             "note": self.note,
         }
 
@@ -81,14 +85,15 @@ def check_run(run_dir: str | Path, manifest: dict[str, Any] | None) -> Integrity
             note=f"{run_dir}: the manifest records no file hashes (written before granwaves "
             "recorded them); integrity check not possible",
         )
-    lines = []
+    lines, missing = [], []
     for name, expected in hashes.items():
         path = run_dir / name
         if not path.is_file():
-            lines.append(f"{name}: missing (the manifest vouches for it)")
+            missing.append(name)  # not used, so not wrong (what is used is checked)
         elif file_digest(path) != expected:
             lines.append(f"{name}: content differs from the sha256 the run recorded")
-    return Integrity(True, tuple(lines))
+    note = f"absent (not checked): {', '.join(missing)}" if missing else ""
+    return Integrity(True, tuple(lines), note, missing=tuple(missing))
 
 
 def require_intact(
@@ -105,4 +110,4 @@ def require_intact(
             + f". Rerun it, or pass {ACCEPT_FLAG} to analyse the files as they are "
             "(the outputs then say so)"
         )
-    return Integrity(True, found.modified, found.note, accepted=True)
+    return Integrity(True, found.modified, found.note, accepted=True, missing=found.missing)

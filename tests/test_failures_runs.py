@@ -169,6 +169,8 @@ def test_truncated_dump_fails_naming_the_frame(tmp_path, short_tube_run):
     text = (short_tube_run / "dump.lammpstrj").read_text()
     (run / "dump.lammpstrj").write_text(text[: len(text) * 2 // 3])  # no fields.npz: the dump
     proc = granwaves("analyze", run, "--no-figures")
+    assert proc.returncode == 2 and "dump.lammpstrj: content differs" in proc.stderr
+    proc = granwaves("analyze", run, "--no-figures", "--accept-modified")  # then the frame
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert "dump.lammpstrj" in proc.stderr and "frame" in proc.stderr, proc.stderr
 

@@ -135,9 +135,9 @@ def test_swapped_or_damaged_fields_are_named(numpy_run, numpy_run_150, tmp_path)
     assert proc.returncode == 2 and "fields.npz: content differs" in proc.stderr
     proc = granwaves("plot", run)
     assert proc.returncode == 2 and "fields.npz: content differs" in proc.stderr
-    (run / "fields.npz").unlink()
+    (run / "fields.npz").unlink()  # absent is not "modified"; nothing else to analyse
     proc = granwaves("analyze", run, "--no-figures")
-    assert proc.returncode == 2 and "fields.npz: missing" in proc.stderr
+    assert proc.returncode == 2 and "neither fields.npz nor dump" in proc.stderr
 
 
 def test_old_run_without_hashes_is_read_and_says_so(numpy_run, tmp_path):

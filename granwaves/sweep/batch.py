@@ -75,6 +75,7 @@ def run_sweep(
             slurm.wait(job, timeout_s=wait_timeout_s, on_poll=lambda n: progress.poll())
         finally:
             progress.poll()
+            table.refresh_unfinished()
             table.write()
     else:
         from granwaves.sweep.execute import run_local
@@ -82,6 +83,8 @@ def run_sweep(
         try:
             run_local(out, points, min(jobs, len(points)), engine, plots, done)
         except KeyboardInterrupt:
-            table.write()  # the table as the run directories now are
+            table.refresh_unfinished()  # the table as the run directories now are
+            table.write()
             raise
+    table.refresh_unfinished()
     return table.write()

@@ -51,6 +51,13 @@ class ResultsTable:
             self._rows[run_id] = point_row(self.sweep_dir, self.keys, self._by_id[run_id])
         self.update_s += time.perf_counter() - t0
 
+    def refresh_unfinished(self) -> None:
+        """Rebuild the rows not yet ``ok`` or ``failed`` (after an interrupt, at the end:
+        points stopped, or run by another process, without a row update here)."""
+        for run_id, row in self._rows.items():
+            if row.get("status") not in ("ok", "failed"):
+                self.update(run_id)
+
     def rows(self) -> list[dict[str, Any]]:
         """The rows in plan order, with each point's regime fractions."""
         rows = [dict(self._rows[p.run_id]) for p in self.points]
