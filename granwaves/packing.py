@@ -268,6 +268,11 @@ def read_packing_csv(path: Path, geom: Geometry, density: float) -> Packing:
             rows = list(csv.DictReader(fh))
     except OSError as exc:
         raise InputError(f"particles.init_file {path}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:  # random bytes, UTF-16
+        raise InputError(
+            f"particles.init_file {path} is not UTF-8 text (a CSV): {exc.reason} at byte "
+            f"{exc.start}"
+        ) from None
     if rows == [] and _header(path) is not None and set(columns) <= set(_header(path)):
         raise InputError(f"particles.init_file {path} has a header but no particle rows")
     if not rows or any(c not in rows[0] for c in columns):
@@ -279,6 +284,13 @@ def read_packing_csv(path: Path, geom: Geometry, density: float) -> Packing:
         data = np.array([[float(r[c]) for c in columns] for r in rows])
     except (TypeError, ValueError):
         raise InputError(f"particles.init_file {path} has a value that is not a number") from None
+    bad = ~np.isfinite(data)
+    if bad.any():  # NaN or inf would reach LAMMPS, which fails without naming the file
+        row, col = (int(k) for k in np.argwhere(bad)[0])
+        raise InputError(
+            f"particles.init_file {path}, line {row + 2} (particle {row + 1}): "
+            f"{columns[col]} = {data[row, col]} is not a finite number"
+        )
     x, v, radius = data[:, :2].copy(), data[:, 2:4].copy(), data[:, 4].copy()
     if (radius <= 0).any():
         raise InputError(f"particles.init_file {path}: every radius must be positive")

@@ -13,6 +13,7 @@ import copy
 import hashlib
 import json
 import math
+import numbers
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -196,13 +197,14 @@ def _coerce(key: str, value: Any, default: Any) -> Any:
             raise InputError(f"{key} must be true or false, got {value!r}")
         return value
     if isinstance(default, int):
-        if isinstance(value, bool) or not isinstance(value, int):
-            if isinstance(value, float) and value.is_integer():
+        if isinstance(value, numbers.Integral) and not isinstance(value, (bool, np_bool())):
+            return int(value)  # numpy's integers too (np.int64 step counts)
+        if isinstance(value, numbers.Real) and not isinstance(value, bool):
+            if math.isfinite(value) and float(value).is_integer():
                 return int(value)
-            raise InputError(f"{key} must be an integer, got {value!r}")
-        return value
+        raise InputError(f"{key} must be an integer, got {value!r}")
     if isinstance(default, float):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if isinstance(value, (bool, np_bool())) or not isinstance(value, numbers.Real):
             raise InputError(f"{key} must be a number, got {value!r}")
         value = float(value)
         if not math.isfinite(value):
@@ -211,6 +213,14 @@ def _coerce(key: str, value: Any, default: Any) -> Any:
     if not isinstance(value, str):
         raise InputError(f"{key} must be {_type_name(default)}, got {value!r}")
     return value
+
+
+def np_bool() -> type:
+    """numpy's bool type when numpy is loaded (a ``np.True_`` is no integer), else bool."""
+    import sys
+
+    numpy = sys.modules.get("numpy")
+    return numpy.bool_ if numpy is not None else bool
 
 
 def merge(spec: dict[str, dict[str, Any]], overrides: dict[str, Any], source: str) -> None:
@@ -257,9 +267,15 @@ def apply_sets(spec: dict[str, dict[str, Any]], assignments: list[str]) -> None:
 def read_toml(path: str | Path) -> dict[str, Any]:
     """Read a TOML file; a missing or malformed file is an InputError naming it."""
     path = Path(path)
+    if path.exists() and not path.is_dir() and not path.is_file():  # a FIFO would hang
+        raise InputError(f"scenario file {path} is not a regular file (a FIFO or a device)")
     try:
         with path.open("rb") as fh:
             return tomllib.load(fh)
+    except UnicodeDecodeError as exc:  # random bytes, UTF-16: TOML is UTF-8
+        raise InputError(
+            f"{path} is not UTF-8 text (TOML must be): {exc.reason} at byte {exc.start}"
+        ) from None
     except FileNotFoundError:
         raise InputError(f"scenario file {path} does not exist") from None
     except IsADirectoryError:
@@ -334,6 +350,7 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
                 f"{side}.gamma_t > 0 needs {side}.gamma_n > 0: LAMMPS scales the tangential "
                 f"damping by the normal one (x_gammat = gamma_t / gamma_n)"
             )
+    check_bounds(spec)
     k = run["radius_classes"]
     if k < 0:
         raise InputError(f"run.radius_classes must be 0 (one mean mapping) or more, got {k}")
@@ -366,9 +383,21 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
     if p["init"] == "file":
         if not p["init_file"]:
             raise InputError('particles.init_file must be set when particles.init = "file"')
-        if not Path(p["init_file"]).is_file():
-            raise InputError(f"particles.init_file {p['init_file']} does not exist")
+        init_file = Path(p["init_file"])
+        if init_file.is_dir():
+            raise InputError(f"particles.init_file {init_file} is a directory, not a CSV file")
+        if init_file.exists() and not init_file.is_file():
+            raise InputError(f"particles.init_file {init_file} is not a regular file")
+        if not init_file.is_file():
+            raise InputError(f"particles.init_file {init_file} does not exist")
     check_timestep(spec)
+
+
+def check_bounds(spec: dict[str, dict[str, Any]]) -> None:
+    """Ranges that the engines impose (:mod:`granwaves.limits`), naming the key."""
+    from granwaves.limits import check_spec_bounds
+
+    check_spec_bounds(spec)
 
 
 def area_fraction(spec: dict[str, dict[str, Any]]) -> float:

@@ -95,6 +95,12 @@ def load_plan(path: str | Path, sets: list[str] | None = None) -> list[Point]:
     for key, values in grid.items():
         if not isinstance(values, list) or not values:
             raise InputError(f"{path} [grid]: {key!r} must be a non-empty list of values")
+    both = [k for k in grid if k in fixed]
+    if both:  # the grid would win silently
+        raise InputError(
+            f"{path}: {', '.join(repr(k) for k in both)} is in both [set] and [grid]; "
+            "keep it in one of them"
+        )
     points_raw = raw.get("points", [])
     if not isinstance(points_raw, list):
         raise InputError(f"{path}: points must be an array of tables ([[points]])")
