@@ -117,9 +117,10 @@ def main() -> None:
     for m in marks:
         window = [b for _, b in per_point[max(0, m - 100) : m]]
         print(f"{m:>11} | {1e3 * statistics.mean(window):>10.2f} | {1e3 * old[m]:>10.1f}")
-    first = statistics.mean(b for _, b in per_point[:100])
-    final = statistics.mean(b for _, b in per_point[-100:])
-    print(f"last 100 / first 100 points' bookkeeping: {final / first:.2f}x")
+    if len(marks) > 2:  # the first 100 points carry the start-up (imports, first writes)
+        ref = statistics.mean(b for _, b in per_point[marks[1] - 100 : marks[1]])
+        final = statistics.mean(b for _, b in per_point[-100:])
+        print(f"bookkeeping per point at {marks[-1]} / at {marks[1]}: {final / ref:.2f}x")
     if tmp:
         shutil.rmtree(tmp, ignore_errors=True)
 

@@ -78,3 +78,47 @@ def test_bundle_array_runs_with_plain_lammps_on_slurm(slurm_cluster, tmp_path, t
     table = pd.read_csv(bundle / "results.csv")
     assert (table["status"] == "ok").all() and sorted(table["run_id"]) == sorted(run_ids)
     assert (table["mean_vy"] < 0).all()
+
+
+def test_slurm_array_limit_progress_and_wait_timeout(slurm_cluster, tmp_path, tube_spec_file):
+    """--array-limit N throttles the array (%N); the SLURM path reports each finished
+    point from the run manifests; wait() gives up after its timeout, polling with a
+    growing pause (issue 24)."""
+    from granwaves.errors import RunFailed
+    from granwaves.sweep import slurm
+    from granwaves.sweep.batch import run_sweep
+    from granwaves.sweep.plan import load_plan
+
+    assert list(zip(range(6), slurm.poll_intervals(1.0, 1.5, 3.0), strict=False)) == [
+        (0, 1.0), (1, 1.5), (2, 2.25), (3, 3.0), (4, 3.0), (5, 3.0)
+    ]  # fmt: skip
+    f = tmp_path / "s.toml"
+    f.write_text(
+        f'base = "{tube_spec_file}"\n[set]\n"particles.count" = 30\n"run.steps" = 3000\n'
+        '"run.dump" = false\n[grid]\n"particles.seed" = [1, 2, 3]\n'
+    )
+    points, out = load_plan(f), tmp_path / "sw"
+    jobs = []
+    run_sweep(points, out, str(f), executor="slurm", engine="numpy", wait=False,
+              array_limit=1, on_submit=jobs.append)  # fmt: skip
+    script = (out / "slurm" / "array.sbatch").read_text()
+    assert "#SBATCH --array=0-2%1" in script
+    shown = subprocess.run(["scontrol", "show", "job", jobs[0]], capture_output=True, text=True)
+    assert "ArrayTaskThrottle=1" in shown.stdout, shown.stdout
+    t0 = time.monotonic()
+    try:
+        slurm.wait(jobs[0], timeout_s=0.3)
+        timed_out = False
+    except RunFailed as exc:
+        timed_out = "still running" in str(exc)
+    assert timed_out and time.monotonic() - t0 < 5
+    _wait_for(jobs[0])
+    # a second array over the same plan: every point is reported from its manifest
+    for p in points[:2]:  # two damaged points must run again
+        (out / "runs" / p.run_id / "fields.npz").write_bytes(os.urandom(500))
+    rows: list[dict] = []
+    table = run_sweep(points, out, str(f), executor="slurm", engine="numpy",
+                      array_limit=2, on_row=rows.append)  # fmt: skip
+    assert sorted(r["run_id"] for r in rows) == sorted(p.run_id for p in points)
+    assert sorted(r.get("skipped", False) for r in rows) == [False, False, True]
+    assert [r["status"] for r in table] == ["ok", "ok", "ok"]

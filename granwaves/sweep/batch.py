@@ -65,16 +65,18 @@ def run_sweep(
         from granwaves.sweep import slurm
 
         slurm.check_reachable()
+        progress = slurm.ManifestProgress(out, points, done) if wait else None  # before tasks
         job = slurm.submit(out.resolve(), len(points), engine, list(sbatch_args), array_limit)
         if on_submit is not None:
             on_submit(job)
-        if not wait:
+        if progress is None:
             return table.write()
-        progress = slurm.ManifestProgress(out, points, done)
         try:
             slurm.wait(job, timeout_s=wait_timeout_s, on_poll=lambda n: progress.poll())
         finally:
             progress.poll()
+            for run_id in progress.finished:  # seen "ok" before its analysis.json, perhaps
+                table.update(run_id)
             table.refresh_unfinished()
             table.write()
     else:

@@ -120,14 +120,18 @@ def wait(
 class ManifestProgress:
     """Progress of a SLURM array from the run manifests: ``on_done(row)`` once for each
     point whose manifest turned ``ok`` or ``failed`` since the submission (a point
-    already ``ok`` is reported at once, as the task will skip it)."""
+    already finished and intact is reported at once, as its task will skip it)."""
 
     def __init__(self, sweep_dir: Path, points, on_done) -> None:
+        from granwaves.sweep.results import is_finished
+
         self.sweep_dir, self.on_done = Path(sweep_dir), on_done
         self.pending: dict[str, float | None] = {}  # run id -> manifest mtime at submission
+        self.finished: list[str] = []  # reported during the array (their task may still
+        # have been writing analysis.json: the caller rebuilds these rows at the end)
         for p in points:
             status, mtime = self._state(p.run_id)
-            if status == "ok":
+            if status == "ok" and is_finished(self.sweep_dir / "runs" / p.run_id, p):
                 on_done({"run_id": p.run_id, "status": status, "skipped": True})
             else:
                 self.pending[p.run_id] = mtime
@@ -148,4 +152,5 @@ class ManifestProgress:
             status, mtime = self._state(run_id)
             if status in ("ok", "failed") and mtime != before:
                 del self.pending[run_id]
+                self.finished.append(run_id)
                 self.on_done({"run_id": run_id, "status": status, "skipped": False})
