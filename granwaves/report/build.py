@@ -8,7 +8,6 @@ import platform
 import sys
 import time
 import traceback
-from dataclasses import asdict
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -36,21 +35,30 @@ def make_report(
     out.mkdir(parents=True, exist_ok=True)
     ctx = Context(out=out, jobs=jobs, quick=quick)
     t0 = time.perf_counter()
-    sections: list[Section] = []
+    made: dict[str, list[Section]] = {}
     for study in STUDIES:
         if only and study.__name__ not in only:
             continue
         if progress:
             progress(study.__name__)
+        made[study.__name__] = []
         try:
-            sections += study(ctx)
+            made[study.__name__] += study(ctx)
         except Exception as exc:  # a study that cannot be made is reported, never hidden
-            sections.append(
+            made[study.__name__].append(
                 Section(
                     study.__name__, study.__name__, "", "", "failed", f"{type(exc).__name__}: {exc}"
                 )
             )
             (out / "errors.log").open("a").write(traceback.format_exc() + "\n")
+    from granwaves.report.merge import merged_sections, section_json
+
+    order = [s.__name__ for s in STUDIES]
+    if only:  # into an existing report: only the named studies' sections are replaced
+        entries, earlier = merged_sections(out, made, order)
+    else:
+        entries, earlier = [(n, s) for n in order if n in made for s in made[n]], None
+    sections = [s for _, s in entries]
     run_seconds = 0.0
     for m in out.glob("runs/*/runs/*/manifest.json"):
         try:
@@ -69,8 +77,13 @@ def make_report(
         "mode": "quick (short runs, fewer points, same code path)" if quick else "full",
         "argv": " ".join(sys.argv),
     }
+    if earlier is not None:
+        header["merged"] = (
+            f"only {', '.join(only or [])} made now; the other sections are from the report "
+            f"of {earlier.get('date', '?')} ({earlier.get('command', '?')})"
+        )
     path = atomic_write_text(out / "report.md", render(sections, header))
     atomic_write_json(
-        out / "report.json", {"header": header, "sections": [asdict(s) for s in sections]}
+        out / "report.json", {"header": header, "sections": [section_json(*e) for e in entries]}
     )
     return sections, path

@@ -34,6 +34,7 @@ def render(sections: list[Section], header: dict) -> str:
         "through the seeds of a point, with errors *between seeds*; runs whose contacts "
         "overlap by more than a quarter diameter are *invalid* and excluded.",
         "",
+        *([f"Merged: {header['merged']}.", ""] if header.get("merged") else []),
         "## Summary",
         "",
         table(
