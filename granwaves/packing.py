@@ -232,9 +232,25 @@ def relax_overlaps(x: np.ndarray, radii: np.ndarray, geom: Geometry, max_iter: i
                 x[:, 1] %= geom.length
             return x
         since_rebuild = float(np.abs(x - anchor).max())
-    raise InputError(
-        "the initial packing cannot be made overlap-free (particles.count too high "
-        "for the geometry); reduce particles.count"
+    raise InputError(_no_packing_reason(radii, geom))
+
+
+def _no_packing_reason(radii: np.ndarray, geom: Geometry) -> str:
+    """Why the relaxation failed: too many discs, or (few discs) the walls' shape."""
+    tan = math.tan(math.radians(geom.half_angle_deg))
+    phi = float(np.pi * (radii**2).sum()) / (geom.width * geom.length + tan * geom.length**2)
+    if phi > 0.5:
+        return (
+            f"the initial packing cannot be made overlap-free (the discs would cover {phi:.2g} "
+            "of the area: particles.count too high for the geometry); reduce particles.count"
+        )
+    return (
+        f"the initial packing cannot be made overlap-free although the {len(radii)} discs "
+        f"cover only {phi:.2g} of the area (so particles.count is not the cause): the walls "
+        f"(geometry.half_angle_deg={geom.half_angle_deg:g}"
+        + (", and the periodic top's lid" if geom.has_lid else "")
+        + ') leave no room where this start puts them; try particles.init = "spaced", a '
+        'smaller geometry.half_angle_deg, or geometry.boundary = "open"'
     )
 
 

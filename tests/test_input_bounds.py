@@ -121,3 +121,23 @@ def test_a_key_in_both_set_and_grid_is_refused(tmp_path, tube_spec_file):
         f'base = "{tube_spec_file}"\n[set]\n"run.steps" = 1000\n[grid]\n"run.steps" = [10, 20]\n'
     )
     _refused(granwaves("sweep", sweep, "-o", tmp_path / "sw"), "run.steps", "[set] and [grid]")
+
+
+def test_89_degree_hopper_with_two_discs_is_not_told_count_too_high():
+    from granwaves.runner import prepare
+    from granwaves.scenario import load
+
+    spec = load(
+        None,
+        [
+            "geometry.kind=hopper",
+            "geometry.half_angle_deg=89",
+            "particles.count=2",
+            "particles.init=lattice",
+        ],
+    )
+    with pytest.raises(InputError) as info:
+        prepare(spec, "lammps")
+    message = str(info.value)
+    assert "count too high" not in message and "not the cause" in message
+    assert "half_angle_deg=89" in message
