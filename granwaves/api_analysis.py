@@ -89,7 +89,7 @@ def _run_dirs(run_or_runs: Any) -> list[Path]:
     return dirs
 
 
-def analyze(run_or_runs: Any, **options: Any) -> Analysis:
+def analyze(run_or_runs: Any, *, accept_modified: bool = False, **options: Any) -> Analysis:
     """Wave branches, flux-density curves and verdicts of a run, or of several runs of
     one point (seeds, replicas: the branches are followed across them and their errors
     are the scatter between runs), as :class:`granwaves.analysis.result.Analysis`.
@@ -98,8 +98,12 @@ def analyze(run_or_runs: Any, **options: Any) -> Analysis:
     (failed runs count as invalid). ``options``: see :func:`analysis_options`. Writes
     nothing (see :meth:`~granwaves.analysis.result.Analysis.write`). ``granwaves analyze``
     is this call followed by ``write``.
+
+    A run listed twice, linked or copied counts once (``analysis.notices`` says so);
+    files that differ from the hashes their manifest recorded are refused (InputError
+    naming each) unless ``accept_modified``, and the result then records it.
     """
     from granwaves.analysis.pipeline import analyze_point
 
     opts = analysis_options(**options)
-    return analyze_point(_run_dirs(run_or_runs), opts)
+    return analyze_point(_run_dirs(run_or_runs), opts, accept_modified)
