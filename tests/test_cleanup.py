@@ -8,6 +8,7 @@ import json
 import os
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -96,4 +97,18 @@ def test_a_signal_mid_run_records_failed_and_leaves_nothing(tmp_path, tube_spec_
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "failed" and manifest["error"] == "interrupted", manifest
     assert rc == 130 and "interrupted" in err, err
+    assert left == [], f"left in /dev/shm: {left}"
+
+
+def test_lammps_in_the_calling_process_leaves_no_shared_memory(tmp_path):
+    """An in-process LAMMPS instance (validate, report, the API's sessions) is closed and
+    MPI finalised when the process exits."""
+    code = (
+        "from granwaves.engines.lammps_session import new_lammps\n"
+        "lmp = new_lammps(); lmp.command('units cgs')\n"
+        "import os; print('during:', [f for f in os.listdir('/dev/shm')])\n"
+    )
+    proc, _ = _private_shm(tmp_path, sys.executable, "-c", code)
+    rc, left, err = _result(proc)
+    assert rc == 0, err
     assert left == [], f"left in /dev/shm: {left}"

@@ -34,7 +34,11 @@ def _manifest(run_dir: Path) -> dict:
 
 @pytest.mark.parametrize("jobs", ["1", "2"])
 def test_one_sample_point_does_not_crash_the_sweep(tmp_path, tube_spec_file, jobs):
-    sweep = write_sweep(tmp_path / "s.toml", tube_spec_file, '"run.steps" = [50, 1500]')
+    sweep = tmp_path / "s.toml"  # run.steps only in [grid]: [set] and [grid] both is refused
+    sweep.write_text(
+        f'base = "{tube_spec_file}"\n[set]\n"run.dump" = false\n"run.sample_every" = 100\n'
+        '[grid]\n"run.steps" = [50, 1500]\n'
+    )
     proc = granwaves("sweep", sweep, "-o", tmp_path / "out", "-j", jobs, "--quiet")
     assert "Traceback" not in proc.stderr, proc.stderr
     rows = _rows(tmp_path / "out")

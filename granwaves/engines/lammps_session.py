@@ -17,11 +17,12 @@ from __future__ import annotations
 import os
 import sys
 import time
+import weakref
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from granwaves.engines.base import EngineResult, Session, Snapshot
-from granwaves.engines.lammps_libs import load_libraries
+from granwaves.engines.lammps_libs import finalize_mpi, load_libraries
 from granwaves.errors import RunFailed
 from granwaves.rundir import LOG_FILE
 
@@ -39,9 +40,37 @@ def load_lammps():
 
 
 def new_lammps(log_file: str = "none"):
-    """A LAMMPS instance that writes its log to ``log_file`` and nothing to the screen."""
+    """A LAMMPS instance that writes its log to ``log_file`` and nothing to the screen.
+
+    The first one in a process registers :func:`_close_and_finalize` at exit: LAMMPS
+    initialised MPI here, and only ``MPI_Finalize`` removes MPICH's
+    ``/dev/shm/mpich_shm_<pid>_0`` (validate, report, the API's in-process sessions)."""
     lammps = load_lammps()
-    return lammps.lammps(cmdargs=["-log", log_file, "-screen", "none", "-nocite"])
+    lmp = lammps.lammps(cmdargs=["-log", log_file, "-screen", "none", "-nocite"])
+    global _AT_EXIT
+    if not _AT_EXIT:
+        import atexit
+
+        atexit.register(_close_and_finalize)
+        _AT_EXIT = True
+    _OPEN.add(lmp)
+    return lmp
+
+
+_AT_EXIT = False
+
+
+#: the instances made here (closed, then MPI finalised, when the process exits)
+_OPEN: weakref.WeakSet = weakref.WeakSet()
+
+
+def _close_and_finalize() -> None:
+    for lmp in list(_OPEN):
+        try:
+            lmp.close()
+        except Exception:  # noqa: BLE001 - at exit: the next one, then MPI
+            pass
+    finalize_mpi()
 
 
 def error_line(log_path: Path, fallback: str) -> str:
