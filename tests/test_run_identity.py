@@ -162,6 +162,10 @@ def test_analysis_outputs_record_their_options(numpy_run, tmp_path):
     first = json.loads((run / "analysis.json").read_text())
     assert first["analysis_options"]["id"] == default_options_id()
     assert first["summary"]["analysis_options"] == default_options_id()
+    for table in ("wave_speeds.csv", "branches.csv"):  # every output says how it was made
+        header, row = (run / table).read_text().splitlines()[:2]
+        assert "analysis_options" in header.split(",") and default_options_id() in row
+    assert default_options_id() in (run / "wave_speeds.md").read_text()
     granwaves("analyze", run, "--no-figures", "--skip", "0.1", "--blocks", "4", check=True)
     other = json.loads((run / "analysis.json").read_text())
     assert other["analysis_options"]["id"] != first["analysis_options"]["id"]

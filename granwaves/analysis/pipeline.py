@@ -375,13 +375,16 @@ def write_outputs(analysis: Analysis, out: Path, figures: bool = True) -> dict:
         drawn += [str(p) for p in own if p.exists()]
     analysis.timing["figures_s"] = time.perf_counter() - t0
     analysis.figures = drawn
-    rows = tables.run_rows(analysis)
+    options_id = (analysis.provenance.get("analysis_options") or {}).get("id")
+    rows = [{**r, "analysis_options": options_id} for r in tables.run_rows(analysis)]
+    branch_rows = [{**r, "analysis_options": options_id} for r in tables.branch_rows(analysis)]
+    made_by = f"\n\nAnalysis options: `{options_id}` (analysis.json, `analysis_options`).\n"
     files = {
         "flux_density.csv": tables.flux_csv(analysis.flux_density.pooled),
-        "branches.csv": tables.to_csv(tables.branch_rows(analysis)),
-        "branches.md": tables.branch_markdown(analysis),
+        "branches.csv": tables.to_csv(branch_rows),
+        "branches.md": tables.branch_markdown(analysis).rstrip("\n") + made_by,
         "wave_speeds.csv": tables.to_csv(rows),
-        "wave_speeds.md": tables.run_markdown(rows),
+        "wave_speeds.md": tables.run_markdown(rows).rstrip("\n") + made_by,
     }
     for name, text in files.items():
         atomic_write_text(out / name, text)
