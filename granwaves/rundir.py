@@ -95,6 +95,7 @@ RUN_OUTPUTS = (
     BINS_FILE,
     OUTFLOW_FILE,
     FIELDS_FILE,
+    "overlaps.dat",  # granwaves.overlaps.OVERLAP_FILE
     "density.png",
     "velocity.png",
     "analysis.json",

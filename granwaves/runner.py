@@ -187,11 +187,24 @@ def run_scenario(
         return _run_started(prepared, run, quiet, plot)
     except (RunFailed, InputError, OSError) as exc:
         reason = str(exc) if not isinstance(exc, OSError) else _os_reason(exc)
-        run.fail(reason, wall_s=time.perf_counter() - t0)
+        recorded = _recorded_overlaps(run.path, prepared.deck.model, None)
+        extra = {} if recorded is None else {"max_overlap_over_diameter": recorded}
+        run.fail(reason, wall_s=time.perf_counter() - t0, **extra)
         raise RunFailed(reason) from None
     except KeyboardInterrupt:
         run.fail("interrupted", wall_s=time.perf_counter() - t0)
         raise
+
+
+def _recorded_overlaps(directory: Path, model, info: dict | None) -> dict | None:
+    """``max_overlap_over_diameter`` (:mod:`granwaves.overlaps`): the numpy engine's exact
+    record (``info``), else the bound from LAMMPS's ``overlaps.dat``, else None."""
+    from granwaves import overlaps
+
+    exact = (info or {}).pop("recorded_overlaps", None)
+    if exact is not None:
+        return overlaps.record(exact["pair"], exact["wall"], model.r_mean, overlaps.METHOD_EXACT)
+    return overlaps.lammps_record(directory, model)
 
 
 def _os_reason(exc: OSError) -> str:
@@ -223,6 +236,9 @@ def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> di
         run.manifest["versions"].update(result.versions)
         run.manifest["versions"]["numpy"] = np.__version__
         steps_per_s = result.steps / result.wall_s if result.wall_s > 0 else None
+        recorded = _recorded_overlaps(run.path, deck.model, result.info)
+        if recorded is not None:
+            result.info["max_overlap_over_diameter"] = recorded
         facts = dict(
             steps=result.steps,
             samples=len(fields.time),

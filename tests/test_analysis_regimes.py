@@ -8,6 +8,7 @@ from conftest import granwaves
 
 from granwaves.analysis.regimes import (
     ACCELERATING,
+    FREE_FALL,
     STATIC,
     STEADY,
     flow_regime,
@@ -67,8 +68,9 @@ COMMON = [
     [
         # a dense (lattice) column with mu_wp = 1.2 jams against the walls: static
         (['particles.init="lattice"', "particles.count=337", "wall.mu=1.2"], STATIC),
-        # the same column with mu_wp = 0.6 keeps speeding up (paper: regime 2)
-        (['particles.init="lattice"', "particles.count=337", "wall.mu=0.6"], ACCELERATING),
+        # the same column with mu_wp = 0.6 falls freely, a = -g, the walls carry nothing
+        # (paper: regime 2, "constantly increase their speeds")
+        (['particles.init="lattice"', "particles.count=337", "wall.mu=0.6"], FREE_FALL),
     ],
 )
 def test_regimes_of_real_friction_tubes(tmp_path, tube_spec_file, sets, regime):

@@ -8,8 +8,11 @@ velocities". :func:`flow_regime` makes that call from the centre-of-mass velocit
 v_cm(t) of the fields and its acceleration with an error (residuals' autocorrelation
 time, :mod:`granwaves.stats`): *steady* only when dv/dt is zero within 3 errors and
 the error is small enough to tell (3 sigma below ``accel_fraction`` g), *accelerating*
-when it is significantly non-zero, *static* when the column has stopped, otherwise
-*undetermined*; a run whose contacts are meaningless (:mod:`.validity`) is *invalid*;
+when it is significantly non-zero, *static* when the column has stopped, *free fall*
+when a = -g with no wall force (the paper's regime 2), *intermittent* when the flow
+stops and restarts (:func:`intermittency`), otherwise *undetermined*; each with the
+wall force as a fraction of the weight; a run whose contacts are meaningless
+(:mod:`.validity`, the recorded overlaps) is *invalid*;
 :func:`stagnant_zones` finds dense bins at near-zero velocity
 (the zones of eq. ``eq:tubesep``) and measures their spacing.
 """
@@ -26,9 +29,11 @@ from granwaves.analysis.fieldsio import Fields
 STATIC = "static column"
 ACCELERATING = "accelerating"
 STEADY = "steady waves"
+FREE_FALL = "free fall"
+INTERMITTENT = "intermittent"
 INVALID = "invalid"
 UNDETERMINED = "undetermined"
-REGIMES = (STEADY, ACCELERATING, STATIC, INVALID, UNDETERMINED)
+REGIMES = (FREE_FALL, ACCELERATING, STEADY, INTERMITTENT, STATIC, INVALID, UNDETERMINED)
 
 
 @dataclass(frozen=True)
@@ -39,6 +44,11 @@ class RegimeOptions:
     blocks: int = 8  # block errors of the acceleration
     z: float = 3.0  # significance of the acceleration
     accel_fraction: float = 0.05  # steady needs 3 errors below this fraction of g
+    free_fall_tolerance: float = 0.02  # free fall: |a/g + 1| below this (or 3 errors) ...
+    free_fall_wall: float = 0.02  # ... and the walls carry less than this fraction of the weight
+    min_episodes: int = 2  # intermittent: at least this many stops and as many restarts ...
+    min_episode_samples: int = 3  # ... each lasting at least this many samples ...
+    flow_factor: float = 5.0  # ... the restarts faster than this times stop_speed
     dense_factor: float = 1.5  # stagnant bin: density above this times the mean ...
     slow_fraction: float = 0.2  # ... and |vy| below this times |v_cm| (or stop_speed)
 
@@ -59,8 +69,73 @@ def _acceleration(t: np.ndarray, v: np.ndarray) -> tuple[float, float]:
     return float(coef[0]), math.sqrt(s2 / sxx * 2.0 * tau)
 
 
+def wall_force_fraction(fields: Fields, start: int = 0) -> float | None:
+    """The fraction of the weight the walls carry, sum(wall f_y) / (M g), averaged over
+    the samples from ``start`` (None without the force fields). 1 = a static column
+    held by its walls, 0 = no stress reaches the walls (free fall)."""
+    if not fields.has_forces:
+        return None
+    g = fields.gravity or 981.0
+    weight = np.nansum(fields.mass[start:], axis=1) * g
+    fy = np.nansum(fields.wall_fy[start:], axis=1)
+    ok = weight > 0
+    return float(np.mean(fy[ok] / weight[ok])) if ok.any() else None
+
+
+def _episodes(moving: np.ndarray, min_len: int) -> tuple[int, int]:
+    """(stops, restarts): runs of False / True at least ``min_len`` long, a restart being a
+    moving run that follows a stop."""
+    runs, cur, n = [], bool(moving[0]), 0
+    for m in moving:
+        if bool(m) == cur:
+            n += 1
+        else:
+            runs.append((cur, n))
+            cur, n = bool(m), 1
+    runs.append((cur, n))
+    runs = [(m, k) for m, k in runs if k >= min_len]
+    merged: list[bool] = []
+    for m, _ in runs:
+        if not merged or merged[-1] != m:
+            merged.append(m)
+    stops = sum(1 for m in merged if not m)
+    restarts = sum(1 for a, b in zip(merged, merged[1:], strict=False) if not a and b)
+    return stops, restarts
+
+
+def intermittency(v: np.ndarray, opts: RegimeOptions) -> dict:
+    """The stop-and-go test: |v_cm| falls below ``stop_speed`` and flows again above
+    ``flow_factor * stop_speed``, at least ``min_episodes`` times each, every episode at
+    least ``min_episode_samples`` samples (between the two thresholds a sample keeps the
+    state it had: hysteresis, so noise around one threshold is not an episode). A steady
+    flow (never below stop_speed), a static column (never flowing again) or a fall
+    (stops at most once, at the start) fails it."""
+    speed = np.abs(v)
+    state = np.empty(len(speed), bool)
+    moving = bool(speed[0] > opts.stop_speed)
+    for k, s in enumerate(speed):
+        if s < opts.stop_speed:
+            moving = False
+        elif s > opts.flow_factor * opts.stop_speed:
+            moving = True
+        state[k] = moving
+    stops, restarts = _episodes(state, opts.min_episode_samples)
+    return {
+        "stops": stops,
+        "restarts": restarts,
+        "stopped_fraction": float(np.mean(~state)),
+        "intermittent": stops >= opts.min_episodes and restarts >= opts.min_episodes,
+    }
+
+
 def flow_regime(fields: Fields, opts: RegimeOptions | None = None) -> dict:
-    """ "static column", "accelerating", "steady waves" or "undetermined", with the figures."""
+    """The regime of a run's v_cm(t) and wall force, in this order: "static column" (it has
+    stopped), "free fall" (a/g = -1 within the tolerance and the walls carry almost none
+    of the weight: the paper's regime 2, "constantly increase their speeds"),
+    "intermittent" (the stop-and-go test of :func:`intermittency`), "accelerating"
+    (|dv/dt| significantly non-zero, with wall force), "steady waves" (zero within 3
+    errors, the errors small enough to tell), else "undetermined"; with the figures,
+    ``wall_force_fraction`` among them."""
     opts = opts or RegimeOptions()
     v = fields.cm_velocity()
     ok = np.isfinite(v)
@@ -82,8 +157,25 @@ def flow_regime(fields: Fields, opts: RegimeOptions | None = None) -> dict:
         "acceleration_over_g_err": accel_err / g,
     }
     resolution = opts.accel_fraction * g
+    wall = wall_force_fraction(fields, start)
+    inter = intermittency(v[start:], opts)
+    out.update(wall_force_fraction=wall, intermittency=inter)
+    falls = abs(accel / g + 1.0) < max(opts.free_fall_tolerance, opts.z * accel_err / g)
     if end < max(opts.stop_speed, opts.stop_fraction * peak):
         out.update(regime=STATIC, reason=f"final speed {end:.3g} cm/s of peak {peak:.3g}")
+    elif falls and (wall is None or abs(wall) < opts.free_fall_wall):
+        wall_text = "no wall force recorded" if wall is None else f"walls carry {wall:.1%}"
+        out.update(
+            regime=FREE_FALL,
+            reason=f"a/g = {accel / g:.4f} +- {accel_err / g:.2g}, {wall_text} of the weight",
+        )
+    elif inter["intermittent"]:
+        out.update(
+            regime=INTERMITTENT,
+            reason=f"{inter['stops']} stops and {inter['restarts']} restarts of |v_cm| "
+            f"(< {opts.stop_speed:g} then > {opts.flow_factor * opts.stop_speed:g} cm/s); "
+            f"stopped {inter['stopped_fraction']:.0%} of the time",
+        )
     elif abs(accel) > opts.z * accel_err:
         how = "still grows" if speeding_up else "falls"
         out.update(

@@ -1,4 +1,14 @@
-"""Is a run physically meaningful? The Hertz overlap at the impact speeds it reached.
+"""Is a run physically meaningful? The largest overlaps it recorded, else an inference.
+
+**Measured** (every run of granwaves writes it, :mod:`granwaves.overlaps`): the manifest's
+``max_overlap_over_diameter`` holds the largest pair and wall overlap the run reached,
+caught every step. A run is **invalid** when either exceeds ``MAX_OVERLAP_FRACTION`` (or
+the record says the bound ran past its range). A run that lost a disc ("Lost atoms")
+has failed and is counted invalid by the point-level analysis.
+
+**Inferred** (only for run directories without that record, e.g. LIGGGHTS runs or runs
+made before it existed; the result says "inferred"): the Hertz overlap at the impact
+speeds the fields show, as follows.
 
 The paper's normal law ``F = kn delta^1.5 + ...`` (eq. ``eq:fnormal``) is a small-strain
 contact law. Two discs of effective mass ``m_eff = m / 2`` meeting at relative speed v
@@ -40,6 +50,8 @@ from granwaves.analysis.fieldsio import Fields
 
 #: invalid when the undamped Hertz overlap at the impact speed exceeds this x mean diameter
 MAX_OVERLAP_FRACTION = 0.25
+#: what an inferred validity says of itself
+INFERRED_NOTE = "inferred from the fields' speeds (the run directory has no recorded overlaps)"
 #: percentile of the bins' approach speeds taken as the impact speed
 IMPACT_PERCENTILE = 99.9
 
@@ -53,9 +65,13 @@ class Validity:
     overlap_over_diameter: float | None
     threshold: float = MAX_OVERLAP_FRACTION
     note: str = ""
+    method: str = "inferred"  # "recorded": from the run's own record of its overlaps
+    recorded: dict | None = None  # the manifest's max_overlap_over_diameter
 
     def to_json(self) -> dict:
         return {
+            "validity_method": self.method,
+            "max_overlap_over_diameter": self.recorded,
             "valid": self.valid,
             "invalid_reason": self.invalid_reason,
             "impact_speed": self.impact_speed,
@@ -98,8 +114,31 @@ def hertz_overlap(kn: float, m_eff: float, v: float) -> float:
     return hertz_max_overlap(kn, m_eff, v) if v > 0 else 0.0
 
 
-def check_validity(fields: Fields, spec: dict | None) -> Validity:
-    """Valid unless the Hertz overlap at the measured impact speed exceeds the threshold."""
+def recorded_validity(record: dict) -> Validity:
+    """Validity from a run's recorded ``max_overlap_over_diameter`` {"pair", "wall", "method"}."""
+    pair, wall = record.get("pair"), record.get("wall")
+    worst = [(k, v) for k, v in (("pair", pair), ("wall", wall))]
+    beyond = [k for k, v in worst if v is None]
+    over = [(k, v) for k, v in worst if v is not None and v > MAX_OVERLAP_FRACTION]
+    largest = max((v for _, v in worst if v is not None), default=None)
+    common = dict(method="recorded", recorded=record, note=str(record.get("method", "")))
+    if beyond or over:
+        what = [f"{k} overlap beyond the bound's range" for k in beyond]
+        what += [f"{k} overlap {v:.3g} mean diameters" for k, v in over]
+        reason = (
+            "recorded " + " and ".join(what) + f" (> {MAX_OVERLAP_FRACTION:g}): the contact "
+            "model is meaningless at these overlaps"
+        )
+        return Validity(False, reason, None, None, largest, **common)
+    return Validity(True, None, None, None, largest, **common)
+
+
+def check_validity(fields: Fields, spec: dict | None, manifest: dict | None = None) -> Validity:
+    """From the run's recorded overlaps (manifest) when it has them; otherwise inferred:
+    valid unless the Hertz overlap at the measured impact speed exceeds the threshold."""
+    record = (manifest or {}).get("max_overlap_over_diameter")
+    if isinstance(record, dict):
+        return recorded_validity(record)
     try:
         kn = float(spec["contact"]["kn"])  # type: ignore[index]
         r = float(spec["particles"]["radius_mean"])  # type: ignore[index]
@@ -116,5 +155,6 @@ def check_validity(fields: Fields, spec: dict | None) -> Validity:
             f"{frac:.2f} mean diameters (> {MAX_OVERLAP_FRACTION:g}): the contact model "
             "is meaningless at these speeds"
         )
-        return Validity(False, reason, v, delta, frac)
-    return Validity(True, None, v, delta, frac)
+        reason = "inferred: " + reason
+        return Validity(False, reason, v, delta, frac, note=INFERRED_NOTE)
+    return Validity(True, None, v, delta, frac, note=INFERRED_NOTE)

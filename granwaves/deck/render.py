@@ -201,6 +201,7 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
         "title": part("title"),
         "axes": part("axes"),
         "bins": part("bins"),
+        "wall_force_extremes": part("wall_force_extremes", {"fx": fx}).rstrip("\n"),
         "wall_fy": fy,
         "wall_columns_note": (
             "f_walls[2..3] = wall force on each disc"
@@ -290,6 +291,7 @@ def render(model: DeckModel) -> Deck:
         "wall_mu": _num(wall_law.mu),
         "r_ref_pp": _num(model.contacts.mapped_pair.r_ref),
         "r_ref_wall": _num(model.contacts.mapped_wall.r_ref),
+        "r_min": _num(float(model.particles.radius.min())),
         "skin": _num(run.skin),
         "neigh_every": run.neigh_every,
         "sort_every": SORT_EVERY,

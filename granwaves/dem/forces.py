@@ -198,11 +198,13 @@ def pair_forces(
     history: np.ndarray | None,
     dt: float,
     history_update: bool,
+    overlap_max: np.ndarray | None = None,
 ) -> np.ndarray:
     """Total pair force on every particle (N, 2): ``PairGranular::compute``.
 
     History of pairs that do not touch is zeroed (``touch[jj] = 0``) before the
-    touching ones are evaluated; forces are summed in key order.
+    touching ones are evaluated; forces are summed in key order. ``overlap_max`` (1,):
+    raised in place to the largest overlap of the touching pairs (granwaves.overlaps).
     """
     n = len(x)
     f = np.zeros((n, 2))
@@ -230,10 +232,13 @@ def pair_forces(
     dx = np.stack((dx0[c], dx1[c]), axis=1)
     vr = v[ic] - v[jc]
     hc = history[c] if history is not None else None
+    r = np.sqrt(rsq[c])
+    if overlap_max is not None:
+        overlap_max[0] = max(overlap_max[0], float(np.max(const.radsum[c] - r)))
     forces = granular_contact(
         model,
         dx,
-        np.sqrt(rsq[c]),
+        r,
         const.radsum[c],
         const.reff[c],
         const.meff[c],

@@ -151,6 +151,8 @@ class ReferenceDEM:
         self._update_mass_terms()
         self._wall_k_N = self.particle_wall_k_N()
         self._gear_ready = False
+        #: the largest pair and wall overlap (cm) of every force evaluation so far
+        self.overlap_record = np.zeros(2)
 
     # ---- read-only views -------------------------------------------------
     @property
@@ -272,6 +274,7 @@ class ReferenceDEM:
             self.pair_history,
             self.dt,
             history_update,
+            self.overlap_record[:1],
         )
         if self.walls:
             assert self.wall_model is not None
@@ -288,6 +291,7 @@ class ReferenceDEM:
                 self._wall_k_N,
             )
             self.wall_forces_per_wall = wf
+            self._record_wall_overlap(x)
             for k in range(len(self.walls)):
                 f += wf[k]
         if self.gravity != 0.0:
@@ -297,6 +301,13 @@ class ReferenceDEM:
             f += ext(self) if callable(ext) else np.asarray(ext)
         self.forces = f
         return f
+
+    def _record_wall_overlap(self, x: np.ndarray) -> None:
+        """Raise ``overlap_record[1]`` to the largest r - (distance to a wall) (cm)."""
+        if not len(x):
+            return
+        d = np.min([w.signed_distance(x) for w in self.walls], axis=0)
+        self.overlap_record[1] = max(self.overlap_record[1], float(np.max(self.state.radius - d)))
 
     def setup(self) -> None:
         """``Verlet::setup``: pbc, neighbour build, forces without history update."""

@@ -188,6 +188,8 @@ class NumpySession(Session):
         self.abort()
         dem = self.dem
         info = {"integrator": dem.integrator.name, "neighbor_builds": dem.neighbors.builds}
+        pair, wall = (float(x) for x in dem.overlap_record)
+        info["recorded_overlaps"] = {"pair": pair, "wall": wall}  # cm, every step
         return EngineResult(self.step, self.wall_s, dict(self.versions), info)
 
     def abort(self) -> None:
