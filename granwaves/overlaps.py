@@ -8,15 +8,26 @@ Each engine records, for every step of the run,
 * the numpy engine: the exact largest pair overlap ``r_i + r_j - |x_i - x_j|`` and
   wall overlap ``r_i - (distance to the wall)`` (:class:`granwaves.dem.ReferenceDEM`,
   ``overlap_record``);
-* LAMMPS (``lammps_templates/flow.lmp``, "the largest contact forces"): the extremes of
-  the per-disc pair virial and of the wall force, seen by ``fix ave/histo`` every step
-  and written to ``overlaps.dat`` every sample. At its deepest a contact has v_n = 0,
-  so its normal force is elastic there, ``F = k_N sqrt(R_eff) delta^1.5``; the largest
-  force bounds the largest overlap through the softest ``k_N sqrt(R_eff)`` of the discs
-  (:func:`pair_overlap_bound`, :func:`wall_overlap_bound`). A bound, not the exact
-  value (the softest pair a disc could be in). Not caught: a
-  disc whose other contact pulls at the peak (the normal damping at separation makes
-  F_n < 0; it lowers the virial by at most that pull).
+* LAMMPS (``lammps_templates/flow.lmp``, "the largest contact forces"): at its deepest
+  a contact has v_n = 0, so its normal force is elastic there, ``F = k_N sqrt(R_eff)
+  delta^1.5``. Every step, the deck takes the largest eigenvalue of each disc's pair
+  virial (at least d F / 2 for each of its contacts) and turns it into a bound on the
+  disc's overlaps with the softest partner it could have (``ov_w``), and the wall force
+  on each disc; ``fix ave/histo`` keeps their extremes since the start, written to
+  ``overlaps.dat`` every sample (:func:`pair_overlap_bound`, :func:`wall_overlap_bound`).
+  An upper bound, not the exact value: aligned contacts of one disc add up (a disc in a
+  vertical chain has lambda = d F: a factor 2^(2/3) = 1.6 on delta), the partner is
+  taken as the smallest disc, and delta <= x (r_max + r_min). Not caught: a disc whose
+  other contact pulls at the peak (the normal damping at separation makes F_n < 0; it
+  lowers the virial by at most that pull). Measured against the numpy engine's exact
+  record on the same trajectory in tests/test_overlap_record.py.
+
+LAMMPS also records, at every sample only, the largest normal force of the touching
+pairs (``compute pair/local``, which builds a neighbour list of its own each time: 40 %
+slower if done every step); ``pair_sampled`` = (F_max / kn)^(2/3) over the mean
+diameter estimates the overlaps of long-lived (dense, quasi-static) contacts, where the
+per-step bound is loosest (each disc's aligned contacts add up: 6 times the numpy
+engine's exact value in an open hopper) and sampling misses nothing.
 
 The manifest and ``analysis.json`` carry ``max_overlap_over_diameter`` = {"pair",
 "wall", "method"}, overlaps over the mean diameter 2 ``particles.radius_mean``.
@@ -29,56 +40,91 @@ from pathlib import Path
 
 import numpy as np
 
-#: the LAMMPS record (lammps_templates/flow.lmp): step, min pair virial, wall force extremes
+#: the LAMMPS record (lammps_templates/flow.lmp): step, pair ov_w, wall force extremes,
+#: sampled pair force
 OVERLAP_FILE = "overlaps.dat"
+#: the names the record's deck commands define (flow.lmp, walls_*.lmp)
+DECK_NAMES = (
+    "pair_virial",
+    "ov_w",
+    "pair_wmax",
+    "wall_fmax",
+    "wall_fmin",
+    "wall_fmag",
+    "pair_hist",
+    "wall_hist",
+    "pair_contacts",
+    "pair_fmax",
+    "overlaps",
+    "r_min",
+    "kN_pair_min",
+)
+
+
+def without_record(commands: list[str]) -> list[str]:
+    """Canonical deck commands (granwaves.deck.canonical) less those of the overlap record:
+    the deck as it was before issue 21 (the golden-deck tests)."""
+    import re
+
+    names = re.compile(r"\b(" + "|".join(DECK_NAMES) + r")\b")
+    return [c for c in commands if not names.search(c)]
+
 
 METHOD_EXACT = "exact, every step (numpy engine)"
+METHOD_SAMPLED = (
+    "estimate (F_max / kn)^(2/3) from the largest pair normal force at the samples "
+    "(LAMMPS compute pair/local)"
+)
 METHOD_BOUND = (
     "upper bound from the largest normal forces, every step (LAMMPS: per-disc pair "
     "virial and wall force through fix ave/histo)"
 )
 
 
-def read_overlap_file(path: Path) -> tuple[float, float, float] | None:
-    """(largest pair_q, min wall fx, max wall fx) of the last line, or None."""
+def read_overlap_file(path: Path) -> tuple[float, float, float, float] | None:
+    """(largest pair ov_w, min wall fx, max wall fx) of the last line and the largest
+    sampled pair normal force over all lines; None without a record."""
     try:
         lines = [ln for ln in path.read_text().splitlines() if ln and not ln.startswith("#")]
     except OSError:
         return None
-    if not lines:
-        return None
     try:
-        _, smin, fmin, fmax = (float(w) for w in lines[-1].split()[:4])
+        rows = [[float(w) for w in ln.split()] for ln in lines]
     except ValueError:
         return None
-    return smin, fmin, fmax
+    rows = [r for r in rows if len(r) >= 4]
+    if not rows:
+        return None
+    _, w_max, fmin, fmax = rows[-1][:4]
+    if len(rows[-1]) < 5:  # radius classes: no sampled pair force
+        return w_max, fmin, fmax, None
+    sampled = max(max(r[4] for r in rows), 0.0)  # -1e20: no touching pair then
+    return w_max, fmin, fmax, sampled
 
 
-def _solve(c: float, rhs, upper: float) -> float:
-    """Bisection: the smallest delta in [0, upper] with ``c delta^1.5 >= rhs(delta)``
-    (``rhs`` decreasing or constant); inf when even ``upper`` falls short."""
-    lo, hi = 0.0, upper
-    if c * upper**1.5 < rhs(upper):
+def pair_overlap_ratio(w_max: float) -> float:
+    """The root x in [0, 0.6] of ``x^1.5 (1 - x) = w_max`` (lammps_templates/flow.lmp's
+    ``ov_w``: for every contact of a disc, x = delta / (r_i + r_min) satisfies
+    ``x^1.5 (1 - x) <= ov_w_i``); inf when ``w_max`` exceeds the peak 0.6^1.5 0.4."""
+    w = max(0.0, float(w_max))
+    if w == 0.0:
+        return 0.0
+    lo, hi = 0.0, 0.6
+    if hi**1.5 * (1 - hi) < w:
         return math.inf
     for _ in range(200):
         mid = 0.5 * (lo + hi)
-        if c * mid**1.5 < rhs(mid):
+        if mid**1.5 * (1 - mid) < w:
             lo = mid
         else:
             hi = mid
     return hi
 
 
-def pair_overlap_bound(q_max: float, k_N_min: float, r_min: float) -> float:
-    """Upper bound on the largest pair overlap (cm) from the largest ``pair_q`` (dyn^(1/2)...
-    see lammps_templates/flow.lmp) a run reached: for every contact of disc i,
-    ``k_N delta^1.5 (1 - delta / (r_i + r_min)) / 2 <= q_i``, and r_i >= r_min, so
-    ``delta^1.5 (1 - delta / (2 r_min)) <= 2 q_max / k_N_min`` (rising up to 1.2 r_min;
-    inf past that: the record cannot exclude a squashed smallest pair)."""
-    q = max(0.0, float(q_max))
-    if q == 0.0:
-        return 0.0
-    return _solve(k_N_min, lambda d: 2.0 * q / max(1e-300, 1.0 - d / (2.0 * r_min)), 1.2 * r_min)
+def pair_overlap_bound(w_max: float, r_min: float, r_max: float) -> float:
+    """Upper bound on the largest pair overlap (cm): x (r_max + r_min), x from
+    :func:`pair_overlap_ratio` (each disc's own bound is x (r_i + r_min))."""
+    return pair_overlap_ratio(w_max) * (r_max + r_min)
 
 
 def wall_overlap_bound(force_max: float, c_soft: float) -> float:
@@ -92,19 +138,23 @@ def lammps_record(directory: Path, model) -> dict | None:
     raw = read_overlap_file(Path(directory) / OVERLAP_FILE)
     if raw is None:
         return None
-    q_max, fmin, fmax = raw
+    w_max, fmin, fmax, f_sampled = raw
     p, c = model.particles, model.contacts
     types = p.types
-    k_min = float(c.pair.k_N if c.pair_k_N is None else np.min(c.pair_k_N))
     wall_k = (
         np.full(len(p.radius), c.wall.k_N)
         if c.wall_k_N is None
         else np.asarray(c.wall_k_N)[types - 1]
     )
     c_wall = float(np.min(wall_k * np.sqrt(p.radius)))
-    pair = pair_overlap_bound(q_max, k_min, float(p.radius.min()))
+    pair = pair_overlap_bound(w_max, float(p.radius.min()), float(p.radius.max()))
     wall = wall_overlap_bound(max(fmax, -fmin), c_wall)
-    return record(pair, wall, model.r_mean, METHOD_BOUND)
+    out = record(pair, wall, model.r_mean, METHOD_BOUND)
+    if f_sampled is not None:
+        kn = model.laws[0].kn  # the paper's kn: F = kn delta^1.5 for the mean pair
+        out["pair_sampled"] = (f_sampled / kn) ** (2.0 / 3.0) / (2.0 * model.r_mean)
+        out["pair_sampled_method"] = METHOD_SAMPLED
+    return out
 
 
 def record(pair_cm: float, wall_cm: float, r_mean: float, method: str) -> dict:

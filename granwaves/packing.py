@@ -1,7 +1,9 @@
-"""Initial packings: ``spaced``, ``lattice`` and ``file`` (docs/design.md, "The scenario").
+"""Initial packings: ``spaced``, ``lattice`` and ``file`` (docs/design.md, "The scenario");
+``settled`` starts from ``spaced`` and settles it (:mod:`granwaves.settle`).
 
 All packings are seeded and reproducible (same spec => identical arrays) and
-overlap-free with a small gap, inside the walls. Radii are Gaussian
+overlap-free with a small gap, inside the walls (a ``file`` may hold the overlaps of a
+settled column, :data:`FILE_MAX_OVERLAP_FRACTION`). Radii are Gaussian
 (``radius_mean``, ``radius_sd``), redrawn until inside
 :func:`granwaves.scenario.radius_bounds` (mean +- 3 sd, and at least 0.2 mean),
 so they stay positive and the truncated tails are symmetric for sd < mean / 3.75.
@@ -20,6 +22,11 @@ from granwaves.errors import InputError
 from granwaves.geometry import Geometry, particle_mass
 from granwaves.scenario import radius_bounds
 
+#: ``init = "file"`` accepts discs overlapping each other or a wall by up to this fraction
+#: of the mean diameter: a settled column's contacts (``init = "settled"``; the paper's
+#: tube settled at mu_wp = 1.2 has 0.105 between discs, 0.038 at a wall), so a settled
+#: state can be saved (x, y, vx, vy, radius) and restarted. Below the validity limit 0.25.
+FILE_MAX_OVERLAP_FRACTION = 0.15
 #: Initial clearance between neighbours and to walls, as a fraction of the mean radius.
 GAP_FRACTION = 1e-3
 GOLDEN = (5**0.5 - 1) / 2
@@ -66,7 +73,7 @@ def make_packing(spec: dict, geom: Geometry | None = None) -> Packing:
         return packing
     rng = np.random.default_rng(p["seed"])
     radii = draw_radii(rng, p["count"], p["radius_mean"], p["radius_sd"])
-    if p["init"] == "spaced":
+    if p["init"] in ("spaced", "settled"):  # settled: poured from the spaced start
         x = spaced_positions(geom, radii, rng)
     else:
         x = lattice_positions(geom, radii, 2.0 * p["radius_mean"])
@@ -139,7 +146,47 @@ def lattice_positions(geom: Geometry, radii: np.ndarray, spacing: float) -> np.n
             f"of spacing {spacing:g} (= 2 radius_mean) in this geometry"
         )
     x = np.array(sites[:n], dtype=float)
-    return relax_overlaps(x, radii, geom)
+    try:
+        return relax_overlaps(x, radii, geom)
+    except InputError:
+        # polydisperse rows of the square lattice can be too wide to relax (the paper's
+        # N = 225 tube, seeds 2-6): rows filled with the discs' own sizes instead
+        return relax_overlaps(row_positions(geom, radii), radii, geom)
+
+
+def row_positions(geom: Geometry, radii: np.ndarray) -> np.ndarray:
+    """Discs in id order, left to right in rows from the bottom, each at its own
+    diameter (plus the gap) from the last; a row as high as its largest disc. The
+    lattice start's fallback: as dense as a square lattice of the mean diameter, and
+    overlap-free by construction. InputError when the rows do not fit below L."""
+    gap = GAP_FRACTION * radii.mean()
+    x = np.empty((len(radii), 2))
+    k, base = 0, 0.0
+    while k < len(radii):
+        row: list[int] = []
+        y = base + float(radii[k]) + gap
+        lo, hi = geom.inner_x_limits(np.array([y]), np.array([radii[k]]))
+        cursor = float(lo[0]) + gap
+        while k < len(radii):
+            r = float(radii[k])
+            lo_k, hi_k = geom.inner_x_limits(np.array([y]), np.array([r]))
+            cx = max(cursor + r, float(lo_k[0]) + gap)
+            if cx > float(hi_k[0]) - gap:
+                break
+            row.append(k)
+            x[k] = (cx, 0.0)
+            cursor, k = cx + r + gap, k + 1
+        if not row:
+            raise InputError("particles.count: a disc is wider than the geometry")
+        top = max(float(radii[i]) for i in row)
+        x[row, 1] = base + top + gap
+        base += 2.0 * top + 2.0 * gap
+        if base > geom.length:
+            raise InputError(
+                f"particles.count={len(radii)} discs do not fit in rows below "
+                f"geometry.length = {geom.length:g}; reduce particles.count"
+            )
+    return x
 
 
 def _cos_theta(geom: Geometry) -> float:
@@ -282,8 +329,9 @@ def read_packing_csv(path: Path, geom: Geometry, density: float) -> Packing:
     x, v, radius = data[:, :2].copy(), data[:, 2:4].copy(), data[:, 4].copy()
     if (radius <= 0).any():
         raise InputError(f"particles.init_file {path}: every radius must be positive")
-    check_inside(x, radius, geom, str(path))
-    check_no_overlap(x, radius, geom, str(path))
+    tol = FILE_MAX_OVERLAP_FRACTION * 2.0 * float(radius.mean())
+    check_inside(x, radius, geom, str(path), tol)
+    check_no_overlap(x, radius, geom, str(path), tol)
     return Packing(x=x, v=v, radius=radius, density=density)
 
 
@@ -293,12 +341,15 @@ def _header(path: Path) -> list[str] | None:
         return next(csv.reader(fh), None)
 
 
-def check_inside(x: np.ndarray, radius: np.ndarray, geom: Geometry, where: str) -> None:
-    """Every disc inside [0, L) and inside the walls."""
+def check_inside(
+    x: np.ndarray, radius: np.ndarray, geom: Geometry, where: str, tol: float = 0.0
+) -> None:
+    """Every disc inside [0, L) and inside the walls (overlapping them by at most ``tol``)."""
     y = x[:, 1]
-    lo, hi = geom.inner_x_limits(y, radius)  # perpendicular clearance r from inclined walls
+    reach = radius - tol
+    lo, hi = geom.inner_x_limits(y, reach)  # perpendicular clearance from inclined walls
     bad = (y < 0) | (y >= geom.length) | (x[:, 0] < lo) | (x[:, 0] > hi)
-    bad |= geom.lid_clearance(x[:, 0], y) < radius  # a periodic hopper's lid
+    bad |= geom.lid_clearance(x[:, 0], y) < reach  # a periodic hopper's lid
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
         at = f"({float(x[k, 0]):.6g}, {float(x[k, 1]):.6g})"
@@ -322,8 +373,12 @@ def overlapping_pairs(
     return pairs[hit]
 
 
-def check_no_overlap(x: np.ndarray, radius: np.ndarray, geom: Geometry, where: str) -> None:
-    pairs = overlapping_pairs(x, radius, geom)
+def check_no_overlap(
+    x: np.ndarray, radius: np.ndarray, geom: Geometry, where: str, tol: float = 0.0
+) -> None:
+    """No two discs overlapping by more than ``tol``."""
+    pairs = overlapping_pairs(x, radius, geom, -tol)
     if len(pairs):
         i, j = pairs[0] + 1
-        raise InputError(f"{where}: particles {i} and {j} overlap ({len(pairs)} overlapping pairs)")
+        what = "overlap" if tol == 0 else f"overlap by more than {tol:.3g} cm"
+        raise InputError(f"{where}: particles {i} and {j} {what} ({len(pairs)} such pairs)")

@@ -96,6 +96,7 @@ RUN_OUTPUTS = (
     OUTFLOW_FILE,
     FIELDS_FILE,
     "overlaps.dat",  # granwaves.overlaps.OVERLAP_FILE
+    "settle.log",  # granwaves.settle.SETTLE_LOG
     "density.png",
     "velocity.png",
     "analysis.json",

@@ -112,6 +112,8 @@ class Prepared:
     packing: object
     deck: object
     spec: dict
+    settled: dict | None = None  # particles.init = "settled": the manifest's record
+    settle_log: Path | None = None
 
     def __iter__(self):  # engine, packing, deck = prepare(...)
         return iter((self.engine, self.packing, self.deck))
@@ -129,10 +131,37 @@ def prepare(spec: dict, engine_name: str, ranks: int = 1) -> Prepared:
     engine.check(spec)
     geom = Geometry.from_spec(spec)
     packing = make_packing(spec, geom)
+    settled, settle_log = None, None
+    if spec["particles"]["init"] == "settled":
+        from granwaves.settle import settled_packing
+
+        packing, settled, settle_log = settled_packing(
+            spec, geom, engine_name, packing, lambda pour: build_deck(spec, pour, geom)
+        )
+    warn_if_never_touching(spec, geom)
     run_spec = spec
     if spec["particles"]["count"] != packing.count:  # init = "file": the file decides
         run_spec = {**spec, "particles": {**spec["particles"], "count": packing.count}}
-    return Prepared(engine, packing, build_deck(run_spec, packing, geom), run_spec)
+    deck = build_deck(run_spec, packing, geom)
+    return Prepared(engine, packing, deck, run_spec, settled, settle_log)
+
+
+def warn_if_never_touching(spec: dict, geom) -> None:
+    """A periodic tube started with no agitation never has a contact: every disc falls
+    freely side by side (-g t exactly). Say so on stderr."""
+    p = spec["particles"]
+    if (
+        geom.periodic
+        and spec["geometry"]["kind"] == "tube"
+        and p["init"] in ("spaced", "lattice")
+        and p["init_velocity_sd"] == 0
+    ):
+        sys.stderr.write(
+            "granwaves: warning: particles.init_velocity_sd = 0 in a periodic tube: the "
+            f"{p['init']} start has no contacts and none will ever form (every disc falls "
+            "freely, v = -g t); give the discs some agitation or use particles.init = "
+            '"settled"\n'
+        )
 
 
 def manifest_base(spec: dict, engine_name: str, deck) -> dict:
@@ -221,6 +250,10 @@ def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> di
     engine, deck, spec = prepared.engine, prepared.deck, prepared.spec
     run.write_text(run.spec.name, to_toml(spec))
     deck.write(run.path)
+    if prepared.settled is not None:  # particles.init = "settled": its record and log
+        run.manifest["settled"] = prepared.settled
+        if prepared.settle_log is not None and prepared.settle_log.exists():
+            run.write_text("settle.log", prepared.settle_log.read_text())
     update, close = _progress_bar(deck.model.run.steps, quiet)
     beside = BesideTheRun(run.bins, pictures=plot)
     try:

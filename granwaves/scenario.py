@@ -29,6 +29,10 @@ from granwaves.timestep import (  # noqa: F401  (the scenario's checks, re-expor
     resolve_timestep,
 )
 
+#: contact.tangential / wall.tangential: LAMMPS's truncated linear_history spring, or the
+#: paper's total-shear-displacement law (eq. eq:fshear; the numpy engine only)
+TANGENTIAL_LAWS = ("lammps", "paper")
+
 
 @dataclass(frozen=True)
 class Key:
@@ -86,8 +90,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "spaced",
             "",
             "start: spaced (disc i at y = (i + 1/2) L / N), lattice (spacing = mean "
-            "diameter, relaxed overlap-free) or file (particles.init_file)",
-            ("spaced", "lattice", "file"),
+            "diameter, relaxed overlap-free), file (particles.init_file) or settled "
+            "(poured onto a temporary floor and settled with the run's own contact law "
+            "and friction, the floor removed at t = 0: granwaves.settle)",
+            ("spaced", "lattice", "file", "settled"),
         ),
         "init_file": Key(
             "", "", "CSV with columns x,y,vx,vy,radius (relative to the scenario file)"
@@ -106,6 +112,15 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "gamma_n": Key(500.0, "1/s", "normal damping gamma_n: force -gamma_n m_e v_n"),
         "gamma_t": Key(500.0, "1/s", "tangential damping gamma_s: force -gamma_s m_e v_s"),
         "mu": Key(0.0, "", "Coulomb friction coefficient between discs"),
+        "tangential": Key(
+            "lammps",
+            "",
+            "tangential law with mu > 0 (eq. eq:fshear): lammps (linear_history: the spring "
+            "truncated at the Coulomb limit, damping inside the cap) or paper (the total "
+            "shear displacement ds, force -gamma_s m_e v_s - sign(ds) min(k_s |ds|, mu "
+            "|F_n|), the spring never truncated; numpy engine only)",
+            TANGENTIAL_LAWS,
+        ),
     },
     "wall": {
         "kn": Key(5.0e6, "dyn/cm^1.5", "Hertz stiffness k_n of a disc against a wall"),
@@ -113,6 +128,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "gamma_n": Key(500.0, "1/s", "normal damping against a wall"),
         "gamma_t": Key(500.0, "1/s", "tangential damping against a wall"),
         "mu": Key(0.0, "", "Coulomb friction coefficient mu_wp between disc and wall"),
+        "tangential": Key(
+            "lammps", "", "tangential law against a wall (as contact.tangential)", TANGENTIAL_LAWS
+        ),
     },
     "run": {
         "gravity": Key(981.0, "cm/s^2", "gravitational acceleration g, along -y"),
@@ -167,7 +185,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
 #: 0.84 in 2-d; measured here: 0.81 packs in the paper's tube, 0.83 does not); a
 #: ``lattice`` start is a square lattice of spacing 2 radius_mean, pi/4 (+ the radius
 #: variance) of the area. Above the bound the packing is refused at once.
-MAX_AREA_FRACTION = {"spaced": 0.84, "lattice": math.pi / 4.0}
+MAX_AREA_FRACTION = {"spaced": 0.84, "lattice": math.pi / 4.0, "settled": 0.84}
 
 #: Radii are Gaussian, redrawn until inside [max(mean - 3 sd, 0.2 mean), mean + 3 sd].
 RADIUS_TRUNCATION_SD = 3.0
@@ -412,8 +430,19 @@ def to_toml(spec: dict[str, dict[str, Any]]) -> str:
     )
 
 
+#: keys added after runs were made: at their default they are left out of the hash, so
+#: every run id of before stays (issue 21's contact.tangential and wall.tangential)
+HASH_NEUTRAL_DEFAULTS = {("contact", "tangential"): "lammps", ("wall", "tangential"): "lammps"}
+
+
 def spec_hash(spec: dict[str, dict[str, Any]]) -> str:
     """SHA-256 of the canonical JSON of the resolved scenario (stable run ids)."""
+    spec = {
+        s: {k: v for k, v in keys.items() if HASH_NEUTRAL_DEFAULTS.get((s, k), object()) != v}
+        if isinstance(keys, dict)
+        else keys
+        for s, keys in spec.items()
+    }
     canonical = json.dumps(spec, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode()).hexdigest()
 

@@ -23,32 +23,36 @@ from granwaves.analysis.regimes import (
 from granwaves.analysis.validity import MAX_OVERLAP_FRACTION, check_validity
 from granwaves.contact import ContactLaw, hertz_max_overlap, map_to_lammps
 from granwaves.fields import Fields
-from granwaves.overlaps import pair_overlap_bound, wall_overlap_bound
+from granwaves.overlaps import pair_overlap_bound, pair_overlap_ratio, wall_overlap_bound
 
 
 # ---- the bounds, against closed forms ---------------------------------------------------
+def _ov_w(lam, ri, r_min, k_N):
+    """flow.lmp's ov_w of a disc of radius ri whose virial eigenvalue is lam."""
+    s = ri + r_min
+    return 2 * lam / (k_N * math.sqrt(ri * r_min / s) * s**2.5)
+
+
 @pytest.mark.parametrize("delta_over_r", [0.01, 0.1, 0.5])
 def test_pair_bound_is_exact_for_the_smallest_equal_pair(delta_over_r):
-    """Two equal discs of the smallest radius r pressed by delta: F = k_N sqrt(r/2) delta^1.5,
-    the disc's virial trace d F / 2 with d = 2 r - delta; the template's pair_q is
-    trace / (sqrt(R_i) (r_i + r_min)), R_i = r/2. The bound must give delta back."""
+    """Two equal discs of the smallest radius r pressed by delta, one contact each:
+    F = k_N sqrt(r/2) delta^1.5, the virial's eigenvalue d F / 2 with d = 2 r - delta.
+    The bound must give delta back (r_max = r_min here)."""
     r, k_N = 0.06, 4.47e6
     delta = delta_over_r * r
     force = k_N * math.sqrt(r / 2) * delta**1.5
-    q = 0.5 * (2 * r - delta) * force / (math.sqrt(r / 2) * 2 * r)
-    assert pair_overlap_bound(q, k_N, r) == pytest.approx(delta, rel=1e-9)
+    w = _ov_w(0.5 * (2 * r - delta) * force, r, r, k_N)
+    assert pair_overlap_bound(w, r, r) == pytest.approx(delta, rel=1e-9)
 
 
 def test_pair_bound_covers_larger_discs():
     """A larger disc (r_i = 2 r_min) on a larger partner: the bound is above the truth."""
-    r_min, ri, rj, k_N = 0.05, 0.1, 0.12, 4.47e6
+    r_min, ri, rj, r_max, k_N = 0.05, 0.1, 0.12, 0.15, 4.47e6
     delta = 0.01
-    reff = ri * rj / (ri + rj)
-    force = k_N * math.sqrt(reff) * delta**1.5
-    trace = 0.5 * (ri + rj - delta) * force
-    q = trace / (math.sqrt(ri * r_min / (ri + r_min)) * (ri + r_min))
-    bound = pair_overlap_bound(q, k_N, r_min)
-    assert delta <= bound < 2 * delta
+    force = k_N * math.sqrt(ri * rj / (ri + rj)) * delta**1.5
+    w = _ov_w(0.5 * (ri + rj - delta) * force, ri, r_min, k_N)
+    assert delta <= pair_overlap_bound(w, r_min, r_max) < 2.5 * delta  # loose: 2.1x here
+    assert pair_overlap_ratio(1.0) == math.inf  # no root: the record cannot bound it
 
 
 def test_wall_bound_inverts_hertz():

@@ -38,6 +38,7 @@ from granwaves.deck.reader import DeckOutputs, deck_type_coefficients
 from granwaves.engines.lammps_engine import load_lammps, new_lammps, split_run
 from granwaves.engines.numpy_engine import NumpyEngine
 from granwaves.fields import Fields
+from granwaves.overlaps import without_record
 from granwaves.packing import make_packing
 from granwaves.runner import prepare
 from granwaves.validate.dumps import read_dump
@@ -101,7 +102,8 @@ def test_k0_decks_are_bit_identical_to_before_the_classes(case):
     sets, deck_sha, data_sha, _spec_sha_then = GOLDEN_K0[case]
     spec, _, deck = _deck(sets)
     assert spec["run"]["radius_classes"] == 0
-    assert _sha("\n".join(canonical_commands(deck.input_text))) == deck_sha
+    commands = without_record(canonical_commands(deck.input_text))  # issue 21's additions
+    assert _sha("\n".join(commands)) == deck_sha
     assert _sha(deck.data_text) == data_sha
     assert "pair_coeff      * * hertz ${kN_pp}" in deck.input_text
     assert "1 atom types" in deck.data_text and deck.classes is None

@@ -23,7 +23,8 @@ def test_defaults_are_the_papers_tube():
     }
     p = s["particles"]
     assert (p["count"], p["radius_mean"], p["radius_sd"]) == (225, 0.1, 0.02)
-    assert s["contact"] == {"kn": 1e6, "kt": 1e4, "gamma_n": 500.0, "gamma_t": 500.0, "mu": 0.0}
+    paper_law = {"kn": 1e6, "kt": 1e4, "gamma_n": 500.0, "gamma_t": 500.0, "mu": 0.0}
+    assert s["contact"] == {**paper_law, "tangential": "lammps"}  # issue 21's key
     assert s["wall"]["kn"] == 5e6
     r = s["run"]
     assert (r["dt"], r["gravity"], r["sample_every"], r["bin_height"]) == (5e-5, 981.0, 100, 1.0)

@@ -2,8 +2,10 @@
 
 **Measured** (every run of granwaves writes it, :mod:`granwaves.overlaps`): the manifest's
 ``max_overlap_over_diameter`` holds the largest pair and wall overlap the run reached,
-caught every step. A run is **invalid** when either exceeds ``MAX_OVERLAP_FRACTION`` (or
-the record says the bound ran past its range). A run that lost a disc ("Lost atoms")
+caught every step (the numpy engine exactly, LAMMPS as an upper bound). A run is
+**invalid** when either exceeds ``MAX_OVERLAP_FRACTION``. Where LAMMPS's per-step pair
+bound exceeds it (or runs past its range), its estimate from the samples
+(``pair_sampled``) decides, and the note says so. A run that lost a disc ("Lost atoms")
 has failed and is counted invalid by the point-level analysis.
 
 **Inferred** (only for run directories without that record, e.g. LIGGGHTS runs or runs
@@ -117,11 +119,25 @@ def hertz_overlap(kn: float, m_eff: float, v: float) -> float:
 def recorded_validity(record: dict) -> Validity:
     """Validity from a run's recorded ``max_overlap_over_diameter`` {"pair", "wall", "method"}."""
     pair, wall = record.get("pair"), record.get("wall")
+    sampled = record.get("pair_sampled")
+    note = ""
+    if sampled is not None and (pair is None or pair > MAX_OVERLAP_FRACTION):
+        # LAMMPS: the per-step bound cannot decide; the sampled estimate does
+        shown = "beyond its range" if pair is None else f"{pair:.3g}"
+        note = (
+            f"pair: the per-step bound ({shown}) exceeds {MAX_OVERLAP_FRACTION:g}; "
+            f"decided by the sampled estimate {sampled:.3g} (granwaves.overlaps)"
+        )
+        pair = sampled
     worst = [(k, v) for k, v in (("pair", pair), ("wall", wall))]
     beyond = [k for k, v in worst if v is None]
     over = [(k, v) for k, v in worst if v is not None and v > MAX_OVERLAP_FRACTION]
     largest = max((v for _, v in worst if v is not None), default=None)
-    common = dict(method="recorded", recorded=record, note=str(record.get("method", "")))
+    common = dict(
+        method="recorded",
+        recorded=record,
+        note="; ".join(x for x in (str(record.get("method", "")), note) if x),
+    )
     if beyond or over:
         what = [f"{k} overlap beyond the bound's range" for k in beyond]
         what += [f"{k} overlap {v:.3g} mean diameters" for k, v in over]

@@ -274,6 +274,9 @@ class DeckModel:
     #: the resolved scenario the model was built from: for engines that write their own
     #: deck language from it (LIGGGHTS' contact law needs the paper's coefficients)
     spec: dict = field(default_factory=dict, compare=False, repr=False)
+    #: (contact.tangential, wall.tangential): "lammps" (what the deck says) or "paper"
+    #: (eq. eq:fshear's total-displacement law: the numpy engine only)
+    tangential: tuple[str, str] = ("lammps", "lammps")
 
     def packing(self) -> Packing:
         """The starting discs as a :class:`~granwaves.packing.Packing`."""
@@ -281,11 +284,16 @@ class DeckModel:
         return Packing(p.x, p.v, p.radius, p.density, p.mass_convention)
 
 
+def contact_law(side: dict) -> ContactLaw:
+    """The paper's coefficients of a scenario's [contact] or [wall] table."""
+    return ContactLaw(**{k: side[k] for k in ("kn", "kt", "gamma_n", "gamma_t", "mu")})
+
+
 def contact_mapping(spec: dict) -> tuple[LammpsContact, LammpsContact]:
     """Particle-particle and particle-wall LAMMPS coefficients at the mean radius."""
     r_mean = spec["particles"]["radius_mean"]
-    pair = map_to_lammps(ContactLaw(**spec["contact"]), r_ref=r_mean / 2.0)
-    wall = map_to_lammps(ContactLaw(**spec["wall"]), r_ref=r_mean)
+    pair = map_to_lammps(contact_law(spec["contact"]), r_ref=r_mean / 2.0)
+    wall = map_to_lammps(contact_law(spec["wall"]), r_ref=r_mean)
     return pair, wall
 
 
@@ -372,7 +380,7 @@ def build_model(spec: dict, packing: Packing, geom: Geometry | None = None) -> D
         geometry=geom,
         box=box,
         particles=particles,
-        laws=(ContactLaw(**c), ContactLaw(**w)),
+        laws=(contact_law(c), contact_law(w)),
         r_mean=r_mean,
         contacts=contacts,
         walls=walls,
@@ -383,6 +391,7 @@ def build_model(spec: dict, packing: Packing, geom: Geometry | None = None) -> D
         classes=classes,
         contact_classes=summary,
         spec=spec,
+        tangential=(c.get("tangential", "lammps"), w.get("tangential", "lammps")),
     )
 
 

@@ -292,6 +292,9 @@ def render(model: DeckModel) -> Deck:
         "r_ref_pp": _num(model.contacts.mapped_pair.r_ref),
         "r_ref_wall": _num(model.contacts.mapped_wall.r_ref),
         "r_min": _num(float(model.particles.radius.min())),
+        "kN_pair_min": _num(_k_N_min(model)),
+        "pair_sampled": "" if model.classes is not None else PAIR_SAMPLED,
+        "pair_sampled_column": "" if model.classes is not None else " c_pair_fmax",
         "skin": _num(run.skin),
         "neigh_every": run.neigh_every,
         "sort_every": SORT_EVERY,
@@ -305,6 +308,20 @@ def render(model: DeckModel) -> Deck:
     }
     text = templates.render("flow.lmp", values)
     return Deck(text, data_file_text(model), model)
+
+
+#: flow.lmp's sampled pair force (granwaves.overlaps), left out with radius classes
+PAIR_SAMPLED = (
+    "compute         pair_contacts all pair/local force cutoff radius\n"
+    "compute         pair_fmax all reduce max c_pair_contacts inputs local"
+)
+
+
+def _k_N_min(model: DeckModel) -> float:
+    """The smallest pair k_N of the deck (radius classes: of its table), for the overlap
+    record of flow.lmp (granwaves.overlaps)."""
+    c = model.contacts
+    return float(c.pair.k_N if c.pair_k_N is None else min(min(row) for row in c.pair_k_N))
 
 
 def _num(x: float) -> str:

@@ -49,14 +49,20 @@ class ContactModel:
     k_t: float
     x_gammat: float
     mu: float
+    paper: bool = False  # eq:fshear's law (total shear displacement, spring never truncated)
 
     @classmethod
-    def from_lammps(cls, c: LammpsContact) -> ContactModel:
+    def from_lammps(cls, c: LammpsContact, law: str = "lammps") -> ContactModel:
+        """``law``: "lammps" (what the deck asks LAMMPS) or "paper" (:func:`_paper_history`
+        in place of linear_history; with mu = 0 both are the viscous term alone)."""
         if c.tangential not in ("linear_nohistory", "linear_history"):
             raise ValueError(f"unsupported tangential model {c.tangential!r}")
+        if law not in ("lammps", "paper"):
+            raise ValueError(f"unknown tangential law {law!r} (lammps | paper)")
         history = c.tangential == "linear_history"
         # GranSubModTangentialLinearNoHistory::coeffs_to_local: k = 0
-        return cls(c.k_N, c.eta_n0, history, c.k_t if history else 0.0, c.x_gammat, c.mu)
+        k_t = c.k_t if history else 0.0
+        return cls(c.k_N, c.eta_n0, history, k_t, c.x_gammat, c.mu, history and law == "paper")
 
 
 def _rotate_rescale(h: np.ndarray, n: np.ndarray) -> None:
@@ -111,6 +117,40 @@ def _linear_history(
     return fs
 
 
+def _paper_history(
+    model: ContactModel,
+    nx: np.ndarray,
+    vtr: np.ndarray,
+    damp: np.ndarray,
+    fscrit: np.ndarray,
+    history: np.ndarray,
+    dt: float,
+    history_update: bool,
+) -> np.ndarray:
+    """The paper's shear force (eq. ``eq:fshear``): ``-gamma_s m_e v_s - sign(ds) min(k_s
+    |ds|, mu |F_n|)`` with ds the *total* shear displacement of the contact.
+
+    ``history`` holds ds as a vector in the tangent plane (kept there as linear_history
+    does: rotated with the contact, its length kept), accumulated with the half-step
+    relative tangential velocity and **never truncated**: a contact that slid far must
+    slide all the way back before its spring force changes sign. The damping term is
+    outside the Coulomb cap (LAMMPS caps the sum)."""
+    k = model.k_t
+    if history_update:
+        rsht = history[:, 0] * nx[:, 0] + history[:, 1] * nx[:, 1]
+        frame = np.abs(rsht) * k > EPSILON * fscrit
+        if frame.any():
+            h = history[frame]
+            _rotate_rescale(h, nx[frame])
+            history[frame] = h
+        history += dt * vtr
+    mag = np.sqrt(history[:, 0] * history[:, 0] + history[:, 1] * history[:, 1])
+    spring = np.minimum(k * mag, fscrit)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale = np.where(mag > 0.0, spring / mag, 0.0)
+    return -scale[:, None] * history - damp[:, None] * vtr
+
+
 def granular_contact(
     model: ContactModel,
     dx: np.ndarray,
@@ -146,7 +186,8 @@ def granular_contact(
     damp = model.x_gammat * damp_prefactor
     if model.history:
         assert history is not None
-        fs = _linear_history(model, nx, vtr, damp, fncrit * model.mu, history, dt, history_update)
+        law = _paper_history if model.paper else _linear_history
+        fs = law(model, nx, vtr, damp, fncrit * model.mu, history, dt, history_update)
     else:
         # eq:fshear with mu = 0: the viscous term, capped at mu_s |F_n| (mu_s = 1e30)
         vrel = np.sqrt(vtr[:, 0] * vtr[:, 0] + vtr[:, 1] * vtr[:, 1])

@@ -58,7 +58,8 @@ class ReferenceDEM:
     can be removed). Radius classes: ``types`` (N, LAMMPS atom types >= 1), ``pair_k_N`` (K,
     K) the Hertz k_N of each type pair and ``wall_k_N`` (K,) that of each type at a wall
     (indexed by type - 1), in place of the one k_N of ``pair_contact`` / ``wall_contact``
-    (whose other coefficients all types share).
+    (whose other coefficients all types share). ``tangential``: (pair, wall) law,
+    "lammps" or "paper" (:class:`granwaves.dem.forces.ContactModel`).
 
     After :meth:`run`: :attr:`positions`, :attr:`velocities`, :attr:`forces` (total per
     atom, the f of the last half kick), :attr:`wall_forces` (per atom, all walls) and
@@ -93,6 +94,7 @@ class ReferenceDEM:
         pair_k_N: np.ndarray | None = None,
         wall_k_N: np.ndarray | None = None,
         mass_convention: str = "disc",
+        tangential: tuple[str, str] = ("lammps", "lammps"),
     ) -> None:
         self.state = ParticleState.from_arrays(
             x, v, radius, mass, density, ids, types, mass_convention
@@ -123,8 +125,10 @@ class ReferenceDEM:
         if dt <= 0:
             raise ValueError(f"dt must be positive, got {dt}")
         self.length = None if periodic_length is None else float(periodic_length)
-        self.pair_model = ContactModel.from_lammps(pair_contact)
-        self.wall_model = ContactModel.from_lammps(wall_contact) if wall_contact else None
+        self.pair_model = ContactModel.from_lammps(pair_contact, tangential[0])
+        self.wall_model = (
+            ContactModel.from_lammps(wall_contact, tangential[1]) if wall_contact else None
+        )
         self.gravity = float(gravity)
         self.dt = float(dt)
         self.outflow_below = outflow_below

@@ -58,7 +58,8 @@ class Capabilities:
     ``integrators``: ``run.integrator`` values; ``rotation``: ``run.rotation = true``;
     ``radius_classes``: ``run.radius_classes >= 1``; ``open_bottom``: ``geometry.boundary =
     "open"``; ``lid``: the periodic hopper with theta > 0 (its block-region lid);
-    ``masses``: ``particles.mass`` conventions.
+    ``masses``: ``particles.mass`` conventions; ``tangential``: ``contact.tangential`` /
+    ``wall.tangential`` laws.
     """
 
     incremental: bool = True
@@ -70,6 +71,7 @@ class Capabilities:
     open_bottom: bool = True
     lid: bool = True
     masses: tuple[str, ...] = ("disc", "sphere")
+    tangential: tuple[str, ...] = ("lammps",)  # contact.tangential / wall.tangential
 
 
 #: what each engine can do: the one table the scenario is checked against (an engine
@@ -78,7 +80,9 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
     # fix nve (velocity Verlet) only; every deck feature; MPI through mpiexec
     "lammps": Capabilities(max_ranks=1024),
     # the reference DEM: one process, Verlet or Gear, no nve/sphere, no lid
-    "numpy": Capabilities(integrators=("verlet", "gear5"), rotation=False, lid=False),
+    "numpy": Capabilities(
+        integrators=("verlet", "gear5"), rotation=False, lid=False, tangential=("lammps", "paper")
+    ),
     # LIGGGHTS 3.8 as a subprocess (granwaves.liggghts): one run of the whole deck, no
     # in-memory state, Verlet (fix nve, nve/sphere); 2-d LIGGGHTS gives discs disc masses
     "liggghts": Capabilities(incremental=False, snapshot=False, max_ranks=1024, masses=("disc",)),
@@ -123,6 +127,15 @@ def check_capabilities(engine: str, caps: Capabilities, spec: dict, ranks: int =
             f"particles.mass = {mass!r} is not available with the {engine} engine"
             + _elsewhere(lambda c: mass in c.masses)
         )
+    for side in ("contact", "wall"):
+        law = spec[side].get("tangential", "lammps")
+        if law not in caps.tangential:
+            raise InputError(
+                f"{side}.tangential = {law!r} is not available with the {engine} engine "
+                "(LAMMPS's linear_history truncates its spring at the Coulomb limit; the "
+                "paper's total-displacement law is in the reference DEM)"
+                + _elsewhere(lambda c, v=law: v in c.tangential)
+            )
     g = spec["geometry"]
     wants = {
         "rotation": bool(spec["run"]["rotation"]),

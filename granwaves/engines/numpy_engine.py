@@ -89,6 +89,7 @@ def build_dem(
         neigh_every=run.neigh_every,
         list_skin=_list_skin(run.skin, model.r_mean, p.radius, model.box.y[1]),
         external_force=external_force,
+        tangential=model.tangential,  # contact.tangential, wall.tangential
     )
     if c.pair_k_N is not None:  # radius classes: atom types and their per-pair / wall k_N
         kwargs.update(types=p.types, pair_k_N=np.array(c.pair_k_N), wall_k_N=np.array(c.wall_k_N))

@@ -8,6 +8,7 @@ a verdict ("agrees" / "differs" with the reason) and the figures.
 * :mod:`.theory`       Fig. dvsk
 * :mod:`.tubes`        Fig. mdtube, Table vdense, Fig. fdtube, Fig. dtube
 * :mod:`.friction`     Fig. mdstube, the mu_wp regimes, open question (b)
+* :mod:`.regime_map`   the regime map per start and tangential law, Janssen, mu_wp = 0.6 long
 * :mod:`.hoppers`      Fig. mdhop, Table vhop, Fig. dhopper, Fig. mdohop
 * :mod:`.questions`    open questions (a) and (c)
 * :mod:`.contact_law`  the paper-exact contact law
@@ -21,6 +22,7 @@ from granwaves.report.contact_law import paper_exact_contact
 from granwaves.report.friction import mu_wp_regimes, question_b, static_friction
 from granwaves.report.hoppers import hopper_sections
 from granwaves.report.questions import question_a, question_c
+from granwaves.report.regime_map import friction_map_sections
 from granwaves.report.theory import fig_dvsk
 from granwaves.report.tubes import fig_dtube, tube_sections
 from granwaves.report.unstated import what_the_paper_left_unstated
@@ -31,6 +33,7 @@ STUDIES = (
     fig_dtube,
     static_friction,
     mu_wp_regimes,
+    friction_map_sections,
     hopper_sections,
     question_a,
     question_b,

@@ -1,0 +1,228 @@
+"""``particles.init = "settled"``: a column poured onto a temporary floor and settled with
+the run's own contact law and friction, the floor removed at t = 0 (DESIGN.md).
+
+The paper's criterion for a static column, mu > rho g W / P_s, depends on the stress a
+column starts with: a column that settled against walls with friction starts with the
+walls carrying part of its weight (issue 21: 42-54 % at mu_wp = 1.2). The settling is
+part of the run:
+
+* the pour: the spaced start (seeded, :func:`granwaves.packing.spaced_positions`) in the
+  same geometry, kept clear of the floor at y = 0 and of the top, with the run's initial
+  velocities;
+* the settling: the run's own deck (same pair_style, same wall fixes) with y made
+  non-periodic and a floor ``fix wall/gran ... yplane 0.0 NULL`` of the wall law
+  (``lammps_templates/settle.lmp``), or the reference DEM with the same floor (numpy
+  engine), until the kinetic energy per disc falls below :data:`KE_FRACTION` m g d (m, d
+  of the mean disc: a speed of about 0.2 cm/s for the paper's discs), checked every
+  :data:`CHECK_EVERY` steps, at most :data:`MAX_STEPS` steps;
+* the record: ``settle.log`` (LAMMPS log or the DEM's lines) in the run directory, the
+  settled discs with the side walls' force on each (``settled.csv``: x, y, vx, vy, radius,
+  wall_fx, wall_fy; a valid ``init = "file"``; :mod:`granwaves.analysis.janssen`), and the
+  manifest's ``settled``: steps, final KE ratio, the side walls' share of the weight at
+  t = 0 (``wall_fraction``), the cache key;
+* reuse: the settled discs are cached under a hash of everything that decides them
+  (:func:`settle_inputs`: geometry, particles, contact, wall, gravity, dt, integrator,
+  radius classes, the engine), so a sweep's points that share them settle once. The
+  cache lives in ``$GRANWAVES_SETTLE_CACHE`` or ``~/.cache/granwaves/settled``.
+
+Deterministic: the same inputs give the same discs bit for bit (one LAMMPS rank; numpy).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from granwaves.errors import InputError, RunFailed
+
+#: the settling ends when the kinetic energy per disc is below this x m g d (mean disc)
+KE_FRACTION = 1e-4
+#: steps between the checks of the kinetic energy
+CHECK_EVERY = 500
+#: the settling stops here even if the kinetic energy is still above the threshold
+MAX_STEPS = 30000
+#: bump when the settling procedure changes (old cache entries are then not reused)
+SETTLE_VERSION = 2
+
+SETTLE_LOG = "settle.log"
+SETTLED_CSV = "settled.csv"
+SETTLED_JSON = "settled.json"
+
+
+def settle_inputs(spec: dict, engine: str) -> dict:
+    """Everything that decides the settled discs (the cache key's contents)."""
+    run = spec["run"]
+    particles = {k: v for k, v in spec["particles"].items() if k not in ("init", "init_file")}
+    return {
+        "version": SETTLE_VERSION,
+        "engine": engine,
+        "geometry": spec["geometry"],
+        "particles": particles,
+        "contact": spec["contact"],
+        "wall": spec["wall"],
+        "run": {k: run.get(k) for k in ("gravity", "dt", "integrator", "radius_classes")},
+        "ke_fraction": KE_FRACTION,
+        "max_steps": MAX_STEPS,
+    }
+
+
+def settle_key(spec: dict, engine: str) -> str:
+    text = json.dumps(settle_inputs(spec, engine), sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def cache_root() -> Path:
+    env = os.environ.get("GRANWAVES_SETTLE_CACHE")
+    return Path(env) if env else Path.home() / ".cache" / "granwaves" / "settled"
+
+
+def pour_packing(spec: dict, geom, packing):
+    """The pour: ``packing`` (the spaced start of make_packing) moved clear of the floor
+    y = 0 and of the top y = L (an open geometry's relaxation keeps y in [r, L - r])."""
+    from dataclasses import replace
+
+    from granwaves.geometry import Geometry
+    from granwaves.packing import relax_overlaps
+
+    g = {**spec["geometry"], "boundary": "open"}
+    open_geom = Geometry.from_spec({**spec, "geometry": g})
+    x = relax_overlaps(packing.x, packing.radius, open_geom)
+    return replace(packing, x=x)
+
+
+def settled_packing(spec: dict, geom, engine: str, packing, deck_builder):
+    """(the settled packing, the manifest's ``settled`` record, the settle log's path)."""
+    key = settle_key(spec, engine)
+    entry = cache_root() / key
+    reused = (entry / SETTLED_CSV).exists()
+    if not reused:
+        _settle_into(entry, spec, geom, engine, packing, deck_builder)
+    info = json.loads((entry / SETTLED_JSON).read_text())
+    info["reused"] = reused  # settled by an earlier run with the same settling inputs
+    data = np.loadtxt(entry / SETTLED_CSV, delimiter=",", skiprows=1, ndmin=2)
+    from dataclasses import replace
+
+    settled = replace(
+        packing, x=data[:, :2].copy(), v=data[:, 2:4].copy(), radius=data[:, 4].copy()
+    )
+    top = float(np.max(settled.x[:, 1] + settled.radius))
+    if geom.periodic and top >= geom.length:
+        raise InputError(
+            f'particles.init = "settled": the settled column reaches y = {top:.4g}, above '
+            f"geometry.length = {geom.length:g}: periodic in y, its top would overlap its "
+            "bottom; use fewer discs or a longer geometry"
+        )
+    info["cache_key"] = key
+    return settled, info, entry / SETTLE_LOG
+
+
+def _settle_into(entry: Path, spec, geom, engine, packing, deck_builder) -> None:
+    """Settle and write the cache entry atomically (a temporary folder renamed)."""
+    entry.parent.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=".settling-", dir=entry.parent))
+    try:
+        pour = pour_packing(spec, geom, packing)
+        deck = deck_builder(pour)
+        t0 = time.perf_counter()
+        if engine == "numpy":
+            x, v, fw, info = _settle_numpy(deck, work)
+        else:
+            x, v, fw, info = _settle_lammps(deck, spec, work)
+        info["wall_s"] = time.perf_counter() - t0
+        info["ke_fraction"] = KE_FRACTION
+        rows = np.column_stack([x, v, pour.radius, fw])
+        np.savetxt(
+            work / SETTLED_CSV,
+            rows,
+            delimiter=",",
+            header="x,y,vx,vy,radius,wall_fx,wall_fy",
+            comments="",
+            fmt="%.17g",
+        )
+        (work / SETTLED_JSON).write_text(json.dumps(info, indent=2))
+        for name in list(os.listdir(work)):
+            if name not in (SETTLED_CSV, SETTLED_JSON, SETTLE_LOG):
+                p = work / name
+                shutil.rmtree(p) if p.is_dir() else p.unlink()
+        try:
+            os.rename(work, entry)
+        except OSError:  # another process settled the same inputs first: keep theirs
+            shutil.rmtree(work, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(work, ignore_errors=True)
+        raise
+
+
+def _mgd(deck) -> float:
+    p, run = deck.model.particles, deck.model.run
+    return float(np.mean(p.mass)) * run.gravity * 2.0 * float(np.mean(p.radius))
+
+
+def _settle_lammps(deck, spec, work: Path):
+    from granwaves import templates
+    from granwaves.engines.lammps_engine import split_run
+    from granwaves.engines.lammps_session import LammpsSession
+
+    deck.write(work)
+    model = deck.model
+    fx, fy = model.walls.force_columns
+    values = {
+        "wall_fx": fx,
+        "floor_k_N": repr(float(model.contacts.wall.k_N)),
+        "mgd": repr(_mgd(deck)),
+        "ke_fraction": repr(KE_FRACTION),
+        "check_every": CHECK_EVERY,
+        "max_steps": MAX_STEPS,
+        "wall_fy": fy,
+    }
+    stage = templates.render("settle.lmp", values)
+    setup = split_run(deck.input_text) + stage
+    session = LammpsSession(work, setup, log_file=SETTLE_LOG)
+    session.close()
+    info = json.loads((work / "settled.json").read_text())
+    dump = (work / "settled.dump").read_text().splitlines()
+    start = next(i for i, ln in enumerate(dump) if ln.startswith("ITEM: ATOMS")) + 1
+    data = np.array([[float(w) for w in ln.split()] for ln in dump[start:]])
+    data = data[np.argsort(data[:, 0])]
+    if info["ke_ratio"] >= KE_FRACTION:
+        info["note"] = f"stopped at {MAX_STEPS} steps before the kinetic energy threshold"
+    return data[:, 1:3], data[:, 3:5], data[:, 6:8], info
+
+
+def _settle_numpy(deck, work: Path):
+    from granwaves.dem.walls import WALL_GRAN, StraightWall
+    from granwaves.engines.numpy_engine import build_dem
+
+    model = deck.model
+    probe = build_dem(model)
+    side = list(probe.walls)
+    floor = StraightWall((0.0, 0.0), (0.0, 1.0), WALL_GRAN, "floor")
+    dem = build_dem(model, walls=[*side, floor], periodic_length=None)
+    mgd, n = _mgd(deck), dem.n
+    lines, done, ratio = [], 0, np.inf
+    while done < MAX_STEPS:
+        dem.run(CHECK_EVERY, setup=done == 0)
+        done += CHECK_EVERY
+        ratio = dem.kinetic_energy() / (n * mgd)
+        lines.append(f"{done} {dem.kinetic_energy():.10g} {ratio:.10g}")
+        if not np.isfinite(ratio):
+            raise RunFailed("the settling diverged (non-finite kinetic energy)")
+        if ratio < KE_FRACTION:
+            break
+    weight = float(np.sum(dem.mass)) * dem.gravity
+    side_fy = float(np.sum(dem.wall_forces_per_wall[: len(side), :, 1]))
+    (work / SETTLE_LOG).write_text(
+        "# granwaves settling (numpy engine): step ke ke/(N m g d)\n" + "\n".join(lines) + "\n"
+    )
+    info = {"steps": done, "ke_ratio": ratio, "wall_fraction": side_fy / weight}
+    if ratio >= KE_FRACTION:
+        info["note"] = f"stopped at {MAX_STEPS} steps before the kinetic energy threshold"
+    walls = dem.wall_forces_per_wall[: len(side)].sum(axis=0)
+    return dem.positions.copy(), dem.velocities.copy(), walls, info
