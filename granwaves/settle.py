@@ -99,6 +99,11 @@ def pour_packing(spec: dict, geom, packing):
 
 def settled_packing(spec: dict, geom, engine: str, packing, deck_builder):
     """(the settled packing, the manifest's ``settled`` record, the settle log's path)."""
+    if engine not in ("lammps", "numpy"):
+        raise InputError(
+            f'particles.init = "settled" is not available with the {engine} engine (the '
+            "settling runs the run's own contact law: use --engine lammps or numpy)"
+        )
     key = settle_key(spec, engine)
     entry = cache_root() / key
     reused = (entry / SETTLED_CSV).exists()

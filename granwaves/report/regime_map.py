@@ -102,6 +102,8 @@ def point_row(spec: dict, dirs: list[Path], planned: int) -> dict | None:
             t0_share.append(m["settled"].get("wall_fraction"))
 
     def top(xs):
+        if any(x is None for x in xs):
+            return "beyond the bound"  # in at least one seed
         xs = [x for x in xs if x is not None]
         return f"{max(xs):.3f}" if xs else "-"
 
@@ -117,7 +119,7 @@ def point_row(spec: dict, dirs: list[Path], planned: int) -> dict | None:
         ),
         "majority": max(counts, key=counts.get) if counts else None,
         "paper": paper_regime(spec["wall"]["mu"]),
-        "max overlap pair (bound / sampled)": f"{top(pair)} / {top(sampled)}",
+        "max overlap pair (recorded / sampled)": f"{top(pair)} / {top(sampled)}",
         "max overlap wall": top(wall),
         "wall share of weight (run)": mean(share),
         "wall share at t=0": mean(t0_share) if t0_share else "-",
@@ -156,8 +158,9 @@ def regime_map(ctx: Context) -> list[Section]:
             "waves, mu_wp >= 1.0 static column(s)",
             summary,
             "agrees" if agree_all and rows else "differs",
-            "validity from the recorded overlaps (LAMMPS: per-step bound, sampled estimate "
-            "where the bound exceeds 0.25 d); regimes as outcomes with the walls' share of the "
+            "validity from the recorded overlaps over the mean diameter (numpy engine: exact "
+            "every step; LAMMPS: a per-step bound, the sampled estimate deciding where the "
+            "bound exceeds 0.25 d); regimes as outcomes with the walls' share of the "
             "weight; intervals are 68 % Wilson intervals over the seeds. Where the majority "
             "is not the paper's regime the row says what occurs instead",
             [],
