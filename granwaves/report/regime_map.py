@@ -101,8 +101,8 @@ def point_row(spec: dict, dirs: list[Path], planned: int) -> dict | None:
         if "settled" in m:
             t0_share.append(m["settled"].get("wall_fraction"))
 
-    def top(xs):
-        if any(x is None for x in xs):
+    def top(xs, bound=True):
+        if bound and any(x is None for x in xs):
             return "beyond the bound"  # in at least one seed
         xs = [x for x in xs if x is not None]
         return f"{max(xs):.3f}" if xs else "-"
@@ -119,8 +119,8 @@ def point_row(spec: dict, dirs: list[Path], planned: int) -> dict | None:
         ),
         "majority": max(counts, key=counts.get) if counts else None,
         "paper": paper_regime(spec["wall"]["mu"]),
-        "max overlap pair (recorded / sampled)": f"{top(pair)} / {top(sampled)}",
-        "max overlap wall": top(wall),
+        "max overlap pair (recorded / sampled)": f"{top(pair)} / {top(sampled, False)}",
+        "max overlap wall": top(wall, False),
         "wall share of weight (run)": mean(share),
         "wall share at t=0": mean(t0_share) if t0_share else "-",
         "a/g": mean(accel),
