@@ -5,7 +5,8 @@ Side by side, in turn (benchmarks/side_by_side.py): the paper's frictional tube
 on) from the spaced start; the same from the settled start with an empty settle cache
 (the settling is done); and again with the cache filled (the settled discs reused, as a
 sweep's points sharing the settling inputs do). Wall times of whole ``granwaves run``
-commands; the ratios are paired round by round.
+commands; the ratios are paired round by round: settling / reused is what the settling
+adds to a default-length run.
 
     gwslot .venv/bin/python benchmarks/bench_settle.py [--repeats 3]
 """
@@ -52,10 +53,19 @@ def main() -> None:
     for name, ts in times.items():
         runs = ", ".join(f"{t:.2f}" for t in ts)
         print(f"{name:<20} median {statistics.median(ts):6.2f} s  ({runs})")
+    fresh, reused = times["settled (settling)"], times["settled (reused)"]
+    ratios = [a / b for a, b in zip(fresh, reused, strict=True)]
+    print(
+        f"settling adds {100 * (statistics.median(ratios) - 1):.0f} % to the same run with "
+        f"the settled discs reused (paired median of {', '.join(f'{r:.3f}' for r in ratios)})"
+    )
     base = times["spaced"]
     for name in ("settled (settling)", "settled (reused)"):
         ratios = [a / b for a, b in zip(times[name], base, strict=True)]
-        print(f"{name} / spaced: {statistics.median(ratios):.3f} (paired median)")
+        print(
+            f"{name} / spaced: {statistics.median(ratios):.3f} (paired median; the spaced "
+            "column falls instead of resting, a different run)"
+        )
 
 
 if __name__ == "__main__":

@@ -94,14 +94,14 @@ def mu_wp_regimes(ctx: Context) -> list[Section]:
             1 for r in g.analysis.runs if r.regime.get("regime_if_valid") == "accelerating"
         )
         if mu <= paper.MU_WP_ACCELERATING_UP_TO:
-            expected = "accelerating"
+            expected = "free fall"  # regime 2, "constantly increase their speeds" (issue 21)
         elif mu >= paper.MU_WP_STATIC_FROM:
             expected = "static column"
         else:
             expected = "steady waves"
         major = _majority(fr)
-        if major == "invalid" and expected == "accelerating":
-            major = "accelerating" if invalid_accel > 0.5 * n else major
+        if major == "accelerating" and expected == "free fall":
+            major = "accelerating (not free)"
         ok &= major == expected
         rows.append(
             {
@@ -109,7 +109,9 @@ def mu_wp_regimes(ctx: Context) -> list[Section]:
                 "steps": g.spec["run"]["steps"],
                 "seeds": n,
                 "steady": f"{round(fr.get('steady waves', 0) * n)}/{n}",
+                "free fall": f"{round(fr.get('free fall', 0) * n)}/{n}",
                 "accelerating": f"{round(fr.get('accelerating', 0) * n)}/{n}",
+                "intermittent": f"{round(fr.get('intermittent', 0) * n)}/{n}",
                 "static": f"{round(fr.get('static column', 0) * n)}/{n}",
                 "undetermined": f"{round(fr.get('undetermined', 0) * n)}/{n}",
                 "invalid or failed": f"{round(fr.get('invalid', 0) * n)}/{n}",
@@ -123,11 +125,13 @@ def mu_wp_regimes(ctx: Context) -> list[Section]:
         Section(
             "mu_wp",
             "Regimes of the static-friction tube against mu_wp (fractions of seeds)",
-            "mu_wp <= 0.6 accelerating, mu_wp >= 1.0 static column(s), steady waves between",
+            "mu_wp <= 0.6 accelerating ('constantly increase their speeds': free fall), "
+            "mu_wp >= 1.0 static column(s), steady waves between",
             "; ".join(
                 f"mu_wp={r['mu_wp']:g}"
                 + (f" ({r['steps']} steps)" if r["steps"] != 50000 else "")
-                + f": steady {r['steady']}, accel. {r['accelerating']}, static {r['static']}, "
+                + f": free fall {r['free fall']}, steady {r['steady']}, accel. "
+                f"{r['accelerating']}, intermittent {r['intermittent']}, static {r['static']}, "
                 f"invalid/failed {r['invalid or failed']}"
                 for r in rows
             ),

@@ -210,8 +210,6 @@ def janssen_section(ctx: Context) -> list[Section]:
     rows = []
     for spec, dirs, _ in sorted(finished_groups(wf), key=lambda g: g[0]["wall"]["mu"]):
         mu = spec["wall"]["mu"]
-        if mu < 1.0:
-            continue
         fits = []
         for d in dirs:
             m = json.loads((d / MANIFEST_FILE).read_text())
@@ -236,6 +234,7 @@ def janssen_section(ctx: Context) -> list[Section]:
         )
         janssen = np.mean([f["rho_b"] for f in fits]) * spec["run"]["gravity"] / (2 * mu)
         static = sum(f["static_by_paper"] for f in fits)
+        observed = analyze_point(dirs, REPORT_OPTIONS).regime_fractions.get("static column", 0)
         rows.append(
             {
                 "mu_wp": mu,
@@ -247,6 +246,7 @@ def janssen_section(ctx: Context) -> list[Section]:
                 "rho g W / P_s": pm(*ratio, digits=3),
                 "paper's criterion mu > rho g W / P_s": f"{static}/{len(fits)} static",
                 "Janssen P_s = rho_b g W / (2 mu_wp)": f"{janssen:.0f}",
+                "observed static": f"{round(observed * len(dirs))}/{len(dirs)}",
             }
         )
     if not rows:
@@ -265,7 +265,9 @@ def janssen_section(ctx: Context) -> list[Section]:
             "fit P_s (1 - exp(-z/lambda)) to the side walls' normal force per length per "
             "depth bin (1 cm) of each settled column at t = 0 (before the floor goes); mean "
             "+- error over the seeds. A saturation far above Janssen's rho_b g W / (2 mu_wp) "
-            "is stress locked in by the pour (the mobilised friction mu_eff < mu_wp)",
+            "is stress locked in by the pour (the mobilised friction mu_eff < mu_wp). The "
+            "criterion, evaluated with each column's own P_s, is set against the regime the "
+            "column then has (observed static)",
             [],
             "granwaves sweep workflows/regime_map_settled.toml -j 1",
             rows,
