@@ -95,6 +95,8 @@ RUN_OUTPUTS = (
     BINS_FILE,
     OUTFLOW_FILE,
     FIELDS_FILE,
+    "overlaps.dat",  # granwaves.overlaps.OVERLAP_FILE
+    "settle.log",  # granwaves.settle.SETTLE_LOG
     "density.png",
     "velocity.png",
     "analysis.json",
