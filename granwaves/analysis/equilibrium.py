@@ -208,6 +208,7 @@ class FrontTest:
     growth: tuple[float, float]
     source: str | None
     reasons: list[str]
+    horizon_s: float = math.nan  # time over which the growth was measured
 
     def to_json(self) -> dict:
         return {
@@ -221,6 +222,7 @@ class FrontTest:
             "tangent_inside": list(self.tangents[1]),
             "mean_flow": list(self.mean_flow),
             "growth_rate": list(self.growth),
+            "growth_horizon_s": self.horizon_s,
             "equilibrium": self.source,
             "reasons": self.reasons,
         }
@@ -288,7 +290,7 @@ def judge_front(
             reasons.append("the speed is outside J's chord and tangents: not kinetic")
     return FrontTest(
         verdict, speed, speed_err, n_inside, n_outside, chord, tangents, mean_flow,
-        (growth, growth_err), None if eq is None else eq.source, reasons,
+        (growth, growth_err), None if eq is None else eq.source, reasons, horizon_s,
     )  # fmt: skip
 
 

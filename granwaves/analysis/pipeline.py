@@ -38,6 +38,7 @@ from granwaves.analysis.regimes import (
     stagnant_zones,
 )
 from granwaves.analysis.result import Analysis, FluxDensity, RunAnalysis, WaveTest
+from granwaves.analysis.tracking import TrackingOptions
 from granwaves.analysis.validity import check_validity
 from granwaves.analysis.waves import NotEnoughData, WaveOptions, WaveResult, measure_waves
 from granwaves.errors import InputError
@@ -54,6 +55,7 @@ class AnalysisOptions:
     flux: FluxOptions = field(default_factory=FluxOptions)
     character: CharacterOptions = field(default_factory=CharacterOptions)
     r_scan: tuple[float, ...] = R_SCAN
+    tracking: TrackingOptions = field(default_factory=TrackingOptions)
 
 
 def density_contrast(fields: Fields) -> float:
@@ -165,6 +167,7 @@ def analyze_run(run: Run, opts: AnalysisOptions | None = None) -> RunAnalysis:
         # without the file name: the same run gives the same table row wherever it ran
         reason = f"not enough data: {str(exc).replace(f'{fields.source}: ', '', 1)}"
     slope, slope_err = curve.slope_at(fields.mean_density()) if curve else (None, None)
+    tracking, patterns = _tracked(fields, res, opts)
     return RunAnalysis(
         label=run.name,
         path=str(run.path),
@@ -187,7 +190,20 @@ def analyze_run(run: Run, opts: AnalysisOptions | None = None) -> RunAnalysis:
         flux_slope=slope,
         flux_slope_err=slope_err,
         slopes_by_degree=curve.slopes_by_degree(fields.mean_density()) if curve else {},
+        tracking=tracking,
+        dispersion=patterns,
     )
+
+
+def _tracked(fields: Fields, res: WaveResult | None, opts: AnalysisOptions):
+    """Dense/dilute regions tracked (:mod:`.tracking`) and the omega(k) patterns
+    (:mod:`.physical_waves`) of a run whose waves were measured."""
+    from granwaves.analysis.physical_waves import dispersion
+    from granwaves.analysis.tracking import track_regions
+
+    if res is None:
+        return None, []
+    return track_regions(fields, opts.tracking), dispersion(fields, opts.waves.fourier_snr)
 
 
 def _pooled_curve(
@@ -291,11 +307,15 @@ def regime_fractions(runs: list[RunAnalysis], failed: int = 0) -> dict[str, floa
     return {k: v / total for k, v in counts.items() if v}
 
 
-def analyze_runs(runs: list[Run], opts: AnalysisOptions | None = None, failed: int = 0) -> Analysis:
+def analyze_runs(
+    runs: list[Run], opts: AnalysisOptions | None = None, failed: int = 0, equilibrium=None
+) -> Analysis:
     """Analyse the runs of one point (seeds, replicas) or several pooled points.
 
     ``failed``: runs of the point that failed after starting (e.g. LAMMPS "Lost atoms");
-    they count as invalid in the regime fractions.
+    they count as invalid in the regime fractions. ``equilibrium``: the J(n) the tracked
+    fronts are tested on (:mod:`.equilibrium`); default: the homogeneous states of
+    these runs if they span three densities, else their steady-state bins.
     """
     opts = opts or AnalysisOptions()
     t0 = time.perf_counter()
@@ -311,8 +331,23 @@ def analyze_runs(runs: list[Run], opts: AnalysisOptions | None = None, failed: i
         ),
         regime_fractions=regime_fractions(per_run, failed),
     )
+    set_waves(analysis, equilibrium)
     analysis.timing["analysis_s"] = time.perf_counter() - t0
     return analysis
+
+
+def set_waves(analysis: Analysis, equilibrium=None) -> None:
+    """One row per physical wave (:mod:`.physical_waves`), the fronts tested on
+    ``equilibrium`` or the J(n) of the analysis' own runs (:func:`analyze_runs`)."""
+    from granwaves.analysis.equilibrium import from_bins, fundamental_diagram
+    from granwaves.analysis.physical_waves import build_waves
+
+    t0 = time.perf_counter()
+    eq = equilibrium or fundamental_diagram(analysis.runs)
+    eq = eq or from_bins(analysis.flux_density.pooled)
+    analysis.equilibrium = eq
+    analysis.waves = build_waves(analysis.runs, eq)
+    analysis.timing["waves_s"] = time.perf_counter() - t0
 
 
 def analyze_point(run_dirs: list[str | Path], opts: AnalysisOptions | None = None) -> Analysis:
@@ -349,6 +384,7 @@ def write_outputs(analysis: Analysis, out: Path, figures: bool = True) -> dict:
             name = "waves.png" if len(analysis.runs) == 1 else f"waves_{r.label}.png"
             p = plot_waves(r, out / name)
             drawn += [str(p)] if p else []
+        drawn += _draw_tracks(analysis, out)
     for r in analysis.runs:  # the run's own space-time diagrams (granwaves.plot), when present
         own = (Path(r.path) / "density.png", Path(r.path) / "velocity.png")
         drawn += [str(p) for p in own if p.exists()]
@@ -382,3 +418,16 @@ def analyze_directory(
 
     run = load_run(run_dir)
     return write_outputs(analyze_runs([run], opts), Path(run_dir), figures=figures)
+
+
+def _draw_tracks(analysis: Analysis, out: Path) -> list[str]:
+    """``tracks.png`` (``tracks_<run>.png``): each run's tracks over its density picture."""
+    from granwaves.analysis.tracking_plot import plot_tracks
+
+    drawn = []
+    for r in analysis.runs:
+        if r.tracking is None:
+            continue
+        name = "tracks.png" if len(analysis.runs) == 1 else f"tracks_{r.label}.png"
+        drawn.append(str(plot_tracks(r.fields, r.tracking, out / name, title=r.label)))
+    return drawn

@@ -104,6 +104,8 @@ class RunAnalysis:
     flux_slope_pooled: float | None = None
     flux_slope_pooled_err: float | None = None
     slopes_by_degree: dict[int, list[float]] = field(default_factory=dict)
+    tracking: Any = None  # analysis.tracking.Tracking: dense/dilute regions followed
+    dispersion: list = field(default_factory=list)  # physical_waves.Pattern: omega(k) lines
 
     @property
     def valid(self) -> bool:
@@ -170,6 +172,8 @@ class RunAnalysis:
             "speed_vs_slope": {**vs.to_json(), "combined_err": vs.difference_err},
             "wave_tests": [t.to_json() for t in self.tests],
             "waves": self.waves.as_dict() if self.waves is not None else None,
+            "tracking": self.tracking.to_json() if self.tracking is not None else None,
+            "dispersion": [p.to_json() for p in self.dispersion],
         }
         if self.flux_slope_pooled is not None:
             out["flux_slope_pooled"] = self.flux_slope_pooled
@@ -255,6 +259,8 @@ class Analysis:
     timing: dict[str, float] = field(default_factory=dict)
     figures: list[str] = field(default_factory=list)
     outputs: list[str] = field(default_factory=list)
+    waves: list = field(default_factory=list)  # physical_waves.PhysicalWave: one per wave
+    equilibrium: Any = None  # equilibrium.Equilibrium: the J(n) the fronts are tested on
 
     @property
     def valid_runs(self) -> list[RunAnalysis]:
@@ -325,6 +331,8 @@ class Analysis:
             "schema": SCHEMA,
             "paper": PAPER,
             "branches": [b.to_json() for b in self.branches],
+            "waves": [w.to_json() for w in self.waves],
+            "equilibrium": self.equilibrium.to_json() if self.equilibrium is not None else None,
             "verdict": self.verdict,
             "mean_flow": self.mean_flow.to_json(),
             "regime_fractions": self.regime_fractions,

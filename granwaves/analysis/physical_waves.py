@@ -1,0 +1,355 @@
+"""One row per physical wave: the methods' waves merged into patterns, then across runs.
+
+Why: the Fourier method clusters spectral peaks by *phase* velocity -omega/k, so one
+pattern whose phase velocity differs between wavenumbers (dispersion, or a pattern that
+changes shape as it moves) appears as several branches (:mod:`.branches`). Here:
+
+1. **Dispersion** (:func:`dispersion`, periodic runs). The spectral peaks of every mode
+   k_m = 2 pi m / L (the Fourier method's peaks, same threshold) are grouped into
+   patterns, lines in the (k, omega) plane: a line through the origin (a rigid pattern:
+   every harmonic at one phase velocity) or a line omega = omega_0 - c_g k through
+   three or more modes (a dispersive pattern, group velocity c_g = -d omega / dk), at
+   most one peak per mode, within two frequency bins. Strongest peaks first; a peak that
+   fits no line is a pattern of its own (one mode).
+2. **Per run** (:func:`run_waves`). Each pattern that holds a significant Fourier wave
+   is a wave; its Fourier branches (phase velocities at several k) merge into it. A
+   tracking population (:mod:`.tracking`) joins the wave whose phase or group velocity
+   it matches (within max(8 cm/s, 30 %, 3 errors)), or is a wave of its own; the
+   cross-correlation waves join likewise. The wave's speed is the tracking speed where
+   tracks exist (the paper's method: "the slopes of high density regions"), else the
+   Fourier phase speed.
+3. **Per point** (:func:`build_waves`). Run waves are grouped across runs like the
+   branches (:func:`.branches.group_waves`); each physical wave reports its mean speed
+   with the error between runs, every method's mean beside it (``methods``), where two
+   methods differ by more than three combined errors the row says so, and the kinetic
+   verdict of its tracked fronts against the equilibrium J(n) (:mod:`.equilibrium`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from granwaves.analysis.equilibrium import Equilibrium, judge_front, judge_population
+from granwaves.analysis.fieldsio import Fields
+from granwaves.analysis.kinetic import UNDETERMINED
+from granwaves.stats import RunMean, mean_over_runs
+
+#: methods of a physical wave, in the order they are shown
+METHODS = ("tracking", "fourier", "fourier_group", "xcorr")
+#: two methods "disagree" beyond this many combined errors
+DISAGREE_SIGMA = 3.0
+
+
+@dataclass
+class Pattern:
+    """A line of spectral peaks in (k, omega): one pattern's dispersion."""
+
+    k: list[float]  # rad/cm
+    omega: list[float]  # rad/s
+    snr: list[float]
+    group_speed: float | None  # -d omega / dk (None: one mode, or rigid)
+    rigid: bool
+
+    @property
+    def phase_speeds(self) -> list[float]:
+        return [-w / k for k, w in zip(self.k, self.omega, strict=True)]
+
+    @property
+    def phase_speed(self) -> float:
+        """Phase velocity at the pattern's strongest mode."""
+        return self.phase_speeds[int(np.argmax(self.snr))]
+
+    def speeds(self) -> list[float]:
+        return self.phase_speeds + ([self.group_speed] if self.group_speed is not None else [])
+
+    def to_json(self) -> dict:
+        return {
+            "k": self.k,
+            "omega": self.omega,
+            "snr": self.snr,
+            "phase_speeds": self.phase_speeds,
+            "phase_speed": self.phase_speed,
+            "group_speed": self.group_speed,
+            "rigid": self.rigid,
+        }
+
+
+def _peaks(fields: Fields, snr: float) -> tuple[list[tuple[int, float, float, float]], float]:
+    from granwaves.analysis.spectral import _spectral_peaks, spectrum
+    from granwaves.analysis.wavecore import density_fluctuations
+
+    x, _ = density_fluctuations(fields)
+    spec = spectrum(x, fields.dt, fields.dy, True, 4)
+    peaks = [
+        (m, float(spec.k[m]), om, p / spec.floor[m])
+        for m in range(spec.k.size)
+        for om, p in _spectral_peaks(spec, m, snr)
+    ]
+    return peaks, spec.d_omega
+
+
+def dispersion(fields: Fields, snr: float = 12.0) -> list[Pattern]:
+    """The patterns of a periodic run's spectral peaks (module docstring), strongest
+    first; [] for an open run."""
+    if not fields.periodic or fields.nt < 8 or fields.nb < 4:
+        return []
+    peaks, d_omega = _peaks(fields, snr)
+    tol = 2.0 * d_omega
+    free = sorted(peaks, key=lambda p: -p[3])
+    out: list[Pattern] = []
+    while free:
+        seed = free[0]
+        lines = [(0.0, -seed[2] / seed[1], True)]  # (omega_0, c, rigid): omega = w0 - c k
+        for q in free[1:]:
+            if q[0] != seed[0]:
+                c = -(q[2] - seed[2]) / (q[1] - seed[1])
+                lines.append((seed[2] + c * seed[1], c, False))
+        best, best_score = [seed], -1.0
+        best_line = lines[0]
+        for w0, c, rigid in lines:
+            members = {}
+            for p in free:
+                if abs(p[2] - (w0 - c * p[1])) <= tol and (
+                    p[0] not in members or p[3] > members[p[0]][3]
+                ):
+                    members[p[0]] = p
+            if seed[0] not in members or members[seed[0]] is not seed:
+                continue
+            if not rigid and len(members) < 3:
+                continue
+            score = sum(p[3] for p in members.values())
+            if score > best_score:
+                best, best_score, best_line = list(members.values()), score, (w0, c, rigid)
+        best.sort(key=lambda p: p[1])
+        rigid = best_line[2]
+        group = None
+        if len(best) >= 3 and not rigid:
+            k = np.array([p[1] for p in best])
+            w = np.array([p[2] for p in best])
+            group = float(-np.polyfit(k, w, 1)[0])
+        elif rigid and len(best) >= 2:
+            group = -best[0][2] / best[0][1]  # a rigid pattern: group = phase velocity
+        out.append(
+            Pattern([p[1] for p in best], [p[2] for p in best], [p[3] for p in best], group, rigid)
+        )
+        used = {id(p) for p in best}
+        free = [p for p in free if id(p) not in used]
+    return out
+
+
+@dataclass
+class RunWave:
+    """One physical wave in one run: each method's speed and error."""
+
+    speeds: dict[str, tuple[float, float | None]]  # method -> (speed, error)
+    strength: float
+    pattern: Pattern | None = None
+    population: object | None = None  # tracking.Population
+    merged_branches: list[float] = field(default_factory=list)  # Fourier phase speeds merged
+    front: object | None = None  # equilibrium.FrontTest
+
+    @property
+    def speed(self) -> float:
+        m = "tracking" if "tracking" in self.speeds else "fourier"
+        m = m if m in self.speeds else next(iter(self.speeds))
+        return self.speeds[m][0]
+
+    @property
+    def speed_err(self) -> float | None:
+        m = "tracking" if "tracking" in self.speeds else "fourier"
+        m = m if m in self.speeds else next(iter(self.speeds))
+        return self.speeds[m][1]
+
+    def matches(self, c: float, err: float | None) -> float | None:
+        """Distance of speed c to this wave's speeds if within tolerance, else None."""
+        cands = [v for v, _ in self.speeds.values()]
+        if self.pattern is not None:
+            cands += self.pattern.speeds()
+        best = None
+        for v in cands:
+            tol = max(8.0, 0.3 * max(abs(v), abs(c)), 3.0 * (err or 0.0))
+            d = abs(v - c)
+            if d <= tol and (best is None or d < best):
+                best = d
+        return best
+
+
+def _finite(v) -> bool:
+    return v is not None and math.isfinite(v)
+
+
+def run_waves(run, eq: Equilibrium | None) -> list[RunWave]:
+    """The physical waves of one run (RunAnalysis), strongest first (module docstring)."""
+    from granwaves.analysis.tracking import populations
+
+    res = run.waves
+    out: list[RunWave] = []
+    fourier = [w for w in (res.fourier if res else []) if _finite(w.speed)]
+    for pat in run.dispersion:
+        ws = [
+            w
+            for w in fourier
+            if any(abs(w.full_record_speed - c) <= max(3.0, 0.1 * abs(c)) for c in pat.speeds())
+        ]
+        if not ws:
+            continue
+        lead = max(ws, key=lambda w: w.strength)
+        speeds = {"fourier": (float(lead.speed), lead.stderr)}
+        if pat.group_speed is not None and not pat.rigid:
+            speeds["fourier_group"] = (pat.group_speed, None)
+        rw = RunWave(speeds, float(sum(w.strength for w in ws)), pat)
+        rw.merged_branches = sorted(float(w.speed) for w in ws)
+        fourier = [w for w in fourier if w not in ws]
+        out.append(rw)
+    for w in fourier:  # a significant Fourier wave whose peaks fell below the line search
+        out.append(RunWave({"fourier": (float(w.speed), w.stderr)}, float(w.strength)))
+        out[-1].merged_branches = [float(w.speed)]
+    flow = (run.mean_flow.mean, run.mean_flow.err)
+    for pop in populations(run.tracking) if run.tracking is not None else []:
+        match = [(rw.matches(pop.speed, pop.speed_err), rw) for rw in out]
+        match = [m for m in match if m[0] is not None and "tracking" not in m[1].speeds]
+        if match:
+            rw = min(match, key=lambda m: m[0])[1]
+        else:
+            rw = RunWave({}, pop.weight_fraction * 0.5)
+            out.append(rw)
+        rw.speeds = {"tracking": (pop.speed, pop.speed_err), **rw.speeds}
+        rw.population = pop
+        rw.front = judge_population(pop, flow, eq)
+    for w in res.xcorr if res else []:
+        if not _finite(w.speed):
+            continue
+        match = [(rw.matches(w.speed, w.stderr), rw) for rw in out]
+        match = [m for m in match if m[0] is not None and "xcorr" not in m[1].speeds]
+        if match:
+            min(match, key=lambda m: m[0])[1].speeds["xcorr"] = (float(w.speed), w.stderr)
+    out.sort(key=lambda rw: -rw.strength)
+    return out
+
+
+@dataclass
+class PhysicalWave:
+    """One physical wave followed through the runs of a point."""
+
+    direction: str
+    speed: RunMean
+    runs: list[str]
+    n_runs_total: int
+    methods: dict[str, RunMean]
+    merged_branches: list[float]
+    verdict: str
+    reasons: list[str]
+    disagreements: list[str]
+    front: dict | None
+    run_verdicts: list[str]
+
+    @property
+    def n_runs(self) -> int:
+        return len(self.runs)
+
+    def method(self, name: str) -> RunMean | None:
+        return self.methods.get(name)
+
+    def to_json(self) -> dict:
+        return {
+            "direction": self.direction,
+            "speed": self.speed.mean,
+            "speed_err": self.speed.err,
+            "speed_method": "tracking" if "tracking" in self.methods else "fourier",
+            "n_runs": self.n_runs,
+            "n_runs_total": self.n_runs_total,
+            "runs": self.runs,
+            "run_speeds": list(self.speed.values),
+            "verdict": self.verdict,
+            "reasons": self.reasons,
+            "run_verdicts": self.run_verdicts,
+            "methods": {k: v.mean for k, v in self.methods.items()},
+            "method_errs": {k: v.err for k, v in self.methods.items()},
+            "method_runs": {k: v.n_runs for k, v in self.methods.items()},
+            "methods_agree": not self.disagreements,
+            "disagreements": self.disagreements,
+            "merged_branches": self.merged_branches,
+            "front": self.front,
+        }
+
+
+def _disagreements(methods: dict[str, RunMean]) -> list[str]:
+    out = []
+    names = [m for m in ("tracking", "fourier", "xcorr") if m in methods]
+    for i, a in enumerate(names):
+        for b in names[i + 1 :]:
+            ma, mb = methods[a], methods[b]
+            ea, eb = ma.err or 0.0, mb.err or 0.0
+            if ma.mean is None or mb.mean is None:
+                continue
+            e = math.hypot(ea, eb)
+            if abs(ma.mean - mb.mean) > DISAGREE_SIGMA * max(e, 1e-9):
+                note = (
+                    f"{a} {ma.mean:.3g} +- {ea:.2g} and {b} {mb.mean:.3g} +- {eb:.2g} cm/s "
+                    f"differ by {abs(ma.mean - mb.mean) / max(e, 1e-9):.1f} errors"
+                )
+                g = methods.get("fourier_group")
+                if a == "tracking" and b == "fourier" and g is not None and g.mean is not None:
+                    if abs(ma.mean - g.mean) < abs(ma.mean - mb.mean):
+                        note += f"; tracking is nearer the group velocity {g.mean:.3g}"
+                out.append(note)
+    return out
+
+
+def build_waves(runs: list, eq: Equilibrium | None) -> list[PhysicalWave]:
+    """Physical waves of the valid runs (RunAnalysis) of a point, most runs first."""
+    from granwaves.analysis.branches import group_waves
+
+    valid = [r for r in runs if r.valid]
+    per_run = [(i, run_waves(r, eq)) for i, r in enumerate(valid)]
+    entries = [(i, rw) for i, ws in per_run for rw in ws]
+    point_flow = mean_over_runs([r.mean_flow.mean for r in valid], [r.mean_flow.err for r in valid])
+    out = []
+    for members in group_waves(entries):
+        rws = [rw for _, rw in members]
+        speed = mean_over_runs([rw.speed for rw in rws], [rw.speed_err for rw in rws])
+        methods = {}
+        for m in METHODS:
+            got = [rw.speeds[m] for rw in rws if m in rw.speeds]
+            if got:
+                methods[m] = mean_over_runs([v for v, _ in got], [e for _, e in got])
+        fronts = [rw.front for rw in rws if rw.front is not None]
+        reasons, front_json = [], None
+        verdict = UNDETERMINED
+        if fronts:
+            growth = mean_over_runs([f.growth[0] for f in fronts], [f.growth[1] for f in fronts])
+            tr = methods["tracking"]
+            test = judge_front(
+                tr.mean,
+                tr.err if tr.err is not None else math.nan,
+                float(np.mean([f.n_inside for f in fronts])),
+                float(np.mean([f.n_outside for f in fronts])),
+                growth.mean if growth.mean is not None else math.nan,
+                growth.err if growth.err is not None else math.nan,
+                float(np.mean([f.horizon_s for f in fronts])),
+                (point_flow.mean, point_flow.err),
+                eq,
+            )
+            verdict, reasons, front_json = test.verdict, test.reasons, test.to_json()
+        else:
+            reasons = ["no tracked front: the kinetic test needs tracks"]
+        out.append(
+            PhysicalWave(
+                direction="up" if (speed.mean or 0.0) > 0 else "down",
+                speed=speed,
+                runs=[valid[i].label for i, _ in members],
+                n_runs_total=len(valid),
+                methods=methods,
+                merged_branches=sorted(c for rw in rws for c in rw.merged_branches),
+                verdict=verdict,
+                reasons=reasons,
+                disagreements=_disagreements(methods),
+                front=front_json,
+                run_verdicts=[rw.front.verdict if rw.front else UNDETERMINED for rw in rws],
+            )
+        )
+    out.sort(key=lambda w: (-w.n_runs, -sum(1 for m in w.methods if m != "fourier_group")))
+    return out
