@@ -19,6 +19,12 @@ Modules (matplotlib is imported only by figures; dumps are binned by granwaves.d
 * :mod:`.regimes`    steady / accelerating / static from v_cm(t) with its error
 * :mod:`.kinetic`    tangent and chord slopes, kinetic / dynamic / advected verdicts
 * :mod:`.branches`   waves grouped into branches across runs (seeds, replicas)
+* :mod:`.tracking`   method 3: dense and dilute regions tracked (the paper's "slopes of
+  high density regions"), births, deaths, splits, merges; ``tracking_plot``: tracks.png
+* :mod:`.physical_waves`  one row per physical wave: omega(k) patterns, branches merged
+* :mod:`.equilibrium`  J(n) of homogeneous states; the kinetic test of tracked fronts
+* :mod:`.synthetic_fronts`  Lighthill-Whitham, advected, dynamic and rigid test classes
+* :mod:`.longrun`    long-lived states: mean flow across seeds, change points
 * :mod:`.pipeline`   runs -> :class:`.result.Analysis` (``analyze_runs``, ``analyze_point``)
 * :mod:`.result`     the typed result and its one ``to_json``
 * :mod:`.tables`     ``branches.csv``, ``wave_speeds.csv``, ``flux_density.csv``, sweep columns

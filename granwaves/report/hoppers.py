@@ -14,6 +14,7 @@ from granwaves.report.common import (
     point_groups,
 )
 from granwaves.report.runs import run_workflow
+from granwaves.report.wave_rows import shown_waves, wave_row, wave_text
 
 
 def _contrast(g: PointGroup) -> tuple[float | None, float | None]:
@@ -28,6 +29,14 @@ def _branch_text(b) -> str:
     )
 
 
+def _wave(analysis, direction: str, verdict: str | None = None):
+    """The physical wave moving ``direction`` seen in most seeds (with ``verdict``)."""
+    for w in shown_waves(analysis):
+        if w.direction == direction and verdict in (None, w.verdict):
+            return w
+    return None
+
+
 def _fig_mdhop(ctx: Context) -> Section:
     wf = run_workflow("fig_mdhop", ctx.out, ctx.jobs, ctx.quick)
     rows, figs = [], []
@@ -35,26 +44,13 @@ def _fig_mdhop(ctx: Context) -> Section:
     for g in sorted(point_groups(wf), key=lambda g: g.spec["geometry"]["half_angle_deg"]):
         theta = g.spec["geometry"]["half_angle_deg"]
         a = g.analysis
-        for d in ("up", "down"):
-            b = a.branch(d)
-            if b is None:
-                continue
-            rows.append(
-                {
-                    "theta": theta,
-                    "direction": d,
-                    "speed": pm(b.speed.mean, b.speed.err),
-                    "seeds": f"{b.n_runs}/{b.n_runs_total}",
-                    "v_cm": pm(b.vs_flow.reference, b.vs_flow.reference_err),
-                    "growth (1/s)": pm(b.growth.mean, b.growth.err, 3),
-                    "correlation (supporting)": pm(b.correlation.mean, b.correlation.err, 2),
-                    "verdict": b.verdict,
-                }
-            )
+        ref = paper.HOPPER_UPWARD if theta > 0 else paper.HOPPER_TUBE_REFERENCE
+        for w in shown_waves(a):  # one row per physical wave (issue 23)
+            rows.append({"theta": theta, **wave_row(w, ref if w.direction == "up" else None)})
         if theta == 1.0:
-            up1, down1 = a.branch("up"), a.branch("down")
+            up1, down1 = _wave(a, "up"), _wave(a, "down")
         if theta == 0.0:
-            tube_up = a.branch("up")
+            tube_up = _wave(a, "up")
         for n in ("density.png", "velocity.png"):
             f = ctx.figure(wf.run_dir(g.point) / n, f"mdhop_theta{theta:g}_{n}")
             figs += [f] if f else []
@@ -68,13 +64,15 @@ def _fig_mdhop(ctx: Context) -> Section:
         "Fig. mdhop — hoppers theta = 0, 1, 4 deg: upward and downward waves",
         "theta = 1: an upward wave (113 ± 4, correlated with velocity: kinetic) and a downward "
         "one (no correlation, growing: dynamic); tube reference 93 ± 10",
-        f"theta = 1: {_branch_text(up1) if up1 else 'no upward branch'}; "
-        f"{_branch_text(down1) if down1 else 'no downward branch'}; tube (theta = 0): "
-        f"{_branch_text(tube_up) if tube_up else 'no upward branch'}",
+        f"theta = 1: {wave_text(up1) if up1 else 'no upward wave'}; "
+        f"{wave_text(down1) if down1 else 'no downward wave'}; tube (theta = 0): "
+        f"{wave_text(tube_up) if tube_up else 'no upward wave'}",
         "agrees" if ok and kinetic_up and dynamic_down else "differs",
-        f"upward speed z = {z:.1f} against the paper; upward branch "
-        f"{up1.verdict if up1 else 'missing'}, downward branch "
-        f"{down1.verdict if down1 else 'missing'} (the paper: kinetic and dynamic)",
+        f"upward speed z = {z:.1f} against the paper; upward wave "
+        f"{up1.verdict if up1 else 'missing'}, downward wave "
+        f"{down1.verdict if down1 else 'missing'} (the paper: kinetic and dynamic); one row "
+        "per physical wave, its speed the tracking speed where tracked; the kinetic test "
+        "uses the hoppers' own steady-state bins (no homogeneous states in a hopper)",
         figs,
         wf.command(),
         rows,
@@ -87,8 +85,8 @@ def _table_vhop(ctx: Context) -> Section:
     for g in sorted(point_groups(wf), key=lambda g: g.spec["geometry"]["half_angle_deg"]):
         theta = g.spec["geometry"]["half_angle_deg"]
         vp, ep = paper.TABLE_VHOP[theta]
-        dyn = g.analysis.branch("down", "dynamic")
-        down = g.analysis.branch("down")
+        dyn = _wave(g.analysis, "down", "dynamic")
+        down = _wave(g.analysis, "down")
         if dyn is not None:
             n_dynamic += 1
             ok, z = agree(dyn.speed.mean, dyn.speed.err, vp, ep)
@@ -96,15 +94,21 @@ def _table_vhop(ctx: Context) -> Section:
             ours, verdict = pm(dyn.speed.mean, dyn.speed.err), "agrees" if ok else "differs"
         else:
             ours, z, verdict = "no dynamic wave found", float("nan"), "no dynamic wave"
+        shown = down or dyn
         rows.append(
             {
                 "theta": theta,
                 "paper": pm(vp, ep),
-                "ours (dynamic downward branch)": ours,
-                "strongest downward branch": _branch_text(down) if down else "none",
+                "ours (dynamic downward wave)": ours,
+                "strongest downward wave": wave_text(down) if down else "none",
+                **(
+                    {k: v for k, v in wave_row(shown).items() if k not in ("wave", "speed")}
+                    if shown
+                    else {}
+                ),
                 "v_cm": pm(g.analysis.mean_flow.mean, g.analysis.mean_flow.err),
                 "z": round(z, 1) if z == z else "n/a",
-                "verdict": verdict,
+                "verdict (vs paper)": verdict,
             }
         )
     return Section(
@@ -112,11 +116,12 @@ def _table_vhop(ctx: Context) -> Section:
         "Table vhop — downward dynamic wave speed against theta",
         "-49 ± 3, -40 ± 5, -26 ± 4, -21 ± 5, -18 ± 4 for theta = 1, 2, 4, 6, 8: the magnitude "
         "falls as theta grows",
-        ", ".join(f"{r['theta']:g}°: {r['ours (dynamic downward branch)']}" for r in rows),
+        ", ".join(f"{r['theta']:g}°: {r['ours (dynamic downward wave)']}" for r in rows),
         "agrees" if n_agree == len(rows) else "differs",
-        f"a dynamic (growing) downward branch at {n_dynamic} of {len(rows)} angles, "
-        f"{n_agree} agreeing with the paper; the other downward branches do not grow "
-        "(growth rates in the table) and are not the paper's dynamic waves",
+        f"a dynamic (growing) downward wave at {n_dynamic} of {len(rows)} angles, "
+        f"{n_agree} agreeing with the paper; the other downward waves do not grow "
+        "and are not the paper's dynamic waves (one row per physical wave, tracking "
+        "speed beside Fourier and xcorr)",
         [],
         wf.command(),
         rows,

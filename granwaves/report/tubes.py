@@ -13,9 +13,20 @@ from granwaves.rundir import MANIFEST_FILE
 
 
 def tube_sections(ctx: Context) -> list[Section]:
+    from granwaves.analysis.equilibrium import fundamental_diagram
+    from granwaves.analysis.pipeline import set_waves
+
     wf = run_workflow("table_vdense", ctx.out, ctx.jobs, ctx.quick)
     groups = sorted(point_groups(wf), key=lambda g: g.spec["particles"]["count"])
-    return [_fig_mdtube(ctx, wf, groups), _table_vdense(wf, groups), _fig_fdtube(ctx, wf, groups)]
+    # the fronts of every N are tested on the homogeneous states of all N (issue 23)
+    eq = fundamental_diagram([r for g in groups for r in g.analysis.runs])
+    for g in groups:
+        set_waves(g.analysis, eq)
+    return [
+        _fig_mdtube(ctx, wf, groups),
+        _table_vdense(wf, groups),
+        _fig_fdtube(ctx, wf, groups, eq),
+    ]
 
 
 def shown(group: PointGroup) -> list:
@@ -57,60 +68,52 @@ def _fig_mdtube(ctx: Context, wf: WorkflowRuns, groups: list[PointGroup]) -> Sec
 
 
 def _table_vdense(wf: WorkflowRuns, groups: list[PointGroup]) -> Section:
-    rows, matched = [], {}
+    from granwaves.report.wave_rows import shown_waves, wave_row, wave_sentence, wave_text
+
+    rows, matched, sentences = [], {}, []
     for g in groups:
         n_part = g.spec["particles"]["count"]
         n_mean, v_paper, e_paper = paper.TABLE_VDENSE[n_part]
         a = g.analysis
-        for b in shown(g):
-            ok, z = agree(b.speed.mean, b.speed.err, v_paper, e_paper)
-            matched[n_part] = matched.get(n_part, False) or (ok and not b.weak_only)
-            rows.append(
-                {
-                    "N": n_part,
-                    "<n>": n_mean,
-                    "paper": pm(v_paper, e_paper),
-                    "branch": b.direction + (" (weak)" if b.weak_only else ""),
-                    "speed (between seeds)": pm(b.speed.mean, b.speed.err),
-                    "seeds": f"{b.n_runs}/{b.n_runs_total}",
-                    "chi2/dof": "n/a" if b.speed.chi2_dof is None else f"{b.speed.chi2_dof:.2g}",
-                    "tangent dj/dn": pm(b.vs_tangent.reference, b.vs_tangent.reference_err),
-                    "chord Δj/Δn": pm(b.vs_chord.reference, b.vs_chord.reference_err),
-                    "v_cm": pm(b.vs_flow.reference, b.vs_flow.reference_err),
-                    "verdict": b.verdict,
-                    "z vs paper": round(z, 1) if math.isfinite(z) else "n/a",
-                }
-            )
+        waves = shown_waves(a)
+        for w in waves:
+            row = {"N": n_part, "<n>": n_mean, **wave_row(w, (v_paper, e_paper))}
+            ok, _ = agree(w.speed.mean, w.speed.err, v_paper, e_paper)
+            matched[n_part] = matched.get(n_part, False) or ok
+            rows.append(row)
         if a.n_invalid:
-            rows.append({"N": n_part, "branch": f"{a.n_invalid} invalid runs excluded"})
+            rows.append({"N": n_part, "wave": f"{a.n_invalid} invalid runs excluded"})
+        flow = (a.mean_flow.mean, a.mean_flow.err)
+        sentences.append(wave_sentence(f"N = {n_part}", waves, flow))
     n_match = sum(matched.values())
     return Section(
         "table_vdense",
-        "Table vdense — wave speed against the mean density, per wave branch",
+        "Table vdense — wave speed against the mean density, one row per physical wave",
         "-41 ± 2, 5 ± 9, 12 ± 11, 113 ± 4 cm/s for N = 150, 225, 280, 337: negative at low "
         "density, rising through zero to large positive values",
-        f"{n_match} of {len(groups)} densities have a branch that agrees with the paper; "
+        f"{n_match} of {len(groups)} densities have a wave that agrees with the paper; "
         + "; ".join(
             f"N={g.spec['particles']['count']}: "
-            + ", ".join(
-                f"{b.direction} {pm(b.speed.mean, b.speed.err)} ({b.n_runs}/{b.n_runs_total}, "
-                f"{b.verdict})"
-                for b in shown(g)
-                if not b.weak_only
-            )
+            + ", ".join(wave_text(w) for w in shown_waves(g.analysis))
             for g in groups
         ),
         "agrees" if n_match == len(groups) else "differs",
-        "each row is one wave followed through the seeds (errors between seeds; branches in "
-        "at least half the seeds); the paper's speeds are compared with every branch (z)",
+        "each row is one physical wave (the Fourier branches that are phase velocities of "
+        "one pattern merged, analysis/physical_waves.py) followed through the seeds (errors "
+        "between seeds; waves in at least half the seeds); its speed is the tracking "
+        "speed of its dense or dilute regions (the paper's method) where tracked, else "
+        "the Fourier phase speed, every method beside it; the verdict tests the tracked "
+        "fronts against J(n) of the homogeneous states of all N (Fig. fdtube). "
+        + " ".join(sentences),
         [],
         wf.command(),
         rows,
     )
 
 
-def _fig_fdtube(ctx: Context, wf: WorkflowRuns, groups: list[PointGroup]) -> Section:
+def _fig_fdtube(ctx: Context, wf: WorkflowRuns, groups: list[PointGroup], eq=None) -> Section:
     from granwaves.analysis.figures import plot_curves
+    from granwaves.report.fdtube_states import homogeneous_figure, homogeneous_rows
 
     dirs = [wf.run_dir(p) for g in groups for p in g.points]
     dirs = [d for d in dirs if (d / MANIFEST_FILE).exists()]
@@ -156,6 +159,8 @@ def _fig_fdtube(ctx: Context, wf: WorkflowRuns, groups: list[PointGroup]) -> Sec
         and signs[-1] is not None
         and signs[0] < 0 < signs[-1]
     )
+    rows += homogeneous_rows(eq, pooled.flux_density.pooled, groups)
+    states_fig = homogeneous_figure(ctx, eq, pooled.flux_density.pooled)
     verdict = "agrees" if one and parabolic else "differs"
     why = (
         f"{'one curve' if one else 'not one curve'}: the N's curves against the pooled one give "
@@ -177,7 +182,7 @@ def _fig_fdtube(ctx: Context, wf: WorkflowRuns, groups: list[PointGroup]) -> Sec
         + ", ".join(f"{r['N']}: {r['dj/dn at <n>, own curves (mean over seeds)']}" for r in rows),
         verdict,
         why,
-        [str(fig.relative_to(ctx.out))] if fig else [],
+        ([str(fig.relative_to(ctx.out))] if fig else []) + states_fig,
         f"granwaves analyze {wf.directory}/runs/* -o fdtube",
         rows,
     )

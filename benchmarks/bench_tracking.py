@@ -1,0 +1,84 @@
+"""Tracking + the physical-wave merge against the simulation, side by side in one run
+(issue 23, item 4b).
+
+Runs the paper's default tube (``workflows/tube.toml``: N = 225, 100 000 steps) with
+``granwaves run``, then times, on that run's in-run fields (best of --repeats, warm):
+
+  tracking                 : ``analysis.tracking.track_regions`` (Otsu threshold,
+                             labels, links, track fits, both dense and dilute regions)
+  dispersion               : ``analysis.physical_waves.dispersion`` (omega(k) lines)
+  merge                    : ``analysis.physical_waves.build_waves`` (per run and
+                             across runs, kinetic front tests)
+  tracks.png               : drawing the tracks over the density picture
+
+and prints each against the simulation's wall time (manifest ``wall_s``); the budget of
+tracking + dispersion + merge is 5 %.
+
+    python benchmarks/bench_tracking.py [--run-dir DIR] [--repeats 5] [--steps 100000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from bench_analysis import simulate  # noqa: E402
+
+
+def best(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main() -> int:
+    from granwaves.analysis.fieldsio import load_run
+    from granwaves.analysis.physical_waves import build_waves, dispersion
+    from granwaves.analysis.pipeline import DEFAULT_SKIP, analyze_runs
+    from granwaves.analysis.tracking import track_regions
+    from granwaves.analysis.tracking_plot import plot_tracks
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--run-dir", type=Path, help="time this run instead of simulating")
+    ap.add_argument("--steps", type=int, default=100_000)
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        if args.run_dir:
+            run_dir = args.run_dir
+            sim = float(json.loads((run_dir / "manifest.json").read_text())["wall_s"])
+        else:
+            run_dir = Path(tmp) / "tube"
+            sim = simulate(run_dir, args.steps)
+        run = load_run(run_dir)
+        fields = run.fields.skip_transient(DEFAULT_SKIP)
+        analysis = analyze_runs([run])  # warm: imports, FFT plans
+        eq = analysis.equilibrium
+        t_track = best(lambda: track_regions(fields), args.repeats)
+        t_disp = best(lambda: dispersion(fields), args.repeats)
+        t_merge = best(lambda: build_waves(analysis.runs, eq), args.repeats)
+        tr = analysis.runs[0].tracking
+        t_plot = best(lambda: plot_tracks(fields, tr, Path(tmp) / "t.png"), args.repeats)
+    total = t_track + t_disp + t_merge
+    print(f"simulation (manifest wall_s)          {sim:8.3f} s")
+    print(f"tracking (best of {args.repeats})               {t_track:8.4f} s")
+    print(f"dispersion omega(k)                   {t_disp:8.4f} s")
+    print(f"physical-wave merge + front tests     {t_merge:8.4f} s")
+    print(f"tracks.png                            {t_plot:8.4f} s")
+    print(f"tracking + merge / simulation         {100 * total / sim:7.2f} %  (budget 5 %)")
+    print(f"... with tracks.png                   {100 * (total + t_plot) / sim:7.2f} %")
+    return 0 if total <= 0.05 * sim else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
