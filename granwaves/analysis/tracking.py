@@ -15,7 +15,11 @@ like an MDAnalysis ``AnalysisBase`` (prepare / per sample / conclude):
    low-contrast tracks, which the lifetime x contrast weights suppress.
 2. **Regions** (per sample). Runs of consecutive dense bins in a sample
    (``scipy.ndimage.label`` with a 1-D structure, all samples in one call); in a
-   periodic run a region touching both ends is one region across the seam.
+   periodic run a region touching both ends is one region across the seam. Of the
+   two phases the one covering less of the space-time picture is tracked: the
+   clusters of a dilute flow, the holes (dilute regions) of a dense one, where the
+   dense phase percolates and has no edges to follow; a region wider than
+   ``max_fraction`` of the tube has no meaningful centroid and is left out.
 3. **Links** (per sample pair). A region at sample t+1 overlapping a region at t
    (within ``reach`` bins, periodic) is linked to it. One-to-one links continue a
    track; a region with several successors *splits* (its track dies, each successor
@@ -54,8 +58,12 @@ class TrackingOptions:
     min_samples: int = 20  # shortest track that enters the speed distribution
     bandwidth: float = 8.0  # cm/s: smallest kernel width of the speed distribution
     min_population: float = 0.1  # weight fraction a population needs to count
-    max_fraction: float = 0.5  # a region wider than this fraction of the bins is background
-    kinds: tuple[str, ...] = ("dense", "dilute")  # dilute: the holes of a dense flow
+    max_fraction: float = 0.7  # a region wider than this fraction of the bins has no
+    # meaningful centroid: it is left out (the track breaks there)
+    # which regions: "minority" (the phase, dense or dilute, that covers less of the
+    # space-time picture: clusters of a dilute flow, holes of a dense one; the other is
+    # the background), "dense", "dilute" or "both"
+    phase: str = "minority"
 
 
 @dataclass
@@ -402,6 +410,14 @@ def _track_kind(
     return tracks, events, n
 
 
+def _phases(dense: np.ndarray, phase: str) -> tuple[str, ...]:
+    if phase == "both":
+        return ("dense", "dilute")
+    if phase == "minority":
+        return ("dense",) if dense.mean() <= 0.5 else ("dilute",)
+    return (phase,)
+
+
 def track_regions(fields: Fields, opts: TrackingOptions | None = None) -> Tracking:
     """Detect, link and fit the dense and dilute regions of ``fields`` (module docstring)."""
     from scipy.ndimage import uniform_filter1d
@@ -419,7 +435,7 @@ def track_regions(fields: Fields, opts: TrackingOptions | None = None) -> Tracki
     events = {"births": 0, "deaths": 0, "splits": 0, "merges": 0}
     n_regions = 0
     if math.isfinite(thr) and fields.nt >= 2:
-        for kind in opts.kinds:
+        for kind in _phases(smooth > thr, opts.phase):
             if kind == "dense":
                 got = _track_kind(fields, raw, smooth, thr, nbar, kind, opts)
             else:

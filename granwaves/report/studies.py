@@ -7,6 +7,7 @@ a verdict ("agrees" / "differs" with the reason) and the figures.
 
 * :mod:`.theory`       Fig. dvsk
 * :mod:`.tubes`        Fig. mdtube, Table vdense, Fig. fdtube, Fig. dtube
+* :mod:`.long_states`  long-lived states of the mean flow (issue 23)
 * :mod:`.friction`     Fig. mdstube, the mu_wp regimes, open question (b)
 * :mod:`.hoppers`      Fig. mdhop, Table vhop, Fig. dhopper, Fig. mdohop
 * :mod:`.questions`    open questions (a) and (c)
@@ -20,6 +21,7 @@ from granwaves.report.common import Context, Section, agree, mean_of_runs, pm  #
 from granwaves.report.contact_law import paper_exact_contact
 from granwaves.report.friction import mu_wp_regimes, question_b, static_friction
 from granwaves.report.hoppers import hopper_sections
+from granwaves.report.long_states import long_states
 from granwaves.report.questions import question_a, question_c
 from granwaves.report.theory import fig_dvsk
 from granwaves.report.tubes import fig_dtube, tube_sections
@@ -28,6 +30,7 @@ from granwaves.report.unstated import what_the_paper_left_unstated
 STUDIES = (
     fig_dvsk,
     tube_sections,
+    long_states,
     fig_dtube,
     static_friction,
     mu_wp_regimes,

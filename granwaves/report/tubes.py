@@ -159,7 +159,7 @@ def _fig_fdtube(ctx: Context, wf: WorkflowRuns, groups: list[PointGroup], eq=Non
         and signs[-1] is not None
         and signs[0] < 0 < signs[-1]
     )
-    rows += homogeneous_rows(eq, pooled.flux_density.pooled, groups)
+    states_rows = homogeneous_rows(eq, pooled.flux_density.pooled, groups)
     states_fig = homogeneous_figure(ctx, eq, pooled.flux_density.pooled)
     verdict = "agrees" if one and parabolic else "differs"
     why = (
@@ -179,12 +179,18 @@ def _fig_fdtube(ctx: Context, wf: WorkflowRuns, groups: list[PointGroup], eq=Non
         f"{len(groups)} curves (seeds of each N pooled), consistency chi2/dof = "
         + (f"{chi2:.3g}" if chi2 is not None else "n/a")
         + "; own slopes "
-        + ", ".join(f"{r['N']}: {r['dj/dn at <n>, own curves (mean over seeds)']}" for r in rows),
+        + ", ".join(f"{r['N']}: {r['dj/dn at <n>, own curves (mean over seeds)']}" for r in rows)
+        + (
+            f"; J(n) of the homogeneous states (each N's <n> against <n> v_cm, between "
+            f"seeds): {eq.to_json()['model']}, chi2/dof {eq.chi2_dof:.3g}"
+            if eq is not None
+            else "; no J(n) from homogeneous states (fewer than three densities)"
+        ),
         verdict,
         why,
         ([str(fig.relative_to(ctx.out))] if fig else []) + states_fig,
         f"granwaves analyze {wf.directory}/runs/* -o fdtube",
-        rows,
+        rows + states_rows,
     )
 
 
