@@ -41,6 +41,9 @@ from granwaves.stats import RunMean, mean_over_runs
 METHODS = ("tracking", "fourier", "fourier_group", "xcorr")
 #: two methods "disagree" beyond this many combined errors
 DISAGREE_SIGMA = 3.0
+#: a peak joins a pattern's line only if its SNR is at least this fraction of the
+#: pattern's strongest peak's
+MEMBER_SNR = 0.05
 
 
 @dataclass
@@ -112,6 +115,8 @@ def dispersion(fields: Fields, snr: float = 12.0) -> list[Pattern]:
         for w0, c, rigid in lines:
             members = {}
             for p in free:
+                if p[3] < MEMBER_SNR * seed[3]:
+                    continue  # a noise peak does not join a strong pattern's line
                 if abs(p[2] - (w0 - c * p[1])) <= tol and (
                     p[0] not in members or p[3] > members[p[0]][3]
                 ):
@@ -181,6 +186,18 @@ def _finite(v) -> bool:
     return v is not None and math.isfinite(v)
 
 
+def _owner(speed: float, patterns: list[Pattern]) -> Pattern | None:
+    """The pattern holding most (by SNR) of the spectral peaks whose phase velocity is
+    that of a Fourier wave (the peaks the Fourier method clustered into it)."""
+    tol = max(3.0, 0.1 * abs(speed))
+    best, best_score = None, 0.0
+    for p in patterns:
+        score = sum(q for c, q in zip(p.phase_speeds, p.snr, strict=True) if abs(c - speed) <= tol)
+        if score > best_score:
+            best, best_score = p, score
+    return best
+
+
 def run_waves(run, eq: Equilibrium | None) -> list[RunWave]:
     """The physical waves of one run (RunAnalysis), strongest first (module docstring)."""
     from granwaves.analysis.tracking import populations
@@ -188,12 +205,9 @@ def run_waves(run, eq: Equilibrium | None) -> list[RunWave]:
     res = run.waves
     out: list[RunWave] = []
     fourier = [w for w in (res.fourier if res else []) if _finite(w.speed)]
+    owner = {id(w): _owner(w.full_record_speed, run.dispersion) for w in fourier}
     for pat in run.dispersion:
-        ws = [
-            w
-            for w in fourier
-            if any(abs(w.full_record_speed - c) <= max(3.0, 0.1 * abs(c)) for c in pat.speeds())
-        ]
+        ws = [w for w in fourier if owner[id(w)] is pat]
         if not ws:
             continue
         lead = max(ws, key=lambda w: w.strength)
@@ -245,10 +259,20 @@ class PhysicalWave:
     disagreements: list[str]
     front: dict | None
     run_verdicts: list[str]
+    modes: int = 0  # median number of modes of its omega(k) line over its runs
 
     @property
     def n_runs(self) -> int:
         return len(self.runs)
+
+    @property
+    def evidence(self) -> str:
+        """What shows it is a wave of its own: its tracks, or its own omega(k) line."""
+        if "tracking" in self.methods and self.methods["tracking"].n_runs * 2 >= self.n_runs:
+            return "tracks"
+        if self.modes >= 2:
+            return f"omega(k) line of {self.modes} modes"
+        return "one spectral peak"
 
     def method(self, name: str) -> RunMean | None:
         return self.methods.get(name)
@@ -273,6 +297,7 @@ class PhysicalWave:
             "disagreements": self.disagreements,
             "merged_branches": self.merged_branches,
             "front": self.front,
+            "evidence": self.evidence,
         }
 
 
@@ -282,9 +307,9 @@ def _disagreements(methods: dict[str, RunMean]) -> list[str]:
     for i, a in enumerate(names):
         for b in names[i + 1 :]:
             ma, mb = methods[a], methods[b]
-            ea, eb = ma.err or 0.0, mb.err or 0.0
-            if ma.mean is None or mb.mean is None:
-                continue
+            if ma.mean is None or mb.mean is None or not (ma.err and mb.err):
+                continue  # a method without an error bar cannot be said to disagree
+            ea, eb = ma.err, mb.err
             e = math.hypot(ea, eb)
             if abs(ma.mean - mb.mean) > DISAGREE_SIGMA * max(e, 1e-9):
                 note = (
@@ -349,6 +374,7 @@ def build_waves(runs: list, eq: Equilibrium | None) -> list[PhysicalWave]:
                 disagreements=_disagreements(methods),
                 front=front_json,
                 run_verdicts=[rw.front.verdict if rw.front else UNDETERMINED for rw in rws],
+                modes=int(np.median([len(rw.pattern.k) if rw.pattern else 0 for rw in rws])),
             )
         )
     out.sort(key=lambda w: (-w.n_runs, -sum(1 for m in w.methods if m != "fourier_group")))

@@ -27,6 +27,9 @@ like an MDAnalysis ``AnalysisBase`` (prepare / per sample / conclude):
    predecessor is a *birth*, without a successor a *death*. trackpy's linkers pair
    point features one to one, so they cannot represent the splits and merges the
    paper describes; overlap of labelled regions can.
+   In a hopper (not translation invariant) the regions are those of the fluctuations
+   about each bin's time mean: its mean profile (dense at the narrow bottom) is not
+   a wave.
 4. **Tracks** (conclude). The region's centroid (circular mean of the smoothed
    excess above the threshold, so the seam is no special case) unwrapped along the
    track and fitted by y(t) = y0 + c t: the speed c with its least-squares error,
@@ -424,6 +427,10 @@ def track_regions(fields: Fields, opts: TrackingOptions | None = None) -> Tracki
 
     opts = opts or TrackingOptions()
     raw = fields.density
+    if not fields.translation_invariant:
+        # a hopper (or an open tube) has a mean density profile: a dense bottom is not a
+        # wave; follow the fluctuations about each bin's time mean
+        raw = raw - raw.mean(axis=0, keepdims=True) + fields.mean_density()
     smooth = (
         uniform_filter1d(raw, size=opts.smooth_samples, axis=0, mode="nearest")
         if opts.smooth_samples > 1

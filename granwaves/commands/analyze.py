@@ -100,6 +100,8 @@ def run(args: argparse.Namespace) -> int:
             sys.stdout.write(_summary_line(row) + "\n")
         for b in analysis.branches:
             sys.stdout.write(_branch_line(b) + "\n")
+        for w in analysis.waves:
+            sys.stdout.write(_wave_line(w) + "\n")
         sys.stdout.write(f"wrote {out / 'analysis.json'}\n")
     if short:
         sys.stderr.write(
@@ -133,6 +135,16 @@ def _branch_line(b) -> str:
     return (
         f"branch {b.direction}{weak}: {_pm(b.speed.mean, b.speed.err)} cm/s in "
         f"{b.n_runs}/{b.n_runs_total} runs  verdict={b.verdict}"
+    )
+
+
+def _wave_line(w) -> str:
+    """One physical wave: its speed, then every method's (granwaves.analysis.physical_waves)."""
+    methods = ", ".join(f"{m} {_pm(v.mean, v.err)}" for m, v in w.methods.items())
+    flag = "" if not w.disagreements else "  METHODS DISAGREE"
+    return (
+        f"wave {w.direction}: {_pm(w.speed.mean, w.speed.err)} cm/s ({methods}) in "
+        f"{w.n_runs}/{w.n_runs_total} runs  verdict={w.verdict}{flag}"
     )
 
 

@@ -15,9 +15,10 @@ from granwaves.report.common import agree, pm
 
 
 def shown_waves(analysis) -> list:
-    """Waves found in at least half of the point's valid runs (at least one run)."""
+    """Waves found in at least half of the point's valid runs (at least one run) with
+    evidence of their own: tracks, or an omega(k) line of two or more modes."""
     need = max(1, math.ceil(0.5 * len(analysis.valid_runs)))
-    return [w for w in analysis.waves if w.n_runs >= need]
+    return [w for w in analysis.waves if w.n_runs >= need and w.evidence != "one spectral peak"]
 
 
 def _method(w, name: str) -> str:
@@ -36,6 +37,7 @@ def wave_row(w, paper: tuple[float, float | None] | None = None) -> dict:
         "xcorr": _method(w, "xcorr"),
         "branches merged": ", ".join(f"{c:+.1f}" for c in w.merged_branches) or "—",
         "seeds": f"{w.n_runs}/{w.n_runs_total}",
+        "evidence": w.evidence,
         "methods": "agree" if not w.disagreements else "DISAGREE: " + "; ".join(w.disagreements),
         "J(n) chord": "—",
         "verdict": w.verdict,
