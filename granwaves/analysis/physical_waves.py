@@ -11,15 +11,16 @@ changes shape as it moves) appears as several branches (:mod:`.branches`). Here:
    three or more modes (a dispersive pattern, group velocity c_g = -d omega / dk), at
    most one peak per mode, within two frequency bins. Strongest peaks first; a peak that
    fits no line is a pattern of its own (one mode).
-2. **Per run** (:func:`run_waves`). Each pattern that holds a significant Fourier wave
-   is a wave; its Fourier branches (phase velocities at several k) merge into it. A
-   tracking population (:mod:`.tracking`) joins the wave whose phase or group velocity
-   it matches (within max(8 cm/s, 30 %, 3 errors)), or is a wave of its own; the
-   cross-correlation waves join likewise. The wave's speed is the tracking speed where
-   tracks exist (the paper's method: "the slopes of high density regions"), else the
-   Fourier phase speed.
-3. **Per point** (:func:`build_waves`). Run waves are grouped across runs like the
-   branches (:func:`.branches.group_waves`); each physical wave reports its mean speed
+2. **Per run** (:func:`_spectral_waves`). Each pattern that holds significant Fourier
+   waves (a Fourier wave belongs to the pattern holding most of its peaks) is a wave;
+   its Fourier branches (phase velocities at several k) merge into it.
+3. **Per point** (:func:`build_waves`). The spectral waves are grouped across runs like
+   the branches (:func:`.branches.group_waves`), the tracking populations
+   (:mod:`.tracking`) likewise; a group of tracks joins the spectral wave whose phase
+   or group velocity it matches (within max(8 cm/s, 30 %, 3 errors)) or is a wave of
+   its own, the cross-correlation waves join the nearest wave. The wave's speed is the
+   tracking speed where tracks exist (the paper's method: "the slopes of high density
+   regions"), else the Fourier phase speed. Each physical wave reports its mean speed
    with the error between runs, every method's mean beside it (``methods``), where two
    methods differ by more than three combined errors the row says so, and the kinetic
    verdict of its tracked fronts against the equilibrium J(n) (:mod:`.equilibrium`).
@@ -198,10 +199,9 @@ def _owner(speed: float, patterns: list[Pattern]) -> Pattern | None:
     return best
 
 
-def run_waves(run, eq: Equilibrium | None) -> list[RunWave]:
-    """The physical waves of one run (RunAnalysis), strongest first (module docstring)."""
-    from granwaves.analysis.tracking import populations
-
+def _spectral_waves(run) -> list[RunWave]:
+    """A run's waves from its omega(k) patterns: each pattern that holds significant
+    Fourier waves is one wave, its Fourier branches merged (module docstring)."""
     res = run.waves
     out: list[RunWave] = []
     fourier = [w for w in (res.fourier if res else []) if _finite(w.speed)]
@@ -216,31 +216,11 @@ def run_waves(run, eq: Equilibrium | None) -> list[RunWave]:
             speeds["fourier_group"] = (pat.group_speed, None)
         rw = RunWave(speeds, float(sum(w.strength for w in ws)), pat)
         rw.merged_branches = sorted(float(w.speed) for w in ws)
-        fourier = [w for w in fourier if w not in ws]
         out.append(rw)
-    for w in fourier:  # a significant Fourier wave whose peaks fell below the line search
-        out.append(RunWave({"fourier": (float(w.speed), w.stderr)}, float(w.strength)))
-        out[-1].merged_branches = [float(w.speed)]
-    flow = (run.mean_flow.mean, run.mean_flow.err)
-    for pop in populations(run.tracking) if run.tracking is not None else []:
-        match = [(rw.matches(pop.speed, pop.speed_err), rw) for rw in out]
-        match = [m for m in match if m[0] is not None and "tracking" not in m[1].speeds]
-        if match:
-            rw = min(match, key=lambda m: m[0])[1]
-        else:
-            rw = RunWave({}, pop.weight_fraction * 0.5)
-            out.append(rw)
-        rw.speeds = {"tracking": (pop.speed, pop.speed_err), **rw.speeds}
-        rw.population = pop
-        rw.front = judge_population(pop, flow, eq)
-    for w in res.xcorr if res else []:
-        if not _finite(w.speed):
-            continue
-        match = [(rw.matches(w.speed, w.stderr), rw) for rw in out]
-        match = [m for m in match if m[0] is not None and "xcorr" not in m[1].speeds]
-        if match:
-            min(match, key=lambda m: m[0])[1].speeds["xcorr"] = (float(w.speed), w.stderr)
-    out.sort(key=lambda rw: -rw.strength)
+    for w in fourier:  # a significant Fourier wave none of whose peaks is in a pattern
+        if owner[id(w)] is None:
+            out.append(RunWave({"fourier": (float(w.speed), w.stderr)}, float(w.strength)))
+            out[-1].merged_branches = [float(w.speed)]
     return out
 
 
@@ -324,23 +304,99 @@ def _disagreements(methods: dict[str, RunMean]) -> list[str]:
     return out
 
 
+def _per_run_parts(run, eq: Equilibrium | None):
+    """A run's spectral waves (one per omega(k) pattern), tracked populations and xcorr
+    waves, each as RunWave objects (a tracked one carries its kinetic front test)."""
+    from granwaves.analysis.tracking import populations
+
+    res = run.waves
+    spectral = [rw for rw in _spectral_waves(run) if rw.speeds]
+    flow = (run.mean_flow.mean, run.mean_flow.err)
+    tracked = []
+    for pop in populations(run.tracking) if run.tracking is not None else []:
+        rw = RunWave({"tracking": (pop.speed, pop.speed_err)}, pop.weight_fraction, None, pop)
+        rw.front = judge_population(pop, flow, eq)
+        tracked.append(rw)
+    xcorr = [
+        RunWave({"xcorr": (float(w.speed), w.stderr)}, float(w.strength))
+        for w in (res.xcorr if res else [])
+        if _finite(w.speed)
+    ]
+    return spectral, tracked, xcorr
+
+
+def _group_speed(group: list) -> float:
+    return float(np.mean([rw.speed for _, rw in group]))
+
+
+def _near(c: float, cands: list[float], err: float) -> float | None:
+    best = None
+    for v in cands:
+        tol = max(8.0, 0.3 * max(abs(v), abs(c)), 3.0 * err)
+        if abs(v - c) <= tol and (best is None or abs(v - c) < best):
+            best = abs(v - c)
+    return best
+
+
+def _attach(groups: list[list], extra: list[list]) -> list[list]:
+    """Attach each group of ``extra`` (tracked or xcorr waves grouped across runs) to the
+    nearest group whose speeds it matches, or keep it as a group of its own."""
+    out = [list(g) for g in groups]
+    taken: set[int] = set()
+    for g in sorted(extra, key=lambda g: -len(g)):
+        c = _group_speed(g)
+        errs = [rw.speed_err or 0.0 for _, rw in g]
+        err = float(np.std([rw.speed for _, rw in g]) / max(1, len(g)) ** 0.5) + min(errs)
+        best, best_d = None, None
+        for j, h in enumerate(out):
+            if j in taken:
+                continue
+            cands = [v for _, rw in h for v, _ in rw.speeds.values()]
+            cands += [
+                rw.pattern.group_speed
+                for _, rw in h
+                if rw.pattern is not None and rw.pattern.group_speed is not None
+            ]
+            d = _near(c, cands, err)
+            if d is not None and (best_d is None or d < best_d):
+                best, best_d = j, d
+        if best is None:
+            out.append(list(g))
+            taken.add(len(out) - 1)
+        else:
+            out[best] += g
+            taken.add(best)
+    return out
+
+
 def build_waves(runs: list, eq: Equilibrium | None) -> list[PhysicalWave]:
-    """Physical waves of the valid runs (RunAnalysis) of a point, most runs first."""
+    """Physical waves of the valid runs (RunAnalysis) of a point, most runs first.
+
+    The runs' spectral waves are grouped across runs by their Fourier speed, the
+    tracked populations likewise by theirs; each group of tracks joins the spectral
+    wave whose phase or group velocity it matches (or stands alone: a tracked wave of
+    its own), and the cross-correlation waves join the nearest wave."""
     from granwaves.analysis.branches import group_waves
 
     valid = [r for r in runs if r.valid]
-    per_run = [(i, run_waves(r, eq)) for i, r in enumerate(valid)]
-    entries = [(i, rw) for i, ws in per_run for rw in ws]
+    parts = [_per_run_parts(r, eq) for r in valid]
+    spectral = group_waves([(i, rw) for i, p in enumerate(parts) for rw in p[0]])
+    tracked = group_waves([(i, rw) for i, p in enumerate(parts) for rw in p[1]])
+    xcorr = group_waves([(i, rw) for i, p in enumerate(parts) for rw in p[2]])
+    combined = _attach(spectral, tracked)
+    n_primary = len(combined)
+    combined = _attach(combined, xcorr)[:n_primary]  # an xcorr-only wave is not a wave
     point_flow = mean_over_runs([r.mean_flow.mean for r in valid], [r.mean_flow.err for r in valid])
     out = []
-    for members in group_waves(entries):
+    for members in combined:
         rws = [rw for _, rw in members]
-        speed = mean_over_runs([rw.speed for rw in rws], [rw.speed_err for rw in rws])
         methods = {}
         for m in METHODS:
             got = [rw.speeds[m] for rw in rws if m in rw.speeds]
             if got:
                 methods[m] = mean_over_runs([v for v, _ in got], [e for _, e in got])
+        speed = methods.get("tracking") or methods.get("fourier") or next(iter(methods.values()))
+        run_ids = sorted({i for i, _ in members})
         fronts = [rw.front for rw in rws if rw.front is not None]
         reasons, front_json = [], None
         verdict = UNDETERMINED
@@ -361,11 +417,12 @@ def build_waves(runs: list, eq: Equilibrium | None) -> list[PhysicalWave]:
             verdict, reasons, front_json = test.verdict, test.reasons, test.to_json()
         else:
             reasons = ["no tracked front: the kinetic test needs tracks"]
+        patterns = [len(rw.pattern.k) for rw in rws if rw.pattern is not None]
         out.append(
             PhysicalWave(
                 direction="up" if (speed.mean or 0.0) > 0 else "down",
                 speed=speed,
-                runs=[valid[i].label for i, _ in members],
+                runs=[valid[i].label for i in run_ids],
                 n_runs_total=len(valid),
                 methods=methods,
                 merged_branches=sorted(c for rw in rws for c in rw.merged_branches),
@@ -373,9 +430,9 @@ def build_waves(runs: list, eq: Equilibrium | None) -> list[PhysicalWave]:
                 reasons=reasons,
                 disagreements=_disagreements(methods),
                 front=front_json,
-                run_verdicts=[rw.front.verdict if rw.front else UNDETERMINED for rw in rws],
-                modes=int(np.median([len(rw.pattern.k) if rw.pattern else 0 for rw in rws])),
+                run_verdicts=[f.verdict for f in fronts],
+                modes=int(np.median(patterns)) if patterns else 0,
             )
         )
-    out.sort(key=lambda w: (-w.n_runs, -sum(1 for m in w.methods if m != "fourier_group")))
+    out.sort(key=lambda w: (-w.n_runs, "tracking" not in w.methods, -w.modes))
     return out
