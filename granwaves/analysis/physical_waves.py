@@ -169,19 +169,6 @@ class RunWave:
         m = m if m in self.speeds else next(iter(self.speeds))
         return self.speeds[m][1]
 
-    def matches(self, c: float, err: float | None) -> float | None:
-        """Distance of speed c to this wave's speeds if within tolerance, else None."""
-        cands = [v for v, _ in self.speeds.values()]
-        if self.pattern is not None:
-            cands += self.pattern.speeds()
-        best = None
-        for v in cands:
-            tol = max(8.0, 0.3 * max(abs(v), abs(c)), 3.0 * (err or 0.0))
-            d = abs(v - c)
-            if d <= tol and (best is None or d < best):
-                best = d
-        return best
-
 
 def _finite(v) -> bool:
     return v is not None and math.isfinite(v)

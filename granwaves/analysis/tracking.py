@@ -9,17 +9,17 @@ like an MDAnalysis ``AnalysisBase`` (prepare / per sample / conclude):
    a weak cluster; a wave at the paper's fastest 113 cm/s crosses 2.8 bins meanwhile)
    and split by Otsu's threshold of the run's own smoothed-density histogram
    (``skimage.filters.threshold_otsu``): the value that best separates the histogram
-   into two classes (minimum within-class variance). For the dilute/dense mixture of a
-   clustered flow that is the gap between the two states, whatever the mean density
-   of the run; a homogeneous run's Otsu split falls in the noise and gives short-lived,
-   low-contrast tracks, which the lifetime x contrast weights suppress.
+   into two classes (minimum within-class variance): for a clustered flow the gap
+   between its dilute and dense states, whatever its mean density; a homogeneous run's
+   split falls in the noise and gives short, faint tracks (small weights, below).
 2. **Regions** (per sample). Runs of consecutive dense bins in a sample
    (``scipy.ndimage.label`` with a 1-D structure, all samples in one call); in a
    periodic run a region touching both ends is one region across the seam. Of the
    two phases the one covering less of the space-time picture is tracked: the
    clusters of a dilute flow, the holes (dilute regions) of a dense one, where the
-   dense phase percolates and has no edges to follow; a region wider than
-   ``max_fraction`` of the tube has no meaningful centroid and is left out.
+   dense phase percolates; a region wider than ``max_fraction`` of the tube has no
+   meaningful centroid and is left out. A hopper's regions are those of the
+   fluctuations about each bin's time mean (its dense bottom is not a wave).
 3. **Links** (per sample pair). A region at sample t+1 overlapping a region at t
    (within ``reach`` bins, periodic) is linked to it. One-to-one links continue a
    track; a region with several successors *splits* (its track dies, each successor
@@ -27,9 +27,6 @@ like an MDAnalysis ``AnalysisBase`` (prepare / per sample / conclude):
    predecessor is a *birth*, without a successor a *death*. trackpy's linkers pair
    point features one to one, so they cannot represent the splits and merges the
    paper describes; overlap of labelled regions can.
-   In a hopper (not translation invariant) the regions are those of the fluctuations
-   about each bin's time mean: its mean profile (dense at the narrow bottom) is not
-   a wave.
 4. **Tracks** (conclude). The region's centroid (circular mean of the smoothed
    excess above the threshold, so the seam is no special case) unwrapped along the
    track and fitted by y(t) = y0 + c t: the speed c with its least-squares error,
@@ -455,15 +452,6 @@ def track_regions(fields: Fields, opts: TrackingOptions | None = None) -> Tracki
     return Tracking(
         thr, nbar, tracks, events, n_regions, fields.dt, fields.length, fields.periodic, opts
     )
-
-
-def weighted_speeds(tracking: Tracking) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Speeds, their errors and lifetime x contrast weights of the long tracks."""
-    long = [t for t in tracking.long_tracks() if math.isfinite(t.speed) and t.weight > 0]
-    c = np.array([t.speed for t in long])
-    e = np.array([t.speed_err for t in long])
-    w = np.array([t.weight for t in long])
-    return c, e, w
 
 
 def populations(tracking: Tracking) -> list[Population]:
