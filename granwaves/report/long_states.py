@@ -106,7 +106,9 @@ def long_states(ctx: Context) -> list[Section]:
         f"10 tau needs {10 * tau_max:.2g} s; the report's 20-s tube runs (Table vdense) are "
         f"{20 / tau_max:.0f} tau long, and the error that counts is the scatter between "
         "seeds (at least four per point), not a longer run."
-        if points and math.isfinite(tau_max)
+        if points and math.isfinite(tau_max) and any(len(p.runs) > 1 for p in points)
+        else "one seed per N (e.g. --quick): no test between seeds"
+        if points
         else "no long runs"
     )
     return [
