@@ -171,3 +171,18 @@ def test_analysis_outputs_record_their_options(numpy_run, tmp_path):
     assert other["analysis_options"]["id"] != first["analysis_options"]["id"]
     assert other["analysis_options"]["options"]["skip"] == 0.1
     assert np.isfinite(other["analysis_options"]["options"]["waves"]["n_blocks"])
+
+
+def test_runs_held_in_memory_are_told_apart_by_their_arrays():
+    """Runs with no fields file (the API, synthetic fields) are pooled by their arrays:
+    the same arrays twice count once, different seeds stay two runs."""
+    from granwaves.analysis.fieldsio import Run
+    from granwaves.analysis.identity import distinct_runs
+
+    def run(name, seed):
+        f = synthetic_fields([Bump(20.0, 8.0, 1.5, 3.0)], seed=seed, nt=200)
+        return Run(Path(name), f, None, None, "fields.npz")
+
+    twice = distinct_runs([run("a", 1), run("b", 1)])
+    assert len(twice.runs) == 1 and twice.duplicates == {"b": "a"}
+    assert len(distinct_runs([run("a", 1), run("b", 2)]).runs) == 2

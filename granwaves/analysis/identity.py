@@ -15,8 +15,11 @@ with ``cp -r`` is one run, and counting it twice shrinks the error and inflates
 
 from __future__ import annotations
 
+import hashlib
 import os
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from granwaves.analysis.fieldsio import Run
 from granwaves.integrity import HASHES_KEY, file_digest
@@ -35,7 +38,19 @@ def _fields_hash(run: Run) -> str:
     recorded = ((run.manifest or {}).get(HASHES_KEY) or {}).get(run.fields_origin)
     if recorded and run.integrity is not None and run.integrity.intact:
         return recorded
-    return file_digest(run.path / run.fields_origin)
+    path = run.path / run.fields_origin
+    if path.is_file():
+        return file_digest(path)
+    return _array_digest(run)  # fields held in memory only (the API, synthetic runs)
+
+
+def _array_digest(run: Run) -> str:
+    """sha256 of the fields' arrays, for runs that have no fields file on disk."""
+    h = hashlib.sha256()
+    f = run.fields
+    for a in (f.time, f.edges, f.count, f.vy, f.area):
+        h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+    return h.hexdigest()
 
 
 def _seed(run: Run):
