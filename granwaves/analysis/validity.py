@@ -153,15 +153,25 @@ def check_validity(fields: Fields, spec: dict | None, manifest: dict | None = No
     """From the run's recorded overlaps (manifest) when it has them; otherwise inferred:
     valid unless the Hertz overlap at the measured impact speed exceeds the threshold."""
     record = (manifest or {}).get("max_overlap_over_diameter")
+    fallback = ""
     if isinstance(record, dict):
-        return recorded_validity(record)
+        measured = recorded_validity(record)
+        if measured.valid or not _bound_only(record):
+            return measured
+        # a LAMMPS pair bound above the limit proves nothing (it is loose in dense
+        # packings): the inference decides, and says the record was inconclusive
+        fallback = f"recorded pair bound inconclusive ({measured.invalid_reason}); "
     try:
         kn = float(spec["contact"]["kn"])  # type: ignore[index]
         r = float(spec["particles"]["radius_mean"])  # type: ignore[index]
         rho = float(spec["particles"]["density"])  # type: ignore[index]
     except (TypeError, KeyError, ValueError):
         return Validity(True, None, None, None, None, note="no spec.toml: validity not checked")
-    v = max(impact_speed(fields), container_speed(fields, spec))  # type: ignore[arg-type]
+    # with a recorded wall overlap (fallback), the record replaces the container term,
+    # which took |v_y| as an impact speed whenever wall.mu > 0 (a factor 50 too high for
+    # free-falling tubes, issue 21)
+    container = 0.0 if fallback else container_speed(fields, spec)  # type: ignore[arg-type]
+    v = max(impact_speed(fields), container)
     m_eff = 0.5 * rho * math.pi * r * r
     delta = hertz_overlap(kn, m_eff, v)
     frac = delta / (2.0 * r)
@@ -171,6 +181,20 @@ def check_validity(fields: Fields, spec: dict | None, manifest: dict | None = No
             f"{frac:.2f} mean diameters (> {MAX_OVERLAP_FRACTION:g}): the contact model "
             "is meaningless at these speeds"
         )
-        reason = "inferred: " + reason
-        return Validity(False, reason, v, delta, frac, note=INFERRED_NOTE)
-    return Validity(True, None, v, delta, frac, note=INFERRED_NOTE)
+        reason = fallback + "inferred: " + reason
+        return Validity(
+            False, reason, v, delta, frac, note=fallback + INFERRED_NOTE, recorded=record
+        )
+    return Validity(True, None, v, delta, frac, note=fallback + INFERRED_NOTE, recorded=record)
+
+
+def _bound_only(record: dict) -> bool:
+    """A LAMMPS record whose pair value is a bound above the limit (or past its range),
+    without a sampled estimate, and whose wall value is within the limit."""
+    pair, wall = record.get("pair"), record.get("wall")
+    return (
+        "bound" in str(record.get("method", ""))
+        and record.get("pair_sampled") is None
+        and (pair is None or pair > MAX_OVERLAP_FRACTION)
+        and (wall is not None and wall <= MAX_OVERLAP_FRACTION)
+    )

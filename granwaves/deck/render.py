@@ -293,8 +293,8 @@ def render(model: DeckModel) -> Deck:
         "r_ref_wall": _num(model.contacts.mapped_wall.r_ref),
         "r_min": _num(float(model.particles.radius.min())),
         "kN_pair_min": _num(_k_N_min(model)),
-        "pair_sampled": "" if model.classes is not None else PAIR_SAMPLED,
-        "pair_sampled_column": "" if model.classes is not None else " c_pair_fmax",
+        "pair_sampled": "",  # PAIR_SAMPLED perturbs frictional runs (see its comment)
+        "pair_sampled_column": "",
         "skin": _num(run.skin),
         "neigh_every": run.neigh_every,
         "sort_every": SORT_EVERY,
@@ -310,7 +310,10 @@ def render(model: DeckModel) -> Deck:
     return Deck(text, data_file_text(model), model)
 
 
-#: flow.lmp's sampled pair force (granwaves.overlaps), left out with radius classes
+#: flow.lmp's sampled pair force (granwaves.overlaps): left out of every deck, because
+#: compute pair/local changes the trajectories of frictional runs at round-off (granwaves
+#: validate's many_body_friction, the classes open hopper's hash); runs that have it
+#: (made before) are still read
 PAIR_SAMPLED = (
     "compute         pair_contacts all pair/local force cutoff radius\n"
     "compute         pair_fmax all reduce max c_pair_contacts inputs local"
