@@ -22,12 +22,12 @@ Each engine records, for every step of the run,
   lowers the virial by at most that pull). Measured against the numpy engine's exact
   record on the same trajectory in tests/test_overlap_record.py.
 
-LAMMPS also records, at every sample only, the largest normal force of the touching
-pairs (``compute pair/local``, which builds a neighbour list of its own each time: 40 %
-slower if done every step); ``pair_sampled`` = (F_max / kn)^(2/3) over the mean
-diameter estimates the overlaps of long-lived (dense, quasi-static) contacts, where the
-per-step bound is loosest (each disc's aligned contacts add up: 6 times the numpy
-engine's exact value in an open hopper) and sampling misses nothing.
+Runs made during issue 21's sweeps also recorded, at the samples, the largest normal force
+of the touching pairs (``compute pair/local``; ``pair_sampled`` = (F_max / kn)^(2/3) over
+the mean diameter); the decks no longer do (its neighbour list changed frictional
+trajectories at round-off), but such records are still read. Where the per-step pair
+bound exceeds the validity limit and no sampled estimate exists, the record is
+inconclusive (:mod:`granwaves.analysis.validity` then infers).
 
 The manifest and ``analysis.json`` carry ``max_overlap_over_diameter`` = {"pair",
 "wall", "method"}, overlaps over the mean diameter 2 ``particles.radius_mean``.

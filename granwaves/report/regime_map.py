@@ -159,8 +159,9 @@ def regime_map(ctx: Context) -> list[Section]:
             summary,
             "agrees" if agree_all and rows else "differs",
             "validity from the recorded overlaps over the mean diameter (numpy engine: exact "
-            "every step; LAMMPS: a per-step bound, the sampled estimate deciding where the "
-            "bound exceeds 0.25 d); regimes as outcomes with the walls' share of the "
+            "every step; LAMMPS: a per-step bound; where the pair bound exceeds 0.25 d the "
+            "sampled estimate of runs that have one decides, else the impact-speed "
+            "inference); regimes as outcomes with the walls' share of the "
             "weight; intervals are 68 % Wilson intervals over the seeds. Where the majority "
             "is not the paper's regime the row says what occurs instead",
             [],
