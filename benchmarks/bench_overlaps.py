@@ -37,29 +37,36 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=7)
     args = ap.parse_args()
     bindir = Path(sys.executable).parent
+    lmp = str(bindir / "lmp")
+    decks = {"every step": "every.lmp", "once per sample": "sample.lmp", "without": "plain.lmp"}
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
         sets = ["contact.mu=0.5", "contact.gamma_t=0.0", "wall.gamma_t=0.0", "wall.mu=0.5"]
         sets += ["run.steps=50000", "run.dump=false"]
-        cmd = [str(bindir / "granwaves"), "deck", str(ROOT / "workflows/tube.toml"), "-o", str(out)]
-        cmd += [a for s in sets for a in ("--set", s)]
-        subprocess.run(cmd, check=True, capture_output=True)
-        deck = (out / "deck.lmp").read_text()
+        for name, every in (("every.lmp", "1"), ("sample.lmp", "0")):
+            cmd = [str(bindir / "granwaves"), "deck", str(ROOT / "workflows/tube.toml")]
+            cmd += ["-o", str(out / every), "--set", f"run.overlap_every={every}"]
+            cmd += [a for s in sets for a in ("--set", s)]
+            subprocess.run(cmd, check=True, capture_output=True)
+            (out / name).write_text((out / every / "deck.lmp").read_text())
+            (out / "particles.data").write_text((out / every / "particles.data").read_text())
+        deck = (out / "every.lmp").read_text()
         plain = BLOCK.sub("", deck)
         assert plain != deck, "deck.lmp has no overlap block"
         (out / "plain.lmp").write_text(plain)
-        times: dict[str, list[float]] = {"with the record": [], "without": []}
+        times: dict[str, list[float]] = {k: [] for k in decks}
         for _ in range(args.repeats):
-            times["with the record"].append(loop_time(str(bindir / "lmp"), "deck.lmp", out))
-            times["without"].append(loop_time(str(bindir / "lmp"), "plain.lmp", out))
+            for k, name in decks.items():
+                times[k].append(loop_time(lmp, name, out))
     for k, v in times.items():
         runs = ", ".join(f"{t:.2f}" for t in v)
         print(f"{k:<16} median loop {statistics.median(v):.3f} s  ({runs})")
-    ratios = [a / b for a, b in zip(times["with the record"], times["without"], strict=True)]
-    print(
-        f"ratio (paired, median): {statistics.median(ratios):.3f}  "
-        f"(range {min(ratios):.3f} - {max(ratios):.3f})"
-    )
+    for k in ("every step", "once per sample"):
+        ratios = [a / b for a, b in zip(times[k], times["without"], strict=True)]
+        print(
+            f"{k} / without (paired, median): {statistics.median(ratios):.3f}  "
+            f"(range {min(ratios):.3f} - {max(ratios):.3f})"
+        )
 
 
 if __name__ == "__main__":

@@ -1,16 +1,20 @@
-"""The largest overlaps a run reached, recorded every step: the measured validity.
+"""The largest overlaps a run reached, as the engine recorded them: the measured validity.
 
 The paper's normal law (eq. ``eq:fnormal``) is a small-strain law; a run whose discs
 overlap by a sizeable fraction of a diameter (or lose a disc through a wall, LAMMPS
 "Lost atoms") describes no granular medium (:mod:`granwaves.analysis.validity`).
-Each engine records, for every step of the run,
+Each engine records
 
-* the numpy engine: the exact largest pair overlap ``r_i + r_j - |x_i - x_j|`` and
+
+* the numpy engine, every step: the exact largest pair overlap ``r_i + r_j - |x_i - x_j|`` and
   wall overlap ``r_i - (distance to the wall)`` (:class:`granwaves.dem.ReferenceDEM`,
   ``overlap_record``);
 * LAMMPS (``lammps_templates/flow.lmp``, "the largest contact forces"): at its deepest
   a contact has v_n = 0, so its normal force is elastic there, ``F = k_N sqrt(R_eff)
-  delta^1.5``. Every step, the deck takes the largest eigenvalue of each disc's pair
+  delta^1.5``. Every ``run.overlap_every`` steps (1: every step, so no peak is missed,
+  at 2.4x the run time, ``benchmarks/bench_overlaps.py``; the default 0: once per
+  sample, about 2 %, so a peak between samples can be missed and the record says
+  so), the deck takes the largest eigenvalue of each disc's pair
   virial (at least d F / 2 for each of its contacts) and turns it into a bound on the
   disc's overlaps with the softest partner it could have (``ov_w``), and the wall force
   on each disc; ``fix ave/histo`` keeps their extremes since the start, written to
@@ -58,6 +62,8 @@ DECK_NAMES = (
     "overlaps",
     "r_min",
     "kN_pair_min",
+    "overlap_every",
+    "overlap_repeat",
 )
 
 
@@ -78,6 +84,12 @@ METHOD_SAMPLED = (
 METHOD_BOUND = (
     "upper bound from the largest normal forces, every step (LAMMPS: per-disc pair "
     "virial and wall force through fix ave/histo)"
+)
+#: run.overlap_every > 1: the same bound, looked at every k steps only
+METHOD_BOUND_EVERY = (
+    "upper bound from the largest normal forces every {k} steps (LAMMPS: per-disc pair "
+    "virial and wall force through fix ave/histo; a peak between those steps can be "
+    "missed: run.overlap_every = 1 catches every one)"
 )
 
 
@@ -149,7 +161,10 @@ def lammps_record(directory: Path, model) -> dict | None:
     c_wall = float(np.min(wall_k * np.sqrt(p.radius)))
     pair = pair_overlap_bound(w_max, float(p.radius.min()), float(p.radius.max()))
     wall = wall_overlap_bound(max(fmax, -fmin), c_wall)
-    out = record(pair, wall, model.r_mean, METHOD_BOUND)
+    k = model.run.overlap_every
+    method = METHOD_BOUND if k == 1 else METHOD_BOUND_EVERY.format(k=k)
+    out = record(pair, wall, model.r_mean, method)
+    out["every_steps"] = k
     if f_sampled is not None:
         kn = model.laws[0].kn  # the paper's kn: F = kn delta^1.5 for the mean pair
         out["pair_sampled"] = (f_sampled / kn) ** (2.0 / 3.0) / (2.0 * model.r_mean)

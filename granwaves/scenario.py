@@ -137,6 +137,14 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "dt": Key(5.0e-5, "s", "time step; refused above a tenth of the Hertz contact time"),
         "steps": Key(100000, "", "number of time steps"),
         "sample_every": Key(100, "steps", "interval between samples of the bins and the dump"),
+        "overlap_every": Key(
+            0,
+            "steps",
+            "steps between evaluations of the LAMMPS overlap record (granwaves.overlaps): "
+            "0 = once per sample (about 2 % of the run time; peaks between are not "
+            "guaranteed), 1 = every step (catches every peak; 2.4x the run time), or a "
+            "divisor of run.sample_every; the numpy engine records exactly every step",
+        ),
         "bin_height": Key(
             1.0, "cm", "height of the bins of the fields (adjusted so bins tile [0, L))"
         ),
@@ -364,6 +372,12 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
         raise InputError(f"run.steps_per_contact must be positive, got {run['steps_per_contact']}")
     if run["sample_every"] < 1:
         raise InputError(f"run.sample_every must be at least 1, got {run['sample_every']}")
+    k = run["overlap_every"]
+    if k < 0 or (k > 0 and run["sample_every"] % k):
+        raise InputError(
+            f"run.overlap_every must be 0 (once per sample) or a divisor of "
+            f"run.sample_every={run['sample_every']}, got {k}"
+        )
     if run["bin_height"] > g["length"]:
         raise InputError(
             f"run.bin_height={run['bin_height']} is larger than geometry.length={g['length']}"
@@ -432,7 +446,11 @@ def to_toml(spec: dict[str, dict[str, Any]]) -> str:
 
 #: keys added after runs were made: at their default they are left out of the hash, so
 #: every run id of before stays (issue 21's contact.tangential and wall.tangential)
-HASH_NEUTRAL_DEFAULTS = {("contact", "tangential"): "lammps", ("wall", "tangential"): "lammps"}
+HASH_NEUTRAL_DEFAULTS = {
+    ("contact", "tangential"): "lammps",
+    ("wall", "tangential"): "lammps",
+    ("run", "overlap_every"): 0,
+}
 
 
 def spec_hash(spec: dict[str, dict[str, Any]]) -> str:

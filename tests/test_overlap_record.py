@@ -181,11 +181,12 @@ def test_intermittency_test_can_say_no():
 
 
 # ---- a real run: done-when #1 of issue 21 ---------------------------------------------------
-MU_WP_REGIMES = [  # workflows/mu_wp_regimes.toml's settings
+MU_WP_REGIMES = [  # workflows/mu_wp_regimes.toml's settings, the record looked at every step
     "contact.mu=0.5",
     "contact.gamma_t=0.0",
     "wall.gamma_t=0.0",
     "run.dump=false",
+    "run.overlap_every=1",
 ]
 
 
@@ -227,3 +228,24 @@ def test_lammps_bound_covers_the_numpy_engines_exact_record(tmp_path, tube_spec_
         assert rec["numpy"][key] > 0
         assert rec["lammps"][key] >= rec["numpy"][key] * (1 - 1e-6)
         assert rec["lammps"][key] < 4 * rec["numpy"][key]
+
+
+def test_default_record_is_looked_at_once_per_sample_and_says_so(tmp_path, tube_spec_file):
+    """Without run.overlap_every the LAMMPS record costs little and is looked at once per
+    sample; its method says that peaks between can be missed."""
+    out = tmp_path / "run"
+    sets = ["run.steps=400", "run.sample_every=100", "run.dump=false"]
+    args = [a for s in sets for a in ("--set", s)]
+    proc = granwaves("run", tube_spec_file, "-o", out, "--quiet", "--no-plot", *args)
+    assert proc.returncode == 0, proc.stderr
+    assert "ave/histo ${overlap_every} ${overlap_repeat}" in (out / "deck.lmp").read_text()
+    rec = json.loads((out / "manifest.json").read_text())["max_overlap_over_diameter"]
+    assert rec["every_steps"] == 100 and "every 100 steps" in rec["method"]
+
+
+@pytest.mark.parametrize("k", ["-1", "30"])
+def test_overlap_every_must_divide_the_sample_interval(tmp_path, tube_spec_file, k):
+    sets = ["--set", f"run.overlap_every={k}"]
+    proc = granwaves("deck", tube_spec_file, "-o", tmp_path / "d", *sets)
+    assert proc.returncode == 2 and "run.overlap_every" in proc.stderr
+    assert "Traceback" not in proc.stderr

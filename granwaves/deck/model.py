@@ -239,6 +239,7 @@ class RunSettings:
 
     steps: int
     sample_every: int
+    overlap_every: int  # steps between evaluations of the overlap record (granwaves.overlaps)
     dt: float
     gravity: float
     skin: float
@@ -358,6 +359,7 @@ def build_model(spec: dict, packing: Packing, geom: Geometry | None = None) -> D
     settings = RunSettings(
         steps=int(run["steps"]),
         sample_every=int(run["sample_every"]),
+        overlap_every=int(run.get("overlap_every") or run["sample_every"]),
         dt=lammps_number(run["dt"]),
         gravity=lammps_number(run["gravity"]),
         skin=lammps_number(NEIGHBOR_SKIN_RADII * r_mean),

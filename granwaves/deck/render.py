@@ -277,6 +277,8 @@ def render(model: DeckModel) -> Deck:
         "dt": _num(run.dt),
         "gravity": _num(run.gravity),
         "sample_every": run.sample_every,
+        "overlap_every": run.overlap_every,
+        "overlap_repeat": run.sample_every // run.overlap_every,
         "nbins": model.bins.nbins,
         "dump_every": 0 if model.dump is None else model.dump.every,
         "kn": _num(pair_law.kn),
