@@ -123,7 +123,12 @@ def test_a_key_in_both_set_and_grid_is_refused(tmp_path, tube_spec_file):
     _refused(granwaves("sweep", sweep, "-o", tmp_path / "sw"), "run.steps", "[set] and [grid]")
 
 
-def test_89_degree_hopper_with_two_discs_is_not_told_count_too_high():
+def test_89_degree_hopper_with_two_discs_packs():
+    """Issue 24 found "count too high" for two discs in an 89 degree hopper; since the
+    lattice start fills rows with the discs' own diameters when the relaxed square
+    lattice cannot be made overlap-free (issue 21), it packs: inside the walls, apart."""
+    import numpy as np
+
     from granwaves.runner import prepare
     from granwaves.scenario import load
 
@@ -136,8 +141,14 @@ def test_89_degree_hopper_with_two_discs_is_not_told_count_too_high():
             "particles.init=lattice",
         ],
     )
-    with pytest.raises(InputError) as info:
-        prepare(spec, "lammps")
-    message = str(info.value)
-    assert "count too high" not in message and "not the cause" in message
-    assert "half_angle_deg=89" in message
+    packing = prepare(spec, "lammps").packing
+    x, r = np.asarray(packing.x), np.asarray(packing.radius)
+    assert len(r) == 2
+    assert np.hypot(*(x[0, :2] - x[1, :2])) >= r[0] + r[1]
+    tan = np.tan(np.radians(89.0))
+    w0 = spec["geometry"]["width"]
+    for (xi, yi), ri in zip(x[:, :2], r, strict=True):
+        assert yi >= 0
+        # distance to the walls x = -y tan(theta) and x = W0 + y tan(theta)
+        assert (xi + yi * tan) / np.hypot(1, tan) >= ri * (1 - 1e-9)
+        assert (w0 + yi * tan - xi) / np.hypot(1, tan) >= ri * (1 - 1e-9)
