@@ -107,6 +107,8 @@ def test_analyze_single_run(kinetic_run, tmp_path):
         assert (out / f).stat().st_size > 0, f
     rows = list(csv.DictReader((out / "flux_density.csv").open()))
     assert rows and {"n", "j", "j_err", "fit_j", "slope"} <= set(rows[0])
+    options_id = json.loads((out / "analysis.json").read_text())["analysis_options"]["id"]
+    assert all(row["analysis_options"] == options_id for row in rows)  # how it was made
     assert "| N |" in (out / "wave_speeds.md").read_text()
 
 

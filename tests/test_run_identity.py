@@ -162,6 +162,8 @@ def test_analysis_outputs_record_their_options(numpy_run, tmp_path):
     first = json.loads((run / "analysis.json").read_text())
     assert first["analysis_options"]["id"] == default_options_id()
     assert first["summary"]["analysis_options"] == default_options_id()
+    flux_header = (run / "flux_density.csv").read_text().splitlines()[0]
+    assert "analysis_options" in flux_header.split(",")  # its rows: test_analysis_cli
     for table in ("wave_speeds.csv", "branches.csv"):  # every output says how it was made
         header, row = (run / table).read_text().splitlines()[:2]
         assert "analysis_options" in header.split(",") and default_options_id() in row

@@ -416,7 +416,7 @@ def write_outputs(analysis: Analysis, out: Path, figures: bool = True) -> dict:
     branch_rows = [{**r, "analysis_options": options_id} for r in tables.branch_rows(analysis)]
     made_by = f"\n\nAnalysis options: `{options_id}` (analysis.json, `analysis_options`).\n"
     files = {
-        "flux_density.csv": tables.flux_csv(analysis.flux_density.pooled),
+        "flux_density.csv": tables.flux_csv(analysis.flux_density.pooled, options_id),
         "branches.csv": tables.to_csv(branch_rows),
         "branches.md": tables.branch_markdown(analysis).rstrip("\n") + made_by,
         "wave_speeds.csv": tables.to_csv(rows),

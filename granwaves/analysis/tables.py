@@ -156,9 +156,10 @@ def run_markdown(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def flux_csv(curve: FluxDensityCurve | None) -> str:
-    """``flux_density.csv``: the pooled groups with their errors, the fit, band, slope."""
-    header = "n,j,j_err,count,fit_j,fit_lo,fit_hi,slope,slope_lo,slope_hi\n"
+def flux_csv(curve: FluxDensityCurve | None, options_id: str | None = None) -> str:
+    """``flux_density.csv``: the pooled groups with their errors, the fit, band, slope, and
+    the id of the analysis options that made them (analysis.json, ``analysis_options``)."""
+    header = "n,j,j_err,count,fit_j,fit_lo,fit_hi,slope,slope_lo,slope_hi,analysis_options\n"
     if curve is None or curve.n.size == 0:
         return header
     if curve.fit is not None:
@@ -172,7 +173,7 @@ def flux_csv(curve: FluxDensityCurve | None) -> str:
     for row in zip(
         curve.n, curve.j, curve.err, curve.count, fit, lo, hi, sl, slo, shi, strict=True
     ):
-        lines.append(",".join(fmt(float(v), 7) for v in row))
+        lines.append(",".join([*(fmt(float(v), 7) for v in row), options_id or ""]))
     return "\n".join(lines) + "\n"
 
 
