@@ -81,14 +81,14 @@ def test_two_independent_patterns_are_two_waves():
 
 
 def test_analyze_json_has_the_waves_contract(tmp_path):
-    from tests.test_analysis_cli import gw
+    from conftest import granwaves  # tests/ is on the path, the repository is not
 
     dirs = []
     for s in (1, 2):
         f = synthetic_fields([Bump(speed=40.0, amplitude=10.0)], seed=s)
         dirs.append(write_run(tmp_path / f"s{s}", f))
     out = tmp_path / "out"
-    proc = gw("analyze", *dirs, "-o", out, "--json", "--no-figures")
+    proc = granwaves("analyze", *dirs, "-o", out, "--json", "--no-figures")
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     assert data["branches"], "the branches output stays"
