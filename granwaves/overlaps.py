@@ -13,7 +13,7 @@ Each engine records
   a contact has v_n = 0, so its normal force is elastic there, ``F = k_N sqrt(R_eff)
   delta^1.5``. Every ``run.overlap_every`` steps (1: every step, so no peak is missed,
   at 2.4x the run time, ``benchmarks/bench_overlaps.py``; the default 0: once per
-  sample, about 2 %, so a peak between samples can be missed and the record says
+  sample, 1.06x, within the noise, so a peak between samples can be missed and the record says
   so), the deck takes the largest eigenvalue of each disc's pair
   virial (at least d F / 2 for each of its contacts) and turns it into a bound on the
   disc's overlaps with the softest partner it could have (``ov_w``), and the wall force

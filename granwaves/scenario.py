@@ -142,8 +142,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
             0,
             "steps",
             "steps between evaluations of the LAMMPS overlap record (granwaves.overlaps): "
-            "0 = once per sample (about 2 % of the run time; peaks between are not "
-            "guaranteed), 1 = every step (catches every peak; 2.4x the run time), or a "
+            "0 = once per sample (1.06x the loop time, within the noise; peaks between are not "
+            "guaranteed), 1 = every step (catches every peak; 2.2-2.4x the loop time), or a "
             "divisor of run.sample_every; the numpy engine records exactly every step",
         ),
         "bin_height": Key(
