@@ -40,6 +40,14 @@ class Context:
         shutil.copy(src, dest)
         return str(dest.relative_to(self.out))
 
+    def save_figure(self, fig, name: str) -> str:
+        """Save a matplotlib figure as OUT/figures/NAME; its path relative to OUT."""
+        from granwaves.analysis.figures import _save
+
+        dest = self.out / "figures" / name
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        return str(_save(fig, dest).relative_to(self.out))
+
 
 @dataclass
 class Section:

@@ -39,7 +39,7 @@ def homogeneous_figure(ctx: Context, eq, bins_curve) -> list[str]:
     """``figures/fdtube_homogeneous.png`` (relative path in a list; [] without J(n))."""
     if eq is None:
         return []
-    from granwaves.analysis.figures import _pyplot, _save
+    from granwaves.analysis.figures import _pyplot
 
     plt = _pyplot()
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(9, 3.6))
@@ -66,6 +66,4 @@ def homogeneous_figure(ctx: Context, eq, bins_curve) -> list[str]:
     bx.set_ylabel("kinetic speed (cm/s)")
     bx.legend(fontsize=7)
     fig.tight_layout()
-    path = ctx.out / "figures" / "fdtube_homogeneous.png"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return [str(_save(fig, path).relative_to(ctx.out))]
+    return [ctx.save_figure(fig, "fdtube_homogeneous.png")]

@@ -19,7 +19,7 @@ from granwaves.rundir import MANIFEST_FILE
 
 def _figure(ctx: Context, points, dirs) -> list[str]:
     from granwaves.analysis.fieldsio import load_run
-    from granwaves.analysis.figures import _pyplot, _save
+    from granwaves.analysis.figures import _pyplot
 
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(points) + 1, figsize=(4 * (len(points) + 1), 3.4))
@@ -49,9 +49,7 @@ def _figure(ctx: Context, points, dirs) -> list[str]:
     bx.set_ylabel("mean flow (cm/s)")
     bx.legend(fontsize=7)
     fig.tight_layout()
-    path = ctx.out / "figures" / "long_states.png"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return [str(_save(fig, path).relative_to(ctx.out))]
+    return [ctx.save_figure(fig, "long_states.png")]
 
 
 def long_states(ctx: Context) -> list[Section]:
