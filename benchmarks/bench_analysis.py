@@ -46,6 +46,26 @@ def simulate(out: Path, steps: int) -> float:
     return float(json.loads((out / "manifest.json").read_text())["wall_s"])
 
 
+def tube_arguments(description: str) -> argparse.Namespace:
+    """--run-dir, --steps, --repeats: the options of the benchmarks timed on the tube."""
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--run-dir", type=Path, help="use this run instead of simulating")
+    ap.add_argument("--steps", type=int, default=100_000)
+    ap.add_argument("--repeats", type=int, default=5)
+    return ap.parse_args()
+
+
+def tube_run(args: argparse.Namespace, tmp: str) -> tuple[Path, float]:
+    """The run to time and its simulation seconds: --run-dir's (from its manifest), else
+    a fresh paper's tube in ``tmp``."""
+    if args.run_dir:
+        return args.run_dir, float(
+            json.loads((args.run_dir / "manifest.json").read_text())["wall_s"]
+        )
+    run_dir = Path(tmp) / "tube"
+    return run_dir, simulate(run_dir, args.steps)
+
+
 def time_analysis(run_dir: Path, repeats: int) -> tuple[float, float]:
     """Best-of-``repeats`` seconds of the analysis, without and with the figures."""
     from granwaves.analysis.fieldsio import load_run
@@ -80,18 +100,9 @@ def time_cli(run_dir: Path, repeats: int) -> float:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--run-dir", type=Path, help="analyse this run instead of simulating")
-    ap.add_argument("--steps", type=int, default=100_000)
-    ap.add_argument("--repeats", type=int, default=5)
-    args = ap.parse_args()
+    args = tube_arguments(__doc__.splitlines()[0])
     with tempfile.TemporaryDirectory() as tmp:
-        if args.run_dir:
-            run_dir = args.run_dir
-            sim = float(json.loads((run_dir / "manifest.json").read_text())["wall_s"])
-        else:
-            run_dir = Path(tmp) / "tube"
-            sim = simulate(run_dir, args.steps)
+        run_dir, sim = tube_run(args, tmp)
         analysis, with_figs = time_analysis(run_dir, args.repeats)
         cli = time_cli(run_dir, max(1, args.repeats // 2))
     print(f"simulation (manifest wall_s)     {sim:8.3f} s")

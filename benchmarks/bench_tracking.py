@@ -19,8 +19,6 @@ tracking + dispersion + merge is 5 %.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 import tempfile
 import time
@@ -29,7 +27,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from bench_analysis import simulate  # noqa: E402
+from bench_analysis import tube_arguments, tube_run  # noqa: E402
 
 
 def best(fn, repeats: int) -> float:
@@ -48,18 +46,9 @@ def main() -> int:
     from granwaves.analysis.tracking import track_regions
     from granwaves.analysis.tracking_plot import plot_tracks
 
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--run-dir", type=Path, help="time this run instead of simulating")
-    ap.add_argument("--steps", type=int, default=100_000)
-    ap.add_argument("--repeats", type=int, default=5)
-    args = ap.parse_args()
+    args = tube_arguments(__doc__.splitlines()[0])
     with tempfile.TemporaryDirectory() as tmp:
-        if args.run_dir:
-            run_dir = args.run_dir
-            sim = float(json.loads((run_dir / "manifest.json").read_text())["wall_s"])
-        else:
-            run_dir = Path(tmp) / "tube"
-            sim = simulate(run_dir, args.steps)
+        run_dir, sim = tube_run(args, tmp)
         run = load_run(run_dir)
         fields = run.fields.skip_transient(DEFAULT_SKIP)
         analysis = analyze_runs([run])  # warm: imports, FFT plans
