@@ -20,10 +20,20 @@ changes shape as it moves) appears as several branches (:mod:`.branches`). Here:
    or group velocity it matches (within max(8 cm/s, 30 %, 3 errors)) or is a wave of
    its own, the cross-correlation waves join the nearest wave. The wave's speed is the
    tracking speed where tracks exist (the paper's method: "the slopes of high density
-   regions"), else the Fourier phase speed. Each physical wave reports its mean speed
-   with the error between runs, every method's mean beside it (``methods``), where two
-   methods differ by more than three combined errors the row says so, and the kinetic
-   verdict of its tracked fronts against the equilibrium J(n) (:mod:`.equilibrium`).
+   regions"), else the Fourier phase speed. In a periodic run the tracks are those of
+   each direction's component (:mod:`.components`): where an up- and a down-going
+   pattern cross, a region of the summed density is pulled by both and its speed falls
+   between them (on synthetic pairs of patterns the summed tracking lies within 2
+   errors of the truth in 27 % of cases, each component's in >= 90 %).
+4. **Waves and spectral patterns** (:func:`split_tracked`). A wave is what the paper
+   measured: a pattern whose regions can be tracked. A spectral pattern without
+   tracks in at least half of its runs is reported apart (``spectral_patterns``): a
+   line in the (k, omega) plane, but no region moving at its speed.
+
+Each physical wave reports its mean speed with the error between runs, every method's
+mean beside it (``methods``), where two methods differ by more than three combined
+errors the row says so, and the kinetic verdict of its tracked fronts against the
+equilibrium J(n) (:mod:`.equilibrium`).
 """
 
 from __future__ import annotations
@@ -241,6 +251,13 @@ class PhysicalWave:
             return f"omega(k) line of {self.modes} modes"
         return "one spectral peak"
 
+    @property
+    def speed_method(self) -> str:
+        """The method the speed is from: tracking where tracks make it a wave."""
+        if self.evidence == "tracks":
+            return "tracking"
+        return "fourier" if "fourier" in self.methods else next(iter(self.methods))
+
     def method(self, name: str) -> RunMean | None:
         return self.methods.get(name)
 
@@ -249,7 +266,7 @@ class PhysicalWave:
             "direction": self.direction,
             "speed": self.speed.mean,
             "speed_err": self.speed.err,
-            "speed_method": "tracking" if "tracking" in self.methods else "fourier",
+            "speed_method": self.speed_method,
             "n_runs": self.n_runs,
             "n_runs_total": self.n_runs_total,
             "runs": self.runs,
@@ -291,16 +308,31 @@ def _disagreements(methods: dict[str, RunMean]) -> list[str]:
     return out
 
 
+def _tracked_populations(run) -> list:
+    """A run's tracked populations: those of each direction's component in a periodic
+    run (:mod:`.components`; a population against its component's direction is noise
+    of the filter and dropped), else those of the density itself."""
+    from granwaves.analysis.components import DIRECTIONS
+    from granwaves.analysis.tracking import populations
+
+    if run.components:
+        return [
+            pop
+            for d, c in run.components.items()
+            for pop in populations(c.tracking)
+            if pop.speed * DIRECTIONS[d] > 0
+        ]
+    return populations(run.tracking) if run.tracking is not None else []
+
+
 def _per_run_parts(run, eq: Equilibrium | None):
     """A run's spectral waves (one per omega(k) pattern), tracked populations and xcorr
     waves, each as RunWave objects (a tracked one carries its kinetic front test)."""
-    from granwaves.analysis.tracking import populations
-
     res = run.waves
     spectral = [rw for rw in _spectral_waves(run) if rw.speeds]
     flow = (run.mean_flow.mean, run.mean_flow.err)
     tracked = []
-    for pop in populations(run.tracking) if run.tracking is not None else []:
+    for pop in _tracked_populations(run):
         rw = RunWave({"tracking": (pop.speed, pop.speed_err)}, pop.weight_fraction, None, pop)
         rw.front = judge_population(pop, flow, eq)
         tracked.append(rw)
@@ -382,8 +414,13 @@ def build_waves(runs: list, eq: Equilibrium | None) -> list[PhysicalWave]:
             got = [rw.speeds[m] for rw in rws if m in rw.speeds]
             if got:
                 methods[m] = mean_over_runs([v for v, _ in got], [e for _, e in got])
-        speed = methods.get("tracking") or methods.get("fourier") or next(iter(methods.values()))
         run_ids = sorted({i for i, _ in members})
+        tracked = "tracking" in methods and 2 * methods["tracking"].n_runs >= len(run_ids)
+        speed = (
+            methods["tracking"]
+            if tracked
+            else methods.get("fourier") or next(iter(methods.values()))
+        )
         fronts = [rw.front for rw in rws if rw.front is not None]
         reasons, front_json = [], None
         verdict = UNDETERMINED
@@ -423,3 +460,10 @@ def build_waves(runs: list, eq: Equilibrium | None) -> list[PhysicalWave]:
         )
     out.sort(key=lambda w: (-w.n_runs, "tracking" not in w.methods, -w.modes))
     return out
+
+
+def split_tracked(waves: list[PhysicalWave]) -> tuple[list[PhysicalWave], list[PhysicalWave]]:
+    """(waves, spectral patterns): a wave has tracks in at least half of its runs
+    (module docstring, step 4)."""
+    tracked = [w for w in waves if w.evidence == "tracks"]
+    return tracked, [w for w in waves if w.evidence != "tracks"]

@@ -167,7 +167,7 @@ def analyze_run(run: Run, opts: AnalysisOptions | None = None) -> RunAnalysis:
         # without the file name: the same run gives the same table row wherever it ran
         reason = f"not enough data: {str(exc).replace(f'{fields.source}: ', '', 1)}"
     slope, slope_err = curve.slope_at(fields.mean_density()) if curve else (None, None)
-    tracking, patterns = _tracked(fields, res, opts)
+    tracking, components, patterns = _tracked(fields, res, opts)
     return RunAnalysis(
         label=run.name,
         path=str(run.path),
@@ -192,18 +192,25 @@ def analyze_run(run: Run, opts: AnalysisOptions | None = None) -> RunAnalysis:
         slopes_by_degree=curve.slopes_by_degree(fields.mean_density()) if curve else {},
         tracking=tracking,
         dispersion=patterns,
+        components=components,
     )
 
 
 def _tracked(fields: Fields, res: WaveResult | None, opts: AnalysisOptions):
-    """Dense/dilute regions tracked (:mod:`.tracking`) and the omega(k) patterns
+    """Dense/dilute regions tracked (:mod:`.tracking`) in the density and in each
+    direction's component (:mod:`.components`), and the omega(k) patterns
     (:mod:`.physical_waves`) of a run whose waves were measured."""
+    from granwaves.analysis.components import track_components
     from granwaves.analysis.physical_waves import dispersion
     from granwaves.analysis.tracking import track_regions
 
     if res is None:
-        return None, []
-    return track_regions(fields, opts.tracking), dispersion(fields, opts.waves.fourier_snr)
+        return None, {}, []
+    return (
+        track_regions(fields, opts.tracking),
+        track_components(fields, opts.tracking),
+        dispersion(fields, opts.waves.fourier_snr),
+    )
 
 
 def _pooled_curve(
@@ -358,13 +365,13 @@ def set_waves(analysis: Analysis, equilibrium=None) -> None:
     """One row per physical wave (:mod:`.physical_waves`), the fronts tested on
     ``equilibrium`` or the J(n) of the analysis' own runs (:func:`analyze_runs`)."""
     from granwaves.analysis.equilibrium import from_bins, fundamental_diagram
-    from granwaves.analysis.physical_waves import build_waves
+    from granwaves.analysis.physical_waves import build_waves, split_tracked
 
     t0 = time.perf_counter()
     eq = equilibrium or fundamental_diagram(analysis.runs)
     eq = eq or from_bins(analysis.flux_density.pooled)
     analysis.equilibrium = eq
-    analysis.waves = build_waves(analysis.runs, eq)
+    analysis.waves, analysis.spectral_patterns = split_tracked(build_waves(analysis.runs, eq))
     analysis.timing["waves_s"] = time.perf_counter() - t0
 
 
@@ -453,5 +460,8 @@ def _draw_tracks(analysis: Analysis, out: Path) -> list[str]:
         if r.tracking is None:
             continue
         name = "tracks.png" if len(analysis.runs) == 1 else f"tracks_{r.label}.png"
-        drawn.append(str(plot_tracks(r.fields, r.tracking, out / name, title=r.label)))
+        parts = {d: (c.fields, c.tracking) for d, c in r.components.items()}
+        drawn.append(
+            str(plot_tracks(r.fields, r.tracking, out / name, title=r.label, components=parts))
+        )
     return drawn

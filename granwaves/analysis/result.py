@@ -106,6 +106,9 @@ class RunAnalysis:
     slopes_by_degree: dict[int, list[float]] = field(default_factory=dict)
     tracking: Any = None  # analysis.tracking.Tracking: dense/dilute regions followed
     dispersion: list = field(default_factory=list)  # physical_waves.Pattern: omega(k) lines
+    # analysis.components.Component per direction (periodic runs): the tracking the
+    # physical waves take their speeds from
+    components: dict = field(default_factory=dict)
 
     @property
     def valid(self) -> bool:
@@ -174,6 +177,9 @@ class RunAnalysis:
             "waves": self.waves.as_dict() if self.waves is not None else None,
             "tracking": self.tracking.to_json() if self.tracking is not None else None,
             "dispersion": [p.to_json() for p in self.dispersion],
+            "component_tracking": {
+                d: c.tracking.to_json(max_tracks=10) for d, c in self.components.items()
+            },
         }
         if self.flux_slope_pooled is not None:
             out["flux_slope_pooled"] = self.flux_slope_pooled
@@ -263,6 +269,8 @@ class Analysis:
     provenance: dict[str, Any] = field(default_factory=dict)
     notices: list[str] = field(default_factory=list)
     waves: list = field(default_factory=list)  # physical_waves.PhysicalWave: one per wave
+    # physical_waves.PhysicalWave: omega(k) patterns without tracked regions (not waves)
+    spectral_patterns: list = field(default_factory=list)
     equilibrium: Any = None  # equilibrium.Equilibrium: the J(n) the fronts are tested on
 
     @property
@@ -335,6 +343,7 @@ class Analysis:
             "paper": PAPER,
             "branches": [b.to_json() for b in self.branches],
             "waves": [w.to_json() for w in self.waves],
+            "spectral_patterns": [w.to_json() for w in self.spectral_patterns],
             "equilibrium": self.equilibrium.to_json() if self.equilibrium is not None else None,
             "verdict": self.verdict,
             "mean_flow": self.mean_flow.to_json(),

@@ -85,6 +85,12 @@ def _table_vdense(wf: WorkflowRuns, groups: list[PointGroup]) -> Section:
             rows.append({"N": n_part, "wave": f"{a.n_invalid} invalid runs excluded"})
         flow = (a.mean_flow.mean, a.mean_flow.err)
         sentences.append(wave_sentence(f"N = {n_part}", waves, flow))
+        if patterns := shown_waves(a, patterns=True):
+            sentences.append(
+                f"N = {n_part}, spectral patterns without tracked regions (not waves): "
+                + ", ".join(pm(w.speed.mean, w.speed.err) for w in patterns)
+                + " cm/s."
+            )
     n_match = sum(matched.values())
     return Section(
         "table_vdense",
@@ -101,9 +107,11 @@ def _table_vdense(wf: WorkflowRuns, groups: list[PointGroup]) -> Section:
         "each row is one physical wave (the Fourier branches that are phase velocities of "
         "one pattern merged, analysis/physical_waves.py) followed through the seeds (errors "
         "between seeds; waves in at least half the seeds); its speed is the tracking "
-        "speed of its dense or dilute regions (the paper's method) where tracked, else "
-        "the Fourier phase speed, every method beside it; the verdict tests the tracked "
-        "fronts against J(n) of the homogeneous states of all N (Fig. fdtube). "
+        "speed of its dense or dilute regions (the paper's method), tracked in the up- or "
+        "down-going component of the density where the tube is periodic "
+        "(analysis/components.py: crossing patterns pull the regions of their sum), every "
+        "method beside it; a spectral pattern without tracked regions is not a wave; the "
+        "verdict tests the tracked fronts against J(n) of the homogeneous states of all N (Fig. fdtube). "
         + " ".join(sentences),
         [],
         wf.command(),

@@ -14,11 +14,13 @@ import math
 from granwaves.report.common import agree, pm
 
 
-def shown_waves(analysis) -> list:
-    """Waves found in at least half of the point's valid runs (at least one run) with
-    evidence of their own: tracks, or an omega(k) line of two or more modes."""
+def shown_waves(analysis, patterns: bool = False) -> list:
+    """Waves (or, with ``patterns``, the spectral patterns without tracks) found in at
+    least half of the point's valid runs (at least one run) with evidence of their own:
+    tracks, or an omega(k) line of two or more modes."""
     need = max(1, math.ceil(0.5 * len(analysis.valid_runs)))
-    return [w for w in analysis.waves if w.n_runs >= need and w.evidence != "one spectral peak"]
+    pool = analysis.spectral_patterns if patterns else analysis.waves
+    return [w for w in pool if w.n_runs >= need and w.evidence != "one spectral peak"]
 
 
 def _method(w, name: str) -> str:
