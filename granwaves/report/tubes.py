@@ -111,8 +111,8 @@ def _table_vdense(wf: WorkflowRuns, groups: list[PointGroup]) -> Section:
         "down-going component of the density where the tube is periodic "
         "(analysis/components.py: crossing patterns pull the regions of their sum), every "
         "method beside it; a spectral pattern without tracked regions is not a wave; the "
-        "verdict tests the tracked fronts against J(n) of the homogeneous states of all N (Fig. fdtube). "
-        + " ".join(sentences),
+        "verdict tests the tracked fronts against J(n) of the homogeneous states of all N "
+        "(Fig. fdtube). " + " ".join(sentences),
         [],
         wf.command(),
         rows,
