@@ -79,7 +79,9 @@ def _majority(fractions: dict[str, float]) -> str | None:
 
 
 def mu_wp_regimes(ctx: Context) -> list[Section]:
-    wf = run_workflow("mu_wp_regimes", ctx.out, ctx.jobs, ctx.quick)
+    # the spaced start of the regime map (mu_wp_regimes.toml's settings, 8 seeds): its
+    # runs serve both sections
+    wf = run_workflow("regime_map_spaced", ctx.out, ctx.jobs, ctx.quick)
     rows, ok = [], True
     for g in sorted(point_groups(wf), key=lambda g: (g.spec["wall"]["mu"], g.spec["run"]["steps"])):
         mu = g.spec["wall"]["mu"]
@@ -150,7 +152,9 @@ def mu_wp_regimes(ctx: Context) -> list[Section]:
 
 def question_b(ctx: Context) -> list[Section]:
     """The L = 45 static-friction tube: seeds at L = 15, 30, 45, steady ones' branches."""
-    wf = run_workflow("question_b_static_length", ctx.out, ctx.jobs, ctx.quick)
+    # the runs of Fig. mdstube (question_b_static_length.toml holds the same points
+    # without the dump): one set of runs for both sections
+    wf = run_workflow("fig_mdstube", ctx.out, ctx.jobs, ctx.quick)
     rows = []
     for g in sorted(point_groups(wf), key=lambda g: g.spec["geometry"]["length"]):
         n = len(g.analysis.runs) + g.n_failed
