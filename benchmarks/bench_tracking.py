@@ -6,13 +6,16 @@ Runs the paper's default tube (``workflows/tube.toml``: N = 225, 100 000 steps) 
 
   tracking                 : ``analysis.tracking.track_regions`` (Otsu threshold,
                              labels, links, track fits, both dense and dilute regions)
+  components               : ``analysis.components.track_components`` (the up- and
+                             down-going components' fan filter and their tracking)
   dispersion               : ``analysis.physical_waves.dispersion`` (omega(k) lines)
   merge                    : ``analysis.physical_waves.build_waves`` (per run and
                              across runs, kinetic front tests)
-  tracks.png               : drawing the tracks over the density picture
+  tracks.png               : drawing the tracks over the density picture and the
+                             components
 
 and prints each against the simulation's wall time (manifest ``wall_s``); the budget of
-tracking + dispersion + merge is 5 %.
+tracking + components + dispersion + merge is 5 %.
 
     python benchmarks/bench_tracking.py [--run-dir DIR] [--repeats 5] [--steps 100000]
 """
@@ -40,6 +43,7 @@ def best(fn, repeats: int) -> float:
 
 
 def main() -> int:
+    from granwaves.analysis.components import track_components
     from granwaves.analysis.fieldsio import load_run
     from granwaves.analysis.physical_waves import build_waves, dispersion
     from granwaves.analysis.pipeline import DEFAULT_SKIP, analyze_runs
@@ -54,13 +58,18 @@ def main() -> int:
         analysis = analyze_runs([run])  # warm: imports, FFT plans
         eq = analysis.equilibrium
         t_track = best(lambda: track_regions(fields), args.repeats)
+        t_comp = best(lambda: track_components(fields), args.repeats)
         t_disp = best(lambda: dispersion(fields), args.repeats)
         t_merge = best(lambda: build_waves(analysis.runs, eq), args.repeats)
         tr = analysis.runs[0].tracking
-        t_plot = best(lambda: plot_tracks(fields, tr, Path(tmp) / "t.png"), args.repeats)
-    total = t_track + t_disp + t_merge
+        parts = {d: (c.fields, c.tracking) for d, c in analysis.runs[0].components.items()}
+        t_plot = best(
+            lambda: plot_tracks(fields, tr, Path(tmp) / "t.png", components=parts), args.repeats
+        )
+    total = t_track + t_comp + t_disp + t_merge
     print(f"simulation (manifest wall_s)          {sim:8.3f} s")
     print(f"tracking (best of {args.repeats})               {t_track:8.4f} s")
+    print(f"components (fan filter + tracking)    {t_comp:8.4f} s")
     print(f"dispersion omega(k)                   {t_disp:8.4f} s")
     print(f"physical-wave merge + front tests     {t_merge:8.4f} s")
     print(f"tracks.png                            {t_plot:8.4f} s")
