@@ -36,12 +36,14 @@ def make_report(
     ctx = Context(out=out, jobs=jobs, quick=quick)
     t0 = time.perf_counter()
     made: dict[str, list[Section]] = {}
+    study_minutes: dict[str, float] = {}
     for study in STUDIES:
         if only and study.__name__ not in only:
             continue
         if progress:
             progress(study.__name__)
         made[study.__name__] = []
+        t_study = time.perf_counter()
         try:
             made[study.__name__] += study(ctx)
         except Exception as exc:  # a study that cannot be made is reported, never hidden
@@ -51,6 +53,7 @@ def make_report(
                 )
             )
             (out / "errors.log").open("a").write(traceback.format_exc() + "\n")
+        study_minutes[study.__name__] = round((time.perf_counter() - t_study) / 60.0, 3)
     from granwaves.report.merge import merged_sections, section_json
 
     order = [s.__name__ for s in STUDIES]
@@ -73,6 +76,7 @@ def make_report(
         "python": platform.python_version(),
         "minutes": (time.perf_counter() - t0) / 60.0,
         "run_minutes": run_seconds / 60.0,
+        "study_minutes": study_minutes,  # where a report's time goes (CI's budget)
         "cores": os.cpu_count(),
         "mode": "quick (short runs, fewer points, same code path)" if quick else "full",
         "argv": " ".join(sys.argv),
