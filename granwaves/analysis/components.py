@@ -57,6 +57,9 @@ class Component:
     direction: str
     fields: Fields
     tracking: Tracking
+    #: the component's share of the density's fluctuation variance: how much of the
+    #: picture moves this way (a rigid pattern puts < 2 % into the other direction)
+    power_share: float
 
 
 def track_components(fields: Fields, opts: TrackingOptions | None = None) -> dict[str, Component]:
@@ -65,7 +68,9 @@ def track_components(fields: Fields, opts: TrackingOptions | None = None) -> dic
     if not fields.periodic or fields.nt < 8 or fields.nb < 4:
         return {}
     out = {}
+    total = float(np.var(fields.density))
     for d in DIRECTIONS:
         part = directional_component(fields, d)
-        out[d] = Component(d, part, track_regions(part, opts))
+        share = float(np.var(part.density)) / total if total > 0 else 0.0
+        out[d] = Component(d, part, track_regions(part, opts), share)
     return out

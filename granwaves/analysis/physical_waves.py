@@ -166,6 +166,7 @@ class RunWave:
     population: object | None = None  # tracking.Population
     merged_branches: list[float] = field(default_factory=list)  # Fourier phase speeds merged
     front: object | None = None  # equilibrium.FrontTest
+    power_share: float | None = None  # of the component it was tracked in (.components)
 
     @property
     def speed(self) -> float:
@@ -237,6 +238,9 @@ class PhysicalWave:
     front: dict | None
     run_verdicts: list[str]
     modes: int = 0  # median number of modes of its omega(k) line over its runs
+    # mean share of the density's fluctuation variance in the component its regions were
+    # tracked in (periodic runs, :mod:`.components`); None: tracked in the density
+    power_share: float | None = None
 
     @property
     def n_runs(self) -> int:
@@ -282,6 +286,7 @@ class PhysicalWave:
             "merged_branches": self.merged_branches,
             "front": self.front,
             "evidence": self.evidence,
+            "power_share": self.power_share,
         }
 
 
@@ -308,21 +313,22 @@ def _disagreements(methods: dict[str, RunMean]) -> list[str]:
     return out
 
 
-def _tracked_populations(run) -> list:
-    """A run's tracked populations: those of each direction's component in a periodic
-    run (:mod:`.components`; a population against its component's direction is noise
-    of the filter and dropped), else those of the density itself."""
+def _tracked_populations(run) -> list[tuple[object, float | None]]:
+    """A run's tracked populations with the power share of the component they were
+    tracked in: each direction's component in a periodic run (:mod:`.components`; a
+    population against its component's direction is noise of the filter and dropped),
+    else the density itself (share None)."""
     from granwaves.analysis.components import DIRECTIONS
     from granwaves.analysis.tracking import populations
 
     if run.components:
         return [
-            pop
+            (pop, c.power_share)
             for d, c in run.components.items()
             for pop in populations(c.tracking)
             if pop.speed * DIRECTIONS[d] > 0
         ]
-    return populations(run.tracking) if run.tracking is not None else []
+    return [(pop, None) for pop in populations(run.tracking)] if run.tracking else []
 
 
 def _per_run_parts(run, eq: Equilibrium | None):
@@ -332,9 +338,10 @@ def _per_run_parts(run, eq: Equilibrium | None):
     spectral = [rw for rw in _spectral_waves(run) if rw.speeds]
     flow = (run.mean_flow.mean, run.mean_flow.err)
     tracked = []
-    for pop in _tracked_populations(run):
+    for pop, share in _tracked_populations(run):
         rw = RunWave({"tracking": (pop.speed, pop.speed_err)}, pop.weight_fraction, None, pop)
         rw.front = judge_population(pop, flow, eq)
+        rw.power_share = share
         tracked.append(rw)
     xcorr = [
         RunWave({"xcorr": (float(w.speed), w.stderr)}, float(w.strength))
@@ -442,6 +449,7 @@ def build_waves(runs: list, eq: Equilibrium | None) -> list[PhysicalWave]:
         else:
             reasons = ["no tracked front: the kinetic test needs tracks"]
         patterns = [len(rw.pattern.k) for rw in rws if rw.pattern is not None]
+        shares = [rw.power_share for rw in rws if rw.power_share is not None]
         out.append(
             PhysicalWave(
                 direction="up" if (speed.mean or 0.0) > 0 else "down",
@@ -456,6 +464,7 @@ def build_waves(runs: list, eq: Equilibrium | None) -> list[PhysicalWave]:
                 front=front_json,
                 run_verdicts=[f.verdict for f in fronts],
                 modes=int(np.median(patterns)) if patterns else 0,
+                power_share=float(np.mean(shares)) if shares else None,
             )
         )
     out.sort(key=lambda w: (-w.n_runs, "tracking" not in w.methods, -w.modes))

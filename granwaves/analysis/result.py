@@ -178,7 +178,8 @@ class RunAnalysis:
             "tracking": self.tracking.to_json() if self.tracking is not None else None,
             "dispersion": [p.to_json() for p in self.dispersion],
             "component_tracking": {
-                d: c.tracking.to_json(max_tracks=10) for d, c in self.components.items()
+                d: {"power_share": c.power_share, **c.tracking.to_json(max_tracks=10)}
+                for d, c in self.components.items()
             },
         }
         if self.flux_slope_pooled is not None:

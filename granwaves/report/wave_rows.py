@@ -2,9 +2,11 @@
 
 Each row is a :class:`~granwaves.analysis.physical_waves.PhysicalWave`: its speed (the
 tracking speed where dense or dilute regions were tracked, the paper's method; else
-the Fourier phase speed), each method beside it, the Fourier branches it merges, the
-seeds that show it, the verdict of its tracked fronts against the equilibrium J(n),
-and, where the paper gives one, the comparison with the paper's number.
+the Fourier phase speed), each method beside it, the share of the density's fluctuation
+variance in the direction it was tracked in (:mod:`granwaves.analysis.components`), the
+Fourier branches it merges, the seeds that show it, the verdict of its tracked fronts
+against the equilibrium J(n), and, where the paper gives one, the comparison with the
+paper's number.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ def wave_row(w, paper: tuple[float, float | None] | None = None) -> dict:
         "branches merged": ", ".join(f"{c:+.1f}" for c in w.merged_branches) or "—",
         "seeds": f"{w.n_runs}/{w.n_runs_total}",
         "evidence": w.evidence,
+        "power share": f"{w.power_share:.2f}" if w.power_share is not None else "—",
         "methods": "agree" if not w.disagreements else "DISAGREE: " + "; ".join(w.disagreements),
         "J(n) chord": "—",
         "verdict": w.verdict,
