@@ -43,6 +43,8 @@ def test_components_add_up_to_the_density_and_separate_directions():
     assert np.allclose(up + down - 2 * nbar + still, n - nbar, atol=1e-9)
     # a rigid bump moving up: the down-going part is the bump's windowing leakage only
     assert np.var(down) < 0.02 * np.var(up), (np.var(down), np.var(up))
+    shares = {d: c.power_share for d, c in track_components(f).items()}
+    assert shares["down"] < 0.02 < 0.9 < shares["up"] <= 1.0, shares
 
 
 def test_crossing_patterns_are_each_tracked_in_their_component():
