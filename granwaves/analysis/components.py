@@ -15,8 +15,12 @@ fluctuation, so each component is <n> plus the part of delta n moving its way. E
 component is then tracked as the density itself is (:mod:`.tracking`): the speed of a
 component's regions is free (0 to infinity in its direction), only its sign is set.
 
-Periodic runs only: along an open tube or a hopper the field is not periodic in y and
-its Fourier modes are not travelling waves; there the density itself is tracked.
+Periodic runs only (tubes and the re-fed hoppers, whose density the Fourier method
+already treats as periodic): along an open tube or hopper the field is not periodic in
+y and its Fourier modes are not travelling waves; there the density itself is tracked.
+The zero-frequency modes (the time-mean profile: a hopper's dense bottom) belong to
+neither component, as the hopper's tracking follows the fluctuations about each bin's
+time mean (:mod:`.tracking`).
 """
 
 from __future__ import annotations
