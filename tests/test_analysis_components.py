@@ -107,3 +107,15 @@ def test_a_pattern_without_regions_is_a_spectral_pattern_not_a_wave():
     (pat,) = [w for w in a.spectral_patterns if w.n_runs == 3]
     assert pat.to_json()["speed_method"] == "fourier" and pat.evidence != "tracks"
     assert abs(pat.speed.mean + 25.0) < 5.0, pat.speed
+
+
+def test_a_static_column_has_no_moving_component():
+    """A column at rest (a density profile constant in time): both components are flat
+    to round-off, nothing is tracked in them, and the analysis goes through."""
+    f = synthetic_fields([], nt=400, poisson=False)
+    profile = 15.0 + 5.0 * np.sin(2 * np.pi * f.centers / 15.0)
+    f = type(f)(**{**f.__dict__, "count": np.tile(profile * f.area, (f.nt, 1))})
+    for c in track_components(f).values():
+        assert c.power_share < 1e-12 and not c.tracking.tracks
+    a = _analysis([f])
+    assert not a.waves

@@ -163,12 +163,14 @@ class Population:
 
 
 def otsu_threshold(values: np.ndarray) -> float:
-    """Otsu's split of the values (skimage), or their mean if they do not vary."""
+    """Otsu's split of the values (skimage), or NaN (nothing to split: no regions) if
+    they do not vary beyond round-off, as a static column's up- or down-going component
+    (:mod:`.components`) does not."""
     from skimage.filters import threshold_otsu
 
     v = values[np.isfinite(values)]
-    if v.size == 0 or np.ptp(v) <= 0:
-        return float(v.mean()) if v.size else math.nan
+    if v.size == 0 or np.ptp(v) <= 1e-9 * max(float(np.abs(v).max()), 1e-300):
+        return math.nan
     return float(threshold_otsu(v, nbins=256))
 
 
