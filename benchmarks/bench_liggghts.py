@@ -25,6 +25,7 @@ from pathlib import Path
 
 from granwaves.liggghts.deck import render_liggghts_deck
 from granwaves.liggghts.engine import liggghts_binary, mpirun_binary
+from granwaves.model import ScenarioModel
 from granwaves.packing import make_packing
 from granwaves.runner import prepare
 from granwaves.scenario import load
@@ -48,7 +49,9 @@ def write_decks(tmp: Path, name: str, sets: list[str]) -> dict[str, Path]:
     for d in (lmp_dir, lig_dir):
         d.mkdir()
     deck.write(lmp_dir)
-    render_liggghts_deck(spec, make_packing(spec)).write(lig_dir)
+    render_liggghts_deck(
+        ScenarioModel.from_spec(spec), make_packing(ScenarioModel.from_spec(spec))
+    ).write(lig_dir)
     return {"lammps": lmp_dir, "liggghts": lig_dir}
 
 

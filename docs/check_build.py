@@ -18,7 +18,7 @@ from pathlib import Path
 
 def problems(html: Path, since: datetime) -> list[str]:
     from granwaves.cli import COMMANDS
-    from granwaves.scenario import SCHEMA
+    from granwaves.model.schema import SCHEMA
 
     found: list[str] = []
     tutorial = (html / "tutorial.html").read_text(encoding="utf-8")

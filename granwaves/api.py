@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 
 from granwaves import scenario as _scenario
 from granwaves.errors import InputError, RunFailed
+from granwaves.model import ScenarioModel
 from granwaves.rundir import DUMP_FILE, FIELDS_FILE, MANIFEST_FILE, SPEC_FILE
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -119,10 +120,12 @@ class Scenario:
         return _scenario.spec_hash(self._spec)
 
     def __getitem__(self, dotted: str) -> Any:
-        section, _, name = str(dotted).partition(".")
-        if section not in self._spec or name not in self._spec[section]:
-            raise InputError(f"{dotted!r} is not a scenario key (section.key, e.g. run.steps)")
-        return self._spec[section][name]
+        try:
+            return _scenario.value(self._spec, str(dotted))
+        except (KeyError, ValueError):
+            raise InputError(
+                f"{dotted!r} is not a scenario key (section.key, e.g. run.steps)"
+            ) from None
 
     def keys(self) -> list[str]:
         """Every dotted key, in schema order."""
@@ -143,11 +146,17 @@ class Scenario:
     def __hash__(self) -> int:
         return hash(self.hash)
 
+    @property
+    def model(self) -> ScenarioModel:
+        """The typed model of the resolved scenario (:class:`granwaves.model.ScenarioModel`)."""
+        return ScenarioModel.from_spec(self._spec)
+
     def __repr__(self) -> str:
-        g, p, run = self._spec["geometry"], self._spec["particles"], self._spec["run"]
+        m = self.model
+        g, run = m.geometry, m.run
         return (
-            f"Scenario({g['kind']}, N={p['count']}, L={g['length']:g}, W={g['width']:g}, "
-            f"steps={run['steps']}, dt={run['dt']:g}, source={self._source})"
+            f"Scenario({g.kind}, N={m.particles.count}, L={g.length:g}, W={g.width:g}, "
+            f"steps={run.steps}, dt={run.dt:g}, source={self._source})"
         )
 
 
@@ -249,7 +258,8 @@ class Run:
         dump = self.path / DUMP_FILE
         if not dump.is_file():
             raise InputError(f"{self.path}: no dump.lammpstrj (run.dump = false?)")
-        return open_dump(dump, dt=spec["run"]["dt"] * spec["run"]["sample_every"])
+        run = ScenarioModel.from_spec(spec).run
+        return open_dump(dump, dt=run.dt * run.sample_every)
 
     def plot_density(self, ax=None, d_lower: float | None = None, d_upper: float | None = None):
         """Space-time density like Fig. ``fig:mdtube`` on ``ax`` (new figure if None)."""

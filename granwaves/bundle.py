@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from granwaves.errors import InputError
+from granwaves.model import ScenarioModel
 from granwaves.rundir import (
     BINS_FILE,
     FIELDS_FILE,
@@ -212,6 +213,8 @@ def spec_with_variables(spec: dict, variables: dict[str, str]) -> tuple[dict, di
     a run used, and the keys that differ from the planned spec: ``{key: [planned, ran]}``."""
     import copy
 
+    from granwaves.scenario import value as spec_value
+
     ran = copy.deepcopy(spec)
     changed: dict[str, list] = {}
     for name, value in variables.items():
@@ -219,7 +222,7 @@ def spec_with_variables(spec: dict, variables: dict[str, str]) -> tuple[dict, di
         if key is None:
             continue
         section, field = key.split(".")
-        planned = spec[section][field]
+        planned = spec_value(spec, key)
         try:
             actual = type(planned)(float(value)) if not isinstance(planned, bool) else planned
         except ValueError:
@@ -251,10 +254,11 @@ def finalize_plain_run(run_dir: Path, spec: dict) -> bool:
     text = log.read_text(errors="replace")
     errors = [ln for ln in text.splitlines() if ln.startswith("ERROR")]
     spec, changed = spec_as_run(spec, text)
+    scenario = ScenarioModel.from_spec(spec)
     manifest = {
         "engine": "lammps (plain lmp)",
         "spec_hash": spec_hash(spec),
-        "seed": spec["particles"]["seed"],
+        "seed": scenario.particles.seed,
         "versions": {"granwaves": __version__, "lammps": _lammps_version(text)},
         "collected": datetime.now(UTC).isoformat(timespec="seconds"),
     }
@@ -262,7 +266,7 @@ def finalize_plain_run(run_dir: Path, spec: dict) -> bool:
         return record_failed(run_dir, manifest, errors[-1])
     if "Total wall time" not in text:
         return False
-    pair, wall = contact_mapping(spec)
+    pair, wall = contact_mapping(scenario)
     coefficients = {"lammps_coefficients": {"pair": pair.as_dict(), "wall": wall.as_dict()}}
     return record_collected(run_dir, spec, changed, manifest, loop_times(text), coefficients)
 
@@ -291,8 +295,9 @@ def record_collected(
     changed it (``changed``), and the ``ok`` manifest with steps, samples, wall time."""
     from granwaves.fields import fields_from_chunks
 
+    scenario = ScenarioModel.from_spec(spec)
     try:
-        fields = fields_from_chunks(run_dir / BINS_FILE, spec)
+        fields = fields_from_chunks(run_dir / BINS_FILE, scenario)
     except InputError as exc:  # a damaged or cut bins file: the run failed
         return record_failed(run_dir, manifest, str(exc))
     if changed:  # -var on the command line: record what ran, not what was planned
@@ -302,7 +307,7 @@ def record_collected(
         manifest["command_line_variables"] = changed
     fields.save(run_dir / FIELDS_FILE)
     wall_s = sum(loops) if loops else None
-    steps = int(spec["run"]["steps"])
+    steps = int(scenario.run.steps)
     manifest.update(
         steps=steps,
         samples=len(fields.time),

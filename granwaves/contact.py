@@ -47,13 +47,16 @@ _HERTZ_HALF_INTEGRAL = 0.4 * math.gamma(0.4) * math.gamma(0.5) / math.gamma(0.9)
 
 @dataclass(frozen=True)
 class ContactLaw:
-    """One side of the paper's contact law (particle-particle or particle-wall)."""
+    """One side of the paper's contact law (particle-particle or particle-wall): the
+    ``[contact]`` or ``[wall]`` table. ``tangential``: "lammps" (linear_history, what the
+    deck says) or "paper" (eq. eq:fshear's total-displacement law: the numpy engine only)."""
 
     kn: float
     kt: float
     gamma_n: float
     gamma_t: float
     mu: float
+    tangential: str = "lammps"
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 
 The documentation build (``docs/conf.py``) writes these into ``docs/_generated/``, so
 nothing the code already knows is listed by hand: :func:`scenario_reference` reads
-:data:`granwaves.scenario.SCHEMA`, :func:`cli_reference` builds every command's
+:data:`granwaves.model.schema.SCHEMA`, :func:`cli_reference` builds every command's
 argparse parser exactly as :func:`granwaves.cli.main` does and walks its actions.
 """
 
@@ -31,7 +31,7 @@ def _literal(value: Any) -> str:
 
 def scenario_reference() -> str:
     """Markdown: one table per section, every key with default, unit, allowed values."""
-    from granwaves.scenario import SCHEMA
+    from granwaves.model.schema import SCHEMA
 
     lines: list[str] = []
     for section, table in SCHEMA.items():

@@ -15,7 +15,7 @@ within float32 resolution (~1e-6 cm) of a bin edge may fall in the next bin.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from MDAnalysis.analysis.base import AnalysisBase
@@ -23,6 +23,9 @@ from MDAnalysis.analysis.base import AnalysisBase
 from granwaves.errors import InputError
 from granwaves.fields import Fields, validate
 from granwaves.geometry import particle_mass
+
+if TYPE_CHECKING:
+    from granwaves.model import ScenarioModel
 
 
 def open_dump(path: str | Path, dt: float | None = None):
@@ -121,14 +124,6 @@ def _wall_column(universe) -> str | None:
 DUMP_HEADER_LINES = 9
 
 
-def expected_frames(spec: dict[str, Any]) -> int | None:
-    """Frames the deck writes (every sample), None if the spec does not say."""
-    try:
-        return int(spec["run"]["steps"]) // int(spec["run"]["sample_every"]) + 1
-    except (KeyError, TypeError, ValueError, ZeroDivisionError):
-        return None
-
-
 def check_dump_complete(path: Path, n_atoms: int, frames: int | None) -> None:
     """A dump cut short (a lost frame, a frame or line cut in the middle) is an InputError
     naming the file, the frame and the line; MDAnalysis alone would drop it silently."""
@@ -151,23 +146,18 @@ def check_dump_complete(path: Path, n_atoms: int, frames: int | None) -> None:
         )
 
 
-def fields_from_dump(path: str | Path, spec: dict[str, Any]) -> Fields:
-    """Fields (with wall_fy, mass, gravity when the dump has them) from ``dump.lammpstrj``."""
-    from granwaves.geometry import Geometry
-
+def fields_from_dump(path: str | Path, scenario: ScenarioModel) -> Fields:
+    """Fields (with wall_fy, mass, gravity when the dump has them) from ``dump.lammpstrj``
+    (every sample a frame: ``run.samples`` of them)."""
     path = Path(path)
-    try:
-        geom = Geometry.from_spec(spec)
-        run = spec["run"]
-        edges = geom.bin_edges(run["bin_height"])
-        dt, every = float(run["dt"]), int(run["sample_every"])
-        density = float(spec.get("particles", {}).get("density", 1.0))
-        convention = spec.get("particles", {}).get("mass", "disc")  # older runs: discs
-        gravity = run.get("gravity")
-    except (KeyError, TypeError) as exc:
-        raise InputError(f"{path}: spec.toml lacks what binning the dump needs: {exc}") from None
+    geom, run = scenario.geometry, scenario.run
+    edges = geom.bin_edges(run.bin_height)
+    dt, every = float(run.dt), int(run.sample_every)
+    density = float(scenario.particles.density)
+    convention = scenario.particles.mass
+    gravity = run.gravity
     universe = open_dump(path, dt=dt * every)
-    check_dump_complete(path, universe.atoms.n_atoms, expected_frames(spec))
+    check_dump_complete(path, universe.atoms.n_atoms, run.samples)
     try:
         binning = DumpFields(
             universe,
@@ -191,6 +181,6 @@ def fields_from_dump(path: str | Path, spec: dict[str, Any]) -> Fields:
         "periodic": np.asarray(geom.periodic),
         "step": res.step,
     }
-    if res.wall_fy is not None and res.mass is not None and gravity is not None:
+    if res.wall_fy is not None and res.mass is not None:
         raw.update(wall_fy=res.wall_fy, mass=res.mass, gravity=np.asarray(float(gravity)))
     return validate(raw, str(path))

@@ -31,12 +31,15 @@ import zipfile
 import zlib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from granwaves.errors import InputError
 from granwaves.rundir import OUTFLOW_FILE, atomic_write_bytes
+
+if TYPE_CHECKING:
+    from granwaves.model import ScenarioModel
 
 #: keys every fields file has (docs/design.md)
 REQUIRED_KEYS = ("time", "edges", "count", "vy", "area", "length", "periodic")
@@ -430,12 +433,6 @@ def _check_sample_complete(path, steps: list[int], nrows: int, nbins, lineno: in
         )
 
 
-def expected_samples(spec: dict) -> int:
-    """Samples the deck writes: steps 0, sample_every, ... up to run.steps."""
-    run = spec["run"]
-    return int(run["steps"]) // int(run["sample_every"]) + 1
-
-
 def read_outflow_file(path: str | Path) -> dict[str, np.ndarray]:
     """Parse ``outflow.dat`` (``fix ave/time``): ``step``, ``n_in``, ``n_out`` per sample."""
     rows = []
@@ -477,26 +474,26 @@ def outflow_at(steps: np.ndarray, directory: str | Path, periodic: bool) -> np.n
 
 
 def fields_from_chunks(
-    path: str | Path, spec: dict, parsed: tuple[list[int], np.ndarray] | None = None
+    path: str | Path,
+    scenario: ScenarioModel,
+    parsed: tuple[list[int], np.ndarray] | None = None,
 ) -> Fields:
     """The run's ``fields.npz`` content from the in-run bins file (and, for an open
     bottom, from the outflow log next to it); ``parsed`` as in :func:`read_chunk_file`."""
-    from granwaves.geometry import Geometry
-
-    geom = Geometry.from_spec(spec)
-    edges = geom.bin_edges(spec["run"]["bin_height"])
-    chunks = read_chunk_file(path, spec["run"]["dt"], parsed)
+    geom, run = scenario.geometry, scenario.run
+    edges = geom.bin_edges(run.bin_height)
+    chunks = read_chunk_file(path, run.dt, parsed)
     if chunks["count"].shape[1] != len(edges) - 1:
         raise InputError(
             f"bins file {path} has {chunks['count'].shape[1]} bins, the spec {len(edges) - 1}"
         )
-    nt, promised = len(chunks["step"]), expected_samples(spec)
+    nt, promised = len(chunks["step"]), run.samples  # steps 0, sample_every, ... run.steps
     if nt != promised:
         last = int(chunks["step"][-1])
         raise InputError(
             f"bins file {path} has {nt} samples (last at step {last}), the deck writes "
-            f"{promised} (run.steps={spec['run']['steps']}, "
-            f"sample_every={spec['run']['sample_every']}): truncated or from another run"
+            f"{promised} (run.steps={run.steps}, "
+            f"sample_every={run.sample_every}): truncated or from another run"
         )
     return Fields(
         time=chunks["time"],
@@ -508,7 +505,7 @@ def fields_from_chunks(
         periodic=geom.periodic,
         wall_fy=chunks["wall_fy"],
         mass=chunks["mass"],
-        gravity=float(spec["run"]["gravity"]),
+        gravity=float(run.gravity),
         source=str(path),
         extra={
             "step": chunks["step"],

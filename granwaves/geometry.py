@@ -32,16 +32,20 @@ class Geometry:
     half_angle_deg: float = 0.0
     periodic: bool = True
 
-    @classmethod
-    def from_spec(cls, spec: dict) -> Geometry:
-        g = spec["geometry"]
-        return cls(
-            kind=g["kind"],
-            length=g["length"],
-            width=g["width"],
-            half_angle_deg=g["half_angle_deg"],
-            periodic=g["boundary"] == "periodic",
-        )
+    @property
+    def boundary(self) -> str:
+        """``geometry.boundary``: "periodic" or "open"."""
+        return "periodic" if self.periodic else "open"
+
+    @property
+    def label(self) -> str:
+        """The shape in a picture's title: "tube", or "hopper 10 deg"."""
+        return self.kind + (f" {self.half_angle_deg:g} deg" if self.kind == "hopper" else "")
+
+    @property
+    def is_straight(self) -> bool:
+        """Walls parallel to the flow axis (a tube)."""
+        return self.kind == "tube"
 
     @property
     def tan_theta(self) -> float:

@@ -14,9 +14,12 @@ the key) rather than met as a traceback, a LAMMPS error or a 100 GiB allocation.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING
 
 from granwaves.errors import InputError
+
+if TYPE_CHECKING:
+    from granwaves.model import ScenarioModel
 
 #: numpy's seeds are non-negative; TOML integers are 64-bit
 SEED_MAX = 2**63 - 1
@@ -28,34 +31,35 @@ MAX_BINS = 100_000
 MAX_FIELD_CELLS = 250_000_000
 
 
-def n_bins(spec: dict[str, dict[str, Any]]) -> int:
-    return max(1, math.ceil(spec["geometry"]["length"] / spec["run"]["bin_height"] - 1e-9))
+def n_bins(model: ScenarioModel) -> int:
+    return max(1, math.ceil(model.geometry.length / model.run.bin_height - 1e-9))
 
 
-def check_spec_bounds(spec: dict[str, dict[str, Any]]) -> None:
+def check_spec_bounds(model: ScenarioModel) -> None:
     """InputError naming the key when a value is outside what the engines can do."""
-    seed = spec["particles"]["seed"]
+    seed = model.particles.seed
     if not 0 <= seed <= SEED_MAX:
         raise InputError(
             f"particles.seed must be an integer in [0, 2^63 - 1] (numpy's generator takes "
             f"non-negative seeds), got {seed}"
         )
-    steps = spec["run"]["steps"]
+    run, length = model.run, model.geometry.length
+    steps = run.steps
     if steps > STEPS_MAX:
         raise InputError(
             f"run.steps={steps} is more than LAMMPS's run command takes (at most "
             f"2^31 - 1 = {STEPS_MAX}); run fewer steps or a larger run.dt"
         )
-    bins = spec["geometry"]["length"] / spec["run"]["bin_height"]
+    bins = length / run.bin_height
     if bins > MAX_BINS:
         raise InputError(
-            f"run.bin_height={spec['run']['bin_height']:g} gives {bins:.3g} bins over "
-            f"geometry.length={spec['geometry']['length']:g}; at most {MAX_BINS} bins"
+            f"run.bin_height={run.bin_height:g} gives {bins:.3g} bins over "
+            f"geometry.length={length:g}; at most {MAX_BINS} bins"
         )
-    samples = steps // max(1, spec["run"]["sample_every"]) + 1
-    if samples * n_bins(spec) > MAX_FIELD_CELLS:
+    samples = run.samples
+    if samples * n_bins(model) > MAX_FIELD_CELLS:
         raise InputError(
-            f"the fields would hold {samples} samples x {n_bins(spec)} bins = "
-            f"{samples * n_bins(spec):.3g} numbers an array (at most {MAX_FIELD_CELLS:.3g}, "
+            f"the fields would hold {samples} samples x {n_bins(model)} bins = "
+            f"{samples * n_bins(model):.3g} numbers an array (at most {MAX_FIELD_CELLS:.3g}, "
             "2 GB); raise run.sample_every or run.bin_height, or lower run.steps"
         )

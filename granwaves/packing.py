@@ -20,6 +20,7 @@ import numpy as np
 
 from granwaves.errors import InputError
 from granwaves.geometry import Geometry, particle_mass
+from granwaves.model import ScenarioModel
 from granwaves.scenario import radius_bounds
 
 #: ``init = "file"`` accepts discs overlapping each other or a wall by up to this fraction
@@ -63,34 +64,31 @@ def draw_radii(rng: np.random.Generator, n: int, mean: float, sd: float) -> np.n
     return radii
 
 
-def make_packing(spec: dict, geom: Geometry | None = None) -> Packing:
-    """The initial packing the scenario asks for (``geom``: the spec's, if built already)."""
-    p = spec["particles"]
-    geom = geom or Geometry.from_spec(spec)
-    if p["init"] == "file":
-        packing = read_packing_csv(Path(p["init_file"]), geom, p["density"])
-        packing.mass_convention = p.get("mass", "disc")
+def make_packing(model: ScenarioModel) -> Packing:
+    """The initial packing the scenario asks for."""
+    p, geom = model.particles, model.geometry
+    if p.init == "file":
+        packing = read_packing_csv(Path(p.init_file), geom, p.density)
+        packing.mass_convention = p.mass
         return packing
-    rng = np.random.default_rng(p["seed"])
-    radii = draw_radii(rng, p["count"], p["radius_mean"], p["radius_sd"])
-    if p["init"] in ("spaced", "settled"):  # settled: poured from the spaced start
+    rng = np.random.default_rng(p.seed)
+    radii = draw_radii(rng, p.count, p.radius_mean, p.radius_sd)
+    if p.init in ("spaced", "settled"):  # settled: poured from the spaced start
         x = spaced_positions(geom, radii, rng)
     else:
-        x = lattice_positions(geom, radii, 2.0 * p["radius_mean"])
-    v = initial_velocities(np.random.default_rng([p["seed"], 1]), len(radii), p)
-    return Packing(
-        x=x, v=v, radius=radii, density=p["density"], mass_convention=p.get("mass", "disc")
-    )
+        x = lattice_positions(geom, radii, 2.0 * p.radius_mean)
+    v = initial_velocities(np.random.default_rng([p.seed, 1]), len(radii), p.init_velocity_sd)
+    return Packing(x=x, v=v, radius=radii, density=p.density, mass_convention=p.mass)
 
 
-def initial_velocities(rng: np.random.Generator, n: int, particles: dict) -> np.ndarray:
+def initial_velocities(rng: np.random.Generator, n: int, sd: float) -> np.ndarray:
     """Gaussian velocity components of sd ``init_velocity_sd``, centre-of-mass motion removed.
 
     The paper does not give its initial velocities; with none at all, equally
     spaced discs fall side by side and never touch. The default (10 cm/s, a tenth
     of the flow speeds in the paper) seeds the collisions; it is a granwaves key.
     """
-    v = rng.normal(0.0, particles["init_velocity_sd"], (n, 2))
+    v = rng.normal(0.0, sd, (n, 2))
     if n > 1:
         v -= v.mean(axis=0)
     return v

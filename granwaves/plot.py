@@ -180,13 +180,15 @@ def run_title(directory: str | Path) -> str:
     try:
         import tomllib
 
+        from granwaves.model import ScenarioModel
+
         spec = tomllib.loads((directory / SPEC_FILE).read_text())
-        g, p, c, r = spec["geometry"], spec["particles"], spec["contact"], spec["run"]
-        shape = g["kind"] + (f" {g['half_angle_deg']:g} deg" if g["kind"] == "hopper" else "")
+        m = ScenarioModel.from_spec(spec)
+        g, p, c, r = m.geometry, m.particles, m.contact, m.run
         return (
-            f"{name}\n{shape} {g['boundary']}: N = {p['count']}, W = {g['width']:g}, "
-            f"L = {g['length']:g}\ngamma_n = {c['gamma_n']:g}, mu = {c['mu']:g}, "
-            f"seed {p['seed']}, {r['steps']} steps of {r['dt']:g} s"
+            f"{name}\n{g.label} {g.boundary}: N = {p.count}, W = {g.width:g}, "
+            f"L = {g.length:g}\ngamma_n = {c.gamma_n:g}, mu = {c.mu:g}, "
+            f"seed {p.seed}, {r.steps} steps of {r.dt:g} s"
         )
     except (OSError, KeyError, TypeError, ValueError):
         return name

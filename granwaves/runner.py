@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 from granwaves import __version__
 from granwaves.errors import InputError, RunFailed
+from granwaves.model import ScenarioModel
 from granwaves.rundir import RunDir
 
 if TYPE_CHECKING:
@@ -105,8 +106,9 @@ class BesideTheRun:
 
 @dataclass(frozen=True)
 class Prepared:
-    """What a run needs, all built before a file is written: engine, packing, deck, and
-    the spec as run (``particles.count`` from the packing: a ``file`` start decides it)."""
+    """What a run needs, all built before a file is written: engine, packing, deck, the
+    scenario as run (``particles.count`` from the packing: a ``file`` start decides it)
+    and its resolved spec (what ``spec.toml`` records and ``spec_hash`` hashes)."""
 
     engine: object
     packing: object
@@ -114,70 +116,71 @@ class Prepared:
     spec: dict
     settled: dict | None = None  # particles.init = "settled": the manifest's record
     settle_log: Path | None = None
+    scenario: ScenarioModel | None = None
 
     def __iter__(self):  # engine, packing, deck = prepare(...)
         return iter((self.engine, self.packing, self.deck))
 
 
 def prepare(spec: dict, engine_name: str, ranks: int = 1) -> Prepared:
-    """Everything that can fail on bad input, before any file is written; ``spec`` is
-    not changed (the run's spec, with the packing's count, is ``Prepared.spec``)."""
+    """Everything that can fail on bad input, before any file is written; ``spec`` (the
+    resolved scenario) is not changed (the run's, with the packing's count, is
+    ``Prepared.spec``)."""
     from granwaves.deck import build_deck
     from granwaves.engines import get_engine
-    from granwaves.geometry import Geometry
     from granwaves.packing import make_packing
 
+    scenario = ScenarioModel.from_spec(spec)
     engine = get_engine(engine_name, ranks)
-    engine.check(spec)
-    geom = Geometry.from_spec(spec)
-    packing = make_packing(spec, geom)
+    engine.check(scenario)
+    packing = make_packing(scenario)
     settled, settle_log = None, None
-    if spec["particles"]["init"] == "settled":
+    if scenario.particles.init == "settled":
         from granwaves.settle import settled_packing
 
         packing, settled, settle_log = settled_packing(
-            spec, geom, engine_name, packing, lambda pour: build_deck(spec, pour, geom)
+            scenario, engine_name, packing, lambda pour: build_deck(scenario, pour)
         )
-    warn_if_never_touching(spec, geom)
-    run_spec = spec
-    if spec["particles"]["count"] != packing.count:  # init = "file": the file decides
-        run_spec = {**spec, "particles": {**spec["particles"], "count": packing.count}}
-    deck = build_deck(run_spec, packing, geom)
-    return Prepared(engine, packing, deck, run_spec, settled, settle_log)
+    warn_if_never_touching(scenario)
+    run_scenario_model = scenario.with_count(packing.count)  # init = "file": the file decides
+    run_spec = spec if run_scenario_model is scenario else run_scenario_model.to_spec()
+    deck = build_deck(run_scenario_model, packing)
+    return Prepared(engine, packing, deck, run_spec, settled, settle_log, run_scenario_model)
 
 
-def warn_if_never_touching(spec: dict, geom) -> None:
+def warn_if_never_touching(scenario: ScenarioModel) -> None:
     """A periodic tube started with no agitation never has a contact: every disc falls
     freely side by side (-g t exactly). Say so on stderr."""
-    p = spec["particles"]
+    p, geom = scenario.particles, scenario.geometry
     if (
         geom.periodic
-        and spec["geometry"]["kind"] == "tube"
-        and p["init"] in ("spaced", "lattice")
-        and p["init_velocity_sd"] == 0
+        and geom.is_straight
+        and p.init in ("spaced", "lattice")
+        and p.init_velocity_sd == 0
     ):
         sys.stderr.write(
             "granwaves: warning: particles.init_velocity_sd = 0 in a periodic tube: the "
-            f"{p['init']} start has no contacts and none will ever form (every disc falls "
+            f"{p.init} start has no contacts and none will ever form (every disc falls "
             "freely, v = -g t); give the discs some agitation or use particles.init = "
             '"settled"\n'
         )
 
 
-def manifest_base(spec: dict, engine_name: str, deck) -> dict:
-    from granwaves.scenario import mean_particle_mass, spec_hash
+def manifest_base(prepared: Prepared, engine_name: str) -> dict:
+    from granwaves.scenario import spec_hash
 
+    deck = prepared.deck
     return {
         "status": "running",
         "engine": engine_name,
-        "spec_hash": spec_hash(spec),
-        "seed": spec["particles"]["seed"],
+        "spec_hash": spec_hash(prepared.spec),
+        "seed": prepared.scenario.particles.seed,
         "versions": {"granwaves": __version__, "python": platform.python_version()},
         "lammps_coefficients": {"pair": deck.pair.as_dict(), "wall": deck.wall.as_dict()},
         "contact_classes": deck.contact_classes,  # run.radius_classes: largest force errors
         "particle_mass": {  # particles.mass: the convention and a mean particle's mass (g)
             "convention": deck.model.particles.mass_convention,
-            "mean_particle": mean_particle_mass(spec),
+            "mean_particle": prepared.scenario.particles.mean_mass,
         },
         "command": " ".join(sys.argv),
         "started": datetime.now(UTC).isoformat(timespec="seconds"),
@@ -206,7 +209,7 @@ def run_scenario(
         lammps_worker.prestart()  # its start-up beside the packing (granwaves run: earlier)
     prepared = prepare(spec, engine_name, ranks)
     run = RunDir(directory)
-    manifest = manifest_base(prepared.spec, engine_name, prepared.deck)
+    manifest = manifest_base(prepared, engine_name)
     run.claim(manifest["spec_hash"], overwrite)
     run.path.mkdir(parents=True, exist_ok=True)
     run.clear_stale_outputs()
@@ -263,7 +266,7 @@ def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> di
         parsed = beside.finish()
     from granwaves.fields import fields_from_chunks
 
-    fields = fields_from_chunks(run.bins, spec, parsed)
+    fields = fields_from_chunks(run.bins, prepared.scenario, parsed)
     saving = Concurrently(fields.save, run.fields)  # zlib lets go: the pictures meanwhile
     try:
         run.manifest["versions"].update(result.versions)

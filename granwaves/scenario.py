@@ -15,179 +15,14 @@ import json
 import math
 import numbers
 import tomllib
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from granwaves.errors import InputError
-from granwaves.geometry import MASS_CONVENTIONS
-from granwaves.timestep import (  # noqa: F401  (the scenario's checks, re-exported)
-    DT_FRACTION_OF_CONTACT,
-    check_timestep,
-    contact_times,
-    impact_speed,
-    mean_particle_mass,
-    resolve_timestep,
-)
-
-#: contact.tangential / wall.tangential: LAMMPS's truncated linear_history spring, or the
-#: paper's total-shear-displacement law (eq. eq:fshear; the numpy engine only)
-TANGENTIAL_LAWS = ("lammps", "paper")
-
-
-@dataclass(frozen=True)
-class Key:
-    """One scenario key: its default (which fixes its type), unit, allowed values, meaning."""
-
-    default: Any
-    unit: str  # "" for pure numbers, counts, switches and names
-    meaning: str
-    choices: tuple[str, ...] = ()
-
-
-#: section -> key -> :class:`Key`: the one table the scenario reference is generated from.
-SCHEMA: dict[str, dict[str, Key]] = {
-    "geometry": {
-        "kind": Key(
-            "tube",
-            "",
-            "tube: a vertical channel of constant width; hopper: two walls opening "
-            "upward at geometry.half_angle_deg",
-            ("tube", "hopper"),
-        ),
-        "length": Key(15.0, "cm", "height L of the domain (paper: L = 15)"),
-        "width": Key(1.0, "cm", "tube width W, or the hopper's bottom opening W0 (paper: 1)"),
-        "half_angle_deg": Key(
-            0.0, "deg", "hopper wall angle theta from the vertical; must be 0 for a tube"
-        ),
-        "boundary": Key(
-            "periodic",
-            "",
-            "periodic: what leaves the bottom re-enters at the top (the paper); open: a disc "
-            "whose centre passes y = 0 is parked above the domain and logged in outflow.dat",
-            ("periodic", "open"),
-        ),
-    },
-    "particles": {
-        "count": Key(225, "", "number of discs N (with init = file: the file decides)"),
-        "radius_mean": Key(0.1, "cm", "mean of the Gaussian disc radii"),
-        "radius_sd": Key(
-            0.02,
-            "cm",
-            "standard deviation of the radii; truncated to [max(mean - 3 sd, "
-            "0.2 mean), mean + 3 sd]",
-        ),
-        "density": Key(
-            1.0, "g/cm^2 or g/cm^3", "density rho: areal (mass = disc) or volume (mass = sphere)"
-        ),
-        "mass": Key(
-            "disc",
-            "",
-            "disc: m = rho pi r^2 (the default); sphere: m = 4/3 rho pi r^3 (the paper "
-            "does not say which; the contact time and run.dt_from_contact follow it)",
-            MASS_CONVENTIONS,
-        ),
-        "init": Key(
-            "spaced",
-            "",
-            "start: spaced (disc i at y = (i + 1/2) L / N), lattice (spacing = mean "
-            "diameter, relaxed overlap-free), file (particles.init_file) or settled "
-            "(poured onto a temporary floor and settled with the run's own contact law "
-            "and friction, the floor removed at t = 0: granwaves.settle)",
-            ("spaced", "lattice", "file", "settled"),
-        ),
-        "init_file": Key(
-            "", "", "CSV with columns x,y,vx,vy,radius (relative to the scenario file)"
-        ),
-        "init_velocity_sd": Key(
-            10.0,
-            "cm/s",
-            "standard deviation of the Gaussian initial velocity components "
-            "(no net drift; the paper gives none)",
-        ),
-        "seed": Key(1, "", "random seed of the radii, positions and velocities"),
-    },
-    "contact": {
-        "kn": Key(1.0e6, "dyn/cm^1.5", "Hertz stiffness k_n between discs (eq. eq:fnormal)"),
-        "kt": Key(1.0e4, "dyn/cm", "tangential spring k_s (eq. eq:fshear; only with mu > 0)"),
-        "gamma_n": Key(500.0, "1/s", "normal damping gamma_n: force -gamma_n m_e v_n"),
-        "gamma_t": Key(500.0, "1/s", "tangential damping gamma_s: force -gamma_s m_e v_s"),
-        "mu": Key(0.0, "", "Coulomb friction coefficient between discs"),
-        "tangential": Key(
-            "lammps",
-            "",
-            "tangential law with mu > 0 (eq. eq:fshear): lammps (linear_history: the spring "
-            "truncated at the Coulomb limit, damping inside the cap) or paper (the total "
-            "shear displacement ds, force -gamma_s m_e v_s - sign(ds) min(k_s |ds|, mu "
-            "|F_n|), the spring never truncated; numpy engine only)",
-            TANGENTIAL_LAWS,
-        ),
-    },
-    "wall": {
-        "kn": Key(5.0e6, "dyn/cm^1.5", "Hertz stiffness k_n of a disc against a wall"),
-        "kt": Key(1.0e4, "dyn/cm", "tangential spring against a wall (only with mu > 0)"),
-        "gamma_n": Key(500.0, "1/s", "normal damping against a wall"),
-        "gamma_t": Key(500.0, "1/s", "tangential damping against a wall"),
-        "mu": Key(0.0, "", "Coulomb friction coefficient mu_wp between disc and wall"),
-        "tangential": Key(
-            "lammps", "", "tangential law against a wall (as contact.tangential)", TANGENTIAL_LAWS
-        ),
-    },
-    "run": {
-        "gravity": Key(981.0, "cm/s^2", "gravitational acceleration g, along -y"),
-        "dt": Key(5.0e-5, "s", "time step; refused above a tenth of the Hertz contact time"),
-        "steps": Key(100000, "", "number of time steps"),
-        "sample_every": Key(100, "steps", "interval between samples of the bins and the dump"),
-        "overlap_every": Key(
-            0,
-            "steps",
-            "steps between evaluations of the LAMMPS overlap record (granwaves.overlaps): "
-            "0 = once per sample (1.06x the loop time, within the noise; peaks between are not "
-            "guaranteed), 1 = every step (catches every peak; 2.2-2.4x the loop time), or a "
-            "divisor of run.sample_every; the numpy engine records exactly every step",
-        ),
-        "bin_height": Key(
-            1.0, "cm", "height of the bins of the fields (adjusted so bins tile [0, L))"
-        ),
-        "dump": Key(True, "", "write dump.lammpstrj (positions, velocities, wall forces)"),
-        "rotation": Key(False, "", "integrate disc rotation (fix nve/sphere); off: fix nve"),
-        "integrator": Key(
-            "verlet",
-            "",
-            "verlet: velocity Verlet (fix nve); gear5: the paper's fifth-order Gear "
-            "predictor-corrector, numpy engine only",
-            ("verlet", "gear5"),
-        ),
-        "dt_from_contact": Key(
-            False, "", "derive dt from the damped Hertz contact time (run.steps_per_contact)"
-        ),
-        "steps_per_contact": Key(
-            11.86, "", "time steps per contact time when run.dt_from_contact is true"
-        ),
-        # 0: one k_N at the mean radius (force exact for mean-sized contacts only);
-        # K >= 1: K radius classes as atom types, per-pair k_N (the paper's kn delta^1.5
-        # to a known tolerance, see granwaves.contact.radius_classes)
-        "radius_classes": Key(
-            0,
-            "",
-            "0: one Hertz k_N at the mean radius; K >= 1: K radius classes with per-pair "
-            "k_N (the paper's law to a known tolerance)",
-        ),
-    },
-}
-
-#: section -> key -> default. A key's type is its default's type (floats also accept ints).
-DEFAULTS: dict[str, dict[str, Any]] = {
-    section: {name: key.default for name, key in table.items()} for section, table in SCHEMA.items()
-}
-
-#: dotted key -> allowed values, for the keys that take one of a few names.
-CHOICES: dict[str, tuple[str, ...]] = {
-    f"{section}.{name}": key.choices
-    for section, table in SCHEMA.items()
-    for name, key in table.items()
-    if key.choices
-}
+from granwaves.limits import check_spec_bounds
+from granwaves.model import ScenarioModel
+from granwaves.model.schema import CHOICES, DEFAULTS
+from granwaves.timestep import check_timestep, derived_timestep
 
 #: The densest area fraction each start can reach: relaxing the ``spaced`` start is a
 #: random packing of polydisperse discs, which jams at random close packing (about
@@ -268,6 +103,12 @@ def merge(spec: dict[str, dict[str, Any]], overrides: dict[str, Any], source: st
             spec[section][key] = _coerce(dotted, value, DEFAULTS[section][key])
 
 
+def value(spec: dict[str, dict[str, Any]], dotted: str) -> Any:
+    """The value of ``section.key`` in a resolved spec (the one dotted-key reader)."""
+    section, name = dotted.split(".", 1)
+    return spec[section][name]
+
+
 def parse_set(assignment: str) -> tuple[str, Any]:
     """Parse one ``--set section.key=value``; the value is read as TOML, else as a string."""
     if "=" not in assignment:
@@ -332,7 +173,9 @@ def load(path: str | Path | None, sets: list[str] | None = None) -> dict[str, di
 
 def finalize(spec: dict[str, dict[str, Any]]) -> None:
     """Resolve ``run.dt_from_contact`` (in place), then :func:`validate`."""
-    resolve_timestep(spec)
+    derived = derived_timestep(ScenarioModel.from_spec(spec))
+    if derived is not None:
+        spec["run"].update(derived)
     validate(spec)
 
 
@@ -376,7 +219,8 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
                 f"{side}.gamma_t > 0 needs {side}.gamma_n > 0: LAMMPS scales the tangential "
                 f"damping by the normal one (x_gammat = gamma_t / gamma_n)"
             )
-    check_bounds(spec)
+    model = ScenarioModel.from_spec(spec)
+    check_spec_bounds(model)
     k = run["radius_classes"]
     if k < 0:
         raise InputError(f"run.radius_classes must be 0 (one mean mapping) or more, got {k}")
@@ -411,7 +255,7 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
             f"geometry.width={g['width']} ({what}) is not wider than the largest particle "
             f"(diameter {2 * r_max:.4g} = 2 (radius_mean + 3 radius_sd))"
         )
-    check_area_fraction(spec)
+    check_area_fraction(model)
     if p["init"] == "file":
         if not p["init_file"]:
             raise InputError('particles.init_file must be set when particles.init = "file"')
@@ -422,43 +266,35 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
             raise InputError(f"particles.init_file {init_file} is not a regular file")
         if not init_file.is_file():
             raise InputError(f"particles.init_file {init_file} does not exist")
-    check_timestep(spec)
+    check_timestep(model)
 
 
-def check_bounds(spec: dict[str, dict[str, Any]]) -> None:
-    """Ranges that the engines impose (:mod:`granwaves.limits`), naming the key."""
-    from granwaves.limits import check_spec_bounds
-
-    check_spec_bounds(spec)
-
-
-def area_fraction(spec: dict[str, dict[str, Any]]) -> float:
+def area_fraction(model: ScenarioModel) -> float:
     """Expected area fraction of ``particles.count`` discs, pi N <r^2> / area."""
-    g, p = spec["geometry"], spec["particles"]
-    tan = math.tan(math.radians(g["half_angle_deg"]))
-    area = g["width"] * g["length"] + tan * g["length"] ** 2  # a trapezoid for hoppers
-    mean_sq = p["radius_mean"] ** 2 + p["radius_sd"] ** 2
-    return p["count"] * math.pi * mean_sq / area
+    g, p = model.geometry, model.particles
+    area = g.width * g.length + g.tan_theta * g.length**2  # a trapezoid for hoppers
+    mean_sq = p.radius_mean**2 + p.radius_sd**2
+    return p.count * math.pi * mean_sq / area
 
 
-def check_area_fraction(spec: dict[str, dict[str, Any]]) -> None:
+def check_area_fraction(model: ScenarioModel) -> None:
     """Refuse more discs than the chosen start can pack (:data:`MAX_AREA_FRACTION`)."""
-    p = spec["particles"]
-    bound = MAX_AREA_FRACTION.get(p["init"])
+    p = model.particles
+    bound = MAX_AREA_FRACTION.get(p.init)
     if bound is None:
         return  # init = "file": the file's own packing is checked when read
-    if p["init"] == "lattice":  # one site per (2 radius_mean)^2, discs of area pi <r^2>
-        bound *= 1.0 + (p["radius_sd"] / p["radius_mean"]) ** 2
-    phi = area_fraction(spec)
+    if p.init == "lattice":  # one site per (2 radius_mean)^2, discs of area pi <r^2>
+        bound *= 1.0 + (p.radius_sd / p.radius_mean) ** 2
+    phi = area_fraction(model)
     if phi > bound:
-        most = int(p["count"] * bound / phi)
+        most = int(p.count * bound / phi)
         how = (
             f"a 'lattice' start has about {most} sites (spacing 2 radius_mean)"
-            if p["init"] == "lattice"
+            if p.init == "lattice"
             else f"a 'spaced' start packs at most {bound:.3g} (random close packing)"
         )
         raise InputError(
-            f"particles.count={p['count']} discs do not fit: they would cover {phi:.3g} of "
+            f"particles.count={p.count} discs do not fit: they would cover {phi:.3g} of "
             f"the geometry's area, and {how}; use particles.count <= {most} or a larger geometry"
         )
 

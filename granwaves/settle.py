@@ -41,6 +41,8 @@ from pathlib import Path
 import numpy as np
 
 from granwaves.errors import InputError, RunFailed
+from granwaves.geometry import Geometry
+from granwaves.model import ScenarioModel
 
 #: the settling ends when the kinetic energy per disc is below this x m g d (mean disc)
 KE_FRACTION = 1e-4
@@ -56,25 +58,32 @@ SETTLED_CSV = "settled.csv"
 SETTLED_JSON = "settled.json"
 
 
-def settle_inputs(spec: dict, engine: str) -> dict:
-    """Everything that decides the settled discs (the cache key's contents)."""
-    run = spec["run"]
-    particles = {k: v for k, v in spec["particles"].items() if k not in ("init", "init_file")}
+def settle_inputs(model: ScenarioModel, engine: str) -> dict:
+    """Everything that decides the settled discs (the cache key's contents: the resolved
+    tables as ``spec.toml`` holds them, so the keys of earlier runs stay valid)."""
+    tables = model.to_spec()
+    particles = {k: v for k, v in tables["particles"].items() if k not in ("init", "init_file")}
+    run = model.run
     return {
         "version": SETTLE_VERSION,
         "engine": engine,
-        "geometry": spec["geometry"],
+        "geometry": tables["geometry"],
         "particles": particles,
-        "contact": spec["contact"],
-        "wall": spec["wall"],
-        "run": {k: run.get(k) for k in ("gravity", "dt", "integrator", "radius_classes")},
+        "contact": tables["contact"],
+        "wall": tables["wall"],
+        "run": {
+            "gravity": run.gravity,
+            "dt": run.dt,
+            "integrator": run.integrator,
+            "radius_classes": run.radius_classes,
+        },
         "ke_fraction": KE_FRACTION,
         "max_steps": MAX_STEPS,
     }
 
 
-def settle_key(spec: dict, engine: str) -> str:
-    text = json.dumps(settle_inputs(spec, engine), sort_keys=True, default=str)
+def settle_key(model: ScenarioModel, engine: str) -> str:
+    text = json.dumps(settle_inputs(model, engine), sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
@@ -83,32 +92,31 @@ def cache_root() -> Path:
     return Path(env) if env else Path.home() / ".cache" / "granwaves" / "settled"
 
 
-def pour_packing(spec: dict, geom, packing):
+def pour_packing(geom: Geometry, packing):
     """The pour: ``packing`` (the spaced start of make_packing) moved clear of the floor
     y = 0 and of the top y = L (an open geometry's relaxation keeps y in [r, L - r])."""
     from dataclasses import replace
 
-    from granwaves.geometry import Geometry
     from granwaves.packing import relax_overlaps
 
-    g = {**spec["geometry"], "boundary": "open"}
-    open_geom = Geometry.from_spec({**spec, "geometry": g})
+    open_geom = replace(geom, periodic=False)
     x = relax_overlaps(packing.x, packing.radius, open_geom)
     return replace(packing, x=x)
 
 
-def settled_packing(spec: dict, geom, engine: str, packing, deck_builder):
+def settled_packing(model: ScenarioModel, engine: str, packing, deck_builder):
     """(the settled packing, the manifest's ``settled`` record, the settle log's path)."""
     if engine not in ("lammps", "numpy"):
         raise InputError(
             f'particles.init = "settled" is not available with the {engine} engine (the '
             "settling runs the run's own contact law: use --engine lammps or numpy)"
         )
-    key = settle_key(spec, engine)
+    geom = model.geometry
+    key = settle_key(model, engine)
     entry = cache_root() / key
     reused = (entry / SETTLED_CSV).exists()
     if not reused:
-        _settle_into(entry, spec, geom, engine, packing, deck_builder)
+        _settle_into(entry, geom, engine, packing, deck_builder)
     info = json.loads((entry / SETTLED_JSON).read_text())
     info["reused"] = reused  # settled by an earlier run with the same settling inputs
     data = np.loadtxt(entry / SETTLED_CSV, delimiter=",", skiprows=1, ndmin=2)
@@ -128,18 +136,18 @@ def settled_packing(spec: dict, geom, engine: str, packing, deck_builder):
     return settled, info, entry / SETTLE_LOG
 
 
-def _settle_into(entry: Path, spec, geom, engine, packing, deck_builder) -> None:
+def _settle_into(entry: Path, geom, engine, packing, deck_builder) -> None:
     """Settle and write the cache entry atomically (a temporary folder renamed)."""
     entry.parent.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=".settling-", dir=entry.parent))
     try:
-        pour = pour_packing(spec, geom, packing)
+        pour = pour_packing(geom, packing)
         deck = deck_builder(pour)
         t0 = time.perf_counter()
         if engine == "numpy":
             x, v, fw, info = _settle_numpy(deck, work)
         else:
-            x, v, fw, info = _settle_lammps(deck, spec, work)
+            x, v, fw, info = _settle_lammps(deck, work)
         info["wall_s"] = time.perf_counter() - t0
         info["ke_fraction"] = KE_FRACTION
         rows = np.column_stack([x, v, pour.radius, fw])
@@ -170,7 +178,7 @@ def _mgd(deck) -> float:
     return float(np.mean(p.mass)) * run.gravity * 2.0 * float(np.mean(p.radius))
 
 
-def _settle_lammps(deck, spec, work: Path):
+def _settle_lammps(deck, work: Path):
     from granwaves import templates
     from granwaves.engines.lammps_engine import split_run
     from granwaves.engines.lammps_session import LammpsSession

@@ -18,6 +18,7 @@ import numpy as np
 
 from granwaves.analysis.fieldsio import load_fields, read_spec
 from granwaves.dumpbins import fields_from_dump
+from granwaves.model import ScenarioModel
 
 
 def gw(*args) -> subprocess.CompletedProcess:
@@ -29,7 +30,9 @@ def gw(*args) -> subprocess.CompletedProcess:
 
 def test_dump_fields_match_the_in_run_fields(short_tube_run):
     ref = load_fields(short_tube_run / "fields.npz")
-    got = fields_from_dump(short_tube_run / "dump.lammpstrj", read_spec(short_tube_run))
+    got = fields_from_dump(
+        short_tube_run / "dump.lammpstrj", ScenarioModel.from_spec(read_spec(short_tube_run))
+    )
     assert np.array_equal(got.count, ref.count)
     assert np.allclose(got.vy, ref.vy, atol=1e-4, equal_nan=True)
     assert got.has_forces and ref.has_forces

@@ -16,6 +16,7 @@ from granwaves.analysis.synthetic import Bump, synthetic_fields, write_run
 from granwaves.analysis.validity import MAX_OVERLAP_FRACTION, check_validity, hertz_overlap
 from granwaves.analysis.waves import measure_waves
 from granwaves.fields import Fields
+from granwaves.model import ScenarioModel
 
 PAPER = {"contact": {"kn": 1.0e6}, "particles": {"radius_mean": 0.1, "density": 1.0}}
 M_EFF = 0.5 * math.pi * 0.1**2
@@ -50,9 +51,11 @@ def test_fast_impacts_make_a_run_invalid():
         4 * 1.0e6 * (MAX_OVERLAP_FRACTION * 0.2) ** 2.5 / (5 * M_EFF)
     )  # ~170 cm/s
     assert 150 < threshold_v < 190
-    ok = check_validity(_fields(-120.0, -20.0), PAPER)  # gaps on clusters: ~100 cm/s
+    ok = check_validity(
+        _fields(-120.0, -20.0), ScenarioModel.from_spec(PAPER)
+    )  # gaps on clusters: ~100 cm/s
     assert ok.valid and ok.impact_speed == pytest.approx(100.0, rel=0.01)
-    bad = check_validity(_fields(-620.0, -20.0), PAPER)
+    bad = check_validity(_fields(-620.0, -20.0), ScenarioModel.from_spec(PAPER))
     assert not bad.valid and "Hertz overlap" in bad.invalid_reason
     assert bad.overlap_over_diameter == pytest.approx(0.69, abs=0.02)
     # the lower half of an open tube falling away from the upper half: no impact
@@ -60,11 +63,13 @@ def test_fast_impacts_make_a_run_invalid():
     vy = apart.vy.copy()
     vy[:, :8] = -500.0
     apart = replace(apart, vy=vy, periodic=False)
-    assert check_validity(apart, PAPER).impact_speed < 1.0
+    assert check_validity(apart, ScenarioModel.from_spec(PAPER)).impact_speed < 1.0
     # with static wall friction a disc can stick to the wall: the flow speed counts
     frictional = {**PAPER, "wall": {"mu": 0.9}}
-    assert not check_validity(_fields(-600.0, -600.0), frictional).valid
-    assert check_validity(_fields(-600.0, -600.0), PAPER).valid  # frictionless walls
+    assert not check_validity(_fields(-600.0, -600.0), ScenarioModel.from_spec(frictional)).valid
+    assert check_validity(
+        _fields(-600.0, -600.0), ScenarioModel.from_spec(PAPER)
+    ).valid  # frictionless walls
     assert check_validity(_fields(-600.0, -20.0), None).valid  # no spec: not checked
 
 

@@ -11,6 +11,7 @@ import pytest
 
 from granwaves.bins_follower import BinsFollower
 from granwaves.fields import read_chunk_file, regular_chunks
+from granwaves.model import ScenarioModel
 
 
 def _write_in_pieces(path, text: str, cuts: list[int], pause: float) -> threading.Thread:
@@ -86,7 +87,9 @@ def test_a_runs_fields_equal_the_finished_bins_file_read_whole(short_tube_run):
 
     spec = tomllib.loads((short_tube_run / "spec.toml").read_text())
     saved = Fields.load(short_tube_run / "fields.npz").to_npz_dict()
-    again = fields_from_chunks(short_tube_run / "bins.chunk", spec).to_npz_dict()
+    again = fields_from_chunks(
+        short_tube_run / "bins.chunk", ScenarioModel.from_spec(spec)
+    ).to_npz_dict()
     assert saved.keys() == again.keys()
     for key in saved:
         assert np.array_equal(saved[key], again[key], equal_nan=True), key

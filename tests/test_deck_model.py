@@ -16,6 +16,7 @@ import pytest
 from granwaves import scenario
 from granwaves.deck import build_model, render
 from granwaves.deck.reader import parking_of, parse
+from granwaves.model import ScenarioModel
 from granwaves.packing import make_packing
 from granwaves.runner import prepare
 from granwaves.sweep.plan import load_plan
@@ -67,7 +68,7 @@ CASES = dict(_specs())
 @pytest.mark.parametrize("name", list(CASES))
 def test_reader_finds_the_model_in_its_rendering(name):
     spec = CASES[name]
-    model = build_model(spec, make_packing(spec))
+    model = build_model(ScenarioModel.from_spec(spec), make_packing(ScenarioModel.from_spec(spec)))
     deck = render(model)
     got = parse(deck.input_text, deck.data_text)
     assert got.box == model.box
@@ -85,7 +86,7 @@ def test_reader_finds_the_model_in_its_rendering(name):
 def test_prepare_does_not_change_the_spec(tmp_path):
     """A ``file`` start decides the count: the run's spec records it, the caller's is kept."""
     spec = scenario.load(WORKFLOWS / "tube.toml", ["run.steps=10"])
-    packing = make_packing(spec)
+    packing = make_packing(ScenarioModel.from_spec(spec))
     csv = tmp_path / "start.csv"
     table = np.column_stack([packing.x, packing.v, packing.radius])[:100]
     rows = ["x,y,vx,vy,radius"] + [",".join(repr(float(c)) for c in row) for row in table]

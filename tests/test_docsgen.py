@@ -6,34 +6,35 @@ import argparse
 import tomllib
 from pathlib import Path
 
-from granwaves import docsgen, scenario
+from granwaves import docsgen
 from granwaves.cli import COMMANDS
+from granwaves.model import schema
 
 TUBE = Path(__file__).resolve().parent.parent / "workflows" / "tube.toml"
 
 
 def test_schema_gives_every_key_a_meaning_and_derives_defaults_and_choices():
-    for section, table in scenario.SCHEMA.items():
+    for section, table in schema.SCHEMA.items():
         for name, key in table.items():
             assert key.meaning.strip(), f"{section}.{name} has no meaning"
-            assert scenario.DEFAULTS[section][name] == key.default
+            assert schema.DEFAULTS[section][name] == key.default
             if key.choices:
                 assert key.default in key.choices
-                assert scenario.CHOICES[f"{section}.{name}"] == key.choices
-    assert set(scenario.CHOICES) == {
-        f"{s}.{n}" for s, t in scenario.SCHEMA.items() for n, k in t.items() if k.choices
+                assert schema.CHOICES[f"{section}.{name}"] == key.choices
+    assert set(schema.CHOICES) == {
+        f"{s}.{n}" for s, t in schema.SCHEMA.items() for n, k in t.items() if k.choices
     }
     # workflows/tube.toml writes the paper's tube key by key: the defaults are that tube
     written = tomllib.loads(TUBE.read_text())
     for section, table in written.items():
         for name, value in table.items():
-            assert scenario.DEFAULTS[section][name] == value, f"{section}.{name}"
+            assert schema.DEFAULTS[section][name] == value, f"{section}.{name}"
 
 
 def test_scenario_reference_lists_every_key_with_default_and_unit():
     text = docsgen.scenario_reference()
     rows = {line.split("|")[1].strip(): line for line in text.splitlines() if "| `" in line}
-    for section, table in scenario.SCHEMA.items():
+    for section, table in schema.SCHEMA.items():
         for name, key in table.items():
             row = rows[f"`{section}.{name}`"]
             cells = [c.strip() for c in row.split("|")[1:-1]]

@@ -15,6 +15,7 @@ from conftest import granwaves
 
 from granwaves.errors import InputError
 from granwaves.fields import Fields, load_fields
+from granwaves.model import ScenarioModel
 from granwaves.rundir import claim_run_directory, clear_stale_outputs, write_failure_marker
 from granwaves.scenario import area_fraction, load
 
@@ -44,7 +45,9 @@ def test_too_many_discs_refused_at_once(tmp_path, tube_spec_file, count):
 
 def test_area_fraction_is_the_disc_area_over_the_tube_area():
     spec = load(None)  # 225 discs of <r^2> = 0.1^2 + 0.02^2 in 1 x 15
-    assert area_fraction(spec) == pytest.approx(225 * np.pi * 0.0104 / 15.0)
+    assert area_fraction(ScenarioModel.from_spec(spec)) == pytest.approx(
+        225 * np.pi * 0.0104 / 15.0
+    )
 
 
 def test_lattice_bound_is_the_site_count():
@@ -57,7 +60,9 @@ def test_lattice_bound_is_the_site_count():
 def test_hopper_area_uses_the_trapezoid():
     spec = load(None, ["geometry.kind='hopper'", "geometry.half_angle_deg=10"])
     area = 1.0 * 15 + np.tan(np.radians(10)) * 15**2
-    assert area_fraction(spec) == pytest.approx(225 * np.pi * 0.0104 / area)
+    assert area_fraction(ScenarioModel.from_spec(spec)) == pytest.approx(
+        225 * np.pi * 0.0104 / area
+    )
 
 
 # ---- item 5: gravity = 0 is tested end to end in test_failures_runs.py -----------------

@@ -18,6 +18,7 @@ import pytest
 from conftest import GRANWAVES, granwaves, write_sweep
 
 from granwaves.errors import RunFailed
+from granwaves.model import ScenarioModel
 
 
 def _rows(sweep_dir: Path) -> list[dict]:
@@ -132,7 +133,7 @@ def test_cut_bins_file_fails_naming_file_and_line(tmp_path, short_tube_run):
         path = tmp_path / f"{name}.chunk"
         path.write_text(cut)
         with pytest.raises(InputError) as err:
-            fields_from_chunks(path, spec)
+            fields_from_chunks(path, ScenarioModel.from_spec(spec))
         assert str(path) in str(err.value) and words[name] in str(err.value), str(err.value)
 
 

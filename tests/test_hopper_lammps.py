@@ -26,7 +26,7 @@ from granwaves.deck.reader import data_box
 from granwaves.dumpbins import fields_from_dump, open_dump
 from granwaves.errors import InputError
 from granwaves.fields import OUTFLOW_FILE, Fields, read_outflow_file
-from granwaves.geometry import Geometry
+from granwaves.model import ScenarioModel
 from granwaves.packing import make_packing
 
 STEPS, EVERY = 3000, 100
@@ -129,7 +129,7 @@ def _weight_overlap(spec: dict, radius: np.ndarray) -> float:
 
 def test_periodic_hopper_keeps_every_disc_inside_in_every_frame(periodic_run):
     spec = read_spec(periodic_run)
-    geom = Geometry.from_spec(spec)
+    geom = ScenarioModel.from_spec(spec).geometry
     n = spec["particles"]["count"]
     frames = list(_frames(periodic_run))
     assert len(frames) == STEPS // EVERY + 1
@@ -187,7 +187,7 @@ def test_in_run_bins_equal_dump_bins(periodic_run, open_run):
     for run_dir in (periodic_run, open_run):
         spec = read_spec(run_dir)
         in_run = Fields.load(run_dir / "fields.npz")
-        dumped = fields_from_dump(run_dir / "dump.lammpstrj", spec)
+        dumped = fields_from_dump(run_dir / "dump.lammpstrj", ScenarioModel.from_spec(spec))
         assert np.array_equal(in_run.count, dumped.count)
         both = in_run.count > 0
         assert np.allclose(in_run.vy[both], dumped.vy[both], rtol=1e-5, atol=1e-4)
@@ -208,7 +208,7 @@ def test_lid_stops_a_disc_rising_through_the_top_of_a_shoulder(tmp_path, hopper_
         "run.steps=2000",
         "run.sample_every=10",
     )
-    geom = Geometry.from_spec(read_spec(out))
+    geom = ScenarioModel.from_spec(read_spec(out)).geometry
     ys, pushed_down = [], False
     for _, x, y, _, _, wall_fy in _frames(out):
         left, right = geom.wall_distances(x, np.mod(y, 15.0))
@@ -242,7 +242,7 @@ def test_open_hopper_drains_and_outflow_accounts_for_every_disc(open_run):
 
 def test_open_hopper_dump_keeps_all_discs_and_parks_the_outflow(open_run):
     spec = read_spec(open_run)
-    geom = Geometry.from_spec(spec)
+    geom = ScenarioModel.from_spec(spec).geometry
     n, length = spec["particles"]["count"], geom.length
     f = Fields.load(open_run / "fields.npz")
     y_out = _deck_value(open_run, "y_out")  # parked discs sit above this height
@@ -300,27 +300,33 @@ def test_standalone_deck_reproduces_in_process_run(which, request, tmp_path, lmp
 
 def test_deck_templates(hopper_file):
     hopper = scenario.load(hopper_file, ["run.steps=0"])
-    text = build_deck(hopper, make_packing(hopper)).input_text
+    text = build_deck(
+        ScenarioModel.from_spec(hopper), make_packing(ScenarioModel.from_spec(hopper))
+    ).input_text
     assert "region          hopper intersect 2 left_wall right_wall" in text
     assert "variable        open          index 0" in text
     assert "variable        half_angle    index 1.0" in text
     tube = scenario.load(None, ["run.steps=0"])
-    tube_text = build_deck(tube, make_packing(tube)).input_text
+    tube_text = build_deck(
+        ScenarioModel.from_spec(tube), make_packing(ScenarioModel.from_spec(tube))
+    ).input_text
     assert "xplane 0.0 ${width}" in tube_text and "wall/gran/region" not in tube_text
     open_tube = scenario.load(None, ["run.steps=0", 'geometry.boundary="open"'])
     assert (
         "variable        open          index 1"
-        in build_deck(open_tube, make_packing(open_tube)).input_text
+        in build_deck(
+            ScenarioModel.from_spec(open_tube), make_packing(ScenarioModel.from_spec(open_tube))
+        ).input_text
     )
 
 
 def test_paper_hopper_lattice_has_439_sites(hopper_file):
     spec = scenario.load(hopper_file)
     assert spec["particles"]["count"] == 439
-    packing = make_packing(spec)
+    packing = make_packing(ScenarioModel.from_spec(spec))
     assert packing.count == 439
     with pytest.raises(InputError, match=r"particles\.count=440 .* 439 sites"):
-        make_packing(scenario.load(hopper_file, ["particles.count=440"]))
+        make_packing(ScenarioModel.from_spec(scenario.load(hopper_file, ["particles.count=440"])))
 
 
 @pytest.mark.parametrize(

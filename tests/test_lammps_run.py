@@ -18,6 +18,7 @@ from granwaves.deck.reader import data_box
 from granwaves.dumpbins import fields_from_dump, open_dump
 from granwaves.engines.lammps_engine import new_lammps, split_run
 from granwaves.fields import Fields
+from granwaves.model import ScenarioModel
 from granwaves.packing import make_packing
 
 RUN_FILES = (
@@ -79,7 +80,7 @@ def test_count_conserved_flow_downward_and_discs_stay_inside(short_tube_run):
 def test_in_run_bins_equal_dump_bins(short_tube_run):
     spec = read_spec(short_tube_run)
     in_run = Fields.load(short_tube_run / "fields.npz")
-    dumped = fields_from_dump(short_tube_run / "dump.lammpstrj", spec)
+    dumped = fields_from_dump(short_tube_run / "dump.lammpstrj", ScenarioModel.from_spec(spec))
     assert np.array_equal(in_run.count, dumped.count)
     both = in_run.count > 0
     # dump velocities are printed with 10 digits and read as float32 by MDAnalysis
@@ -103,10 +104,10 @@ def test_standalone_deck_reproduces_in_process_run(short_tube_run, tmp_path, lmp
 
 def test_lammps_uses_the_mapped_coefficients(tmp_path):
     spec = scenario.load(None, ["run.steps=0", "contact.mu=0.5", "contact.gamma_t=0"])
-    packing = make_packing(spec)
-    deck = build_deck(spec, packing)
+    packing = make_packing(ScenarioModel.from_spec(spec))
+    deck = build_deck(ScenarioModel.from_spec(spec), packing)
     deck.write(tmp_path)
-    pair, wall = contact_mapping(spec)
+    pair, wall = contact_mapping(ScenarioModel.from_spec(spec))
     assert pair.tangential == "linear_history" and wall.tangential == "linear_nohistory"
     import os
 

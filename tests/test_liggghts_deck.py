@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -10,13 +11,16 @@ from granwaves.errors import InputError
 from granwaves.fields import read_chunk_file
 from granwaves.liggghts.bins import spatial_to_chunk
 from granwaves.liggghts.deck import render_liggghts_deck
+from granwaves.model import ScenarioModel
 from granwaves.packing import make_packing
 from granwaves.scenario import load
 
 
 def _deck(sets):
     spec = load(None, sets)
-    return spec, render_liggghts_deck(spec, make_packing(spec))
+    return spec, render_liggghts_deck(
+        ScenarioModel.from_spec(spec), make_packing(ScenarioModel.from_spec(spec))
+    )
 
 
 def test_tube_deck_has_mapped_type_pair_matrices():
@@ -103,11 +107,12 @@ def test_open_hopper_parks_every_few_steps_and_logs_outflow():
 def test_park_every_keeps_the_fall_inside_the_empty_band():
     from granwaves.liggghts.deck import park_every
 
-    run = {"steps": 1000, "sample_every": 100, "dt": 5e-5, "gravity": 981.0}
+    table = {"steps": 1000, "sample_every": 100, "dt": 5e-5, "gravity": 981.0}
+    run = ScenarioModel.from_spec({"run": table}).run
     m = park_every(run, fall_room=1.0, length=30.0)
     assert m == 10  # 2 sqrt(2 g L) * 10 dt = 0.24 cm < 0.5 cm
     assert park_every(run, fall_room=0.1, length=30.0) == 2  # 2 steps fall 0.049 cm
-    assert park_every({**run, "sample_every": 7}, fall_room=1.0, length=30.0) == 1
+    assert park_every(replace(run, sample_every=7), fall_room=1.0, length=30.0) == 1
 
 
 def test_spatial_to_chunk_keeps_bins_of_the_tube(tmp_path):

@@ -13,6 +13,7 @@ from conftest import granwaves
 
 from granwaves.errors import RunFailed
 from granwaves.fields import Fields
+from granwaves.model import ScenarioModel
 from granwaves.validate import liggghts_cases
 
 REASON = liggghts_cases.liggghts_available()
@@ -79,7 +80,7 @@ def test_dump_bins_match_in_run_bins(lig_run):
 
     spec = load(lig_run / "spec.toml")
     a = Fields.load(lig_run / "fields.npz")
-    b = fields_from_dump(lig_run / "dump.lammpstrj", spec)
+    b = fields_from_dump(lig_run / "dump.lammpstrj", ScenarioModel.from_spec(spec))
     assert np.array_equal(a.count, b.count)
 
 

@@ -7,11 +7,11 @@ import math
 
 import pytest
 
-from granwaves.contact import hertz_contact_time, hertz_max_overlap
+from granwaves.contact import ContactLaw, hertz_contact_time, hertz_max_overlap
+from granwaves.geometry import disc_mass
 from granwaves.liggghts.mapping import (
     REFERENCE_FRACTION,
     collision,
-    disc_mass,
     map_contact,
     reference_speed,
     restitution_table,
@@ -19,7 +19,7 @@ from granwaves.liggghts.mapping import (
 )
 
 LAW = {"kn": 1.0e6, "kt": 1.0e4, "gamma_n": 500.0, "gamma_t": 500.0, "mu": 0.0}
-R, M = 0.05, disc_mass(1.0, 0.1) / 2.0
+R, M = 0.05, float(disc_mass(0.1, 1.0)) / 2.0
 
 
 @pytest.mark.parametrize("law", ["paper", "liggghts"])
@@ -60,10 +60,10 @@ def test_damping_reproduces_paper_restitution_at_reference_speed():
 
 def test_table_is_exact_at_reference_and_reports_errors_elsewhere():
     v = reference_speed(981.0, 0.1, "pair")
-    mapped = map_contact(LAW, R, M, v)
+    mapped = map_contact(ContactLaw(**LAW), R, M, v)
     assert mapped.k_n == pytest.approx(LAW["kn"] / math.sqrt(R))
     assert mapped.tangential == "no_history" and mapped.cof >= 1e6
-    rows = restitution_table(LAW, mapped, (1.0, v, 300.0))
+    rows = restitution_table(ContactLaw(**LAW), mapped, (1.0, v, 300.0))
     assert abs(rows[1]["de"]) < 1e-9
     assert abs(rows[1]["tangential_impulse_error"]) < 1e-9
     # LIGGGHTS' damping grows as sqrt(delta): too little loss slow, too much fast
@@ -72,5 +72,5 @@ def test_table_is_exact_at_reference_and_reports_errors_elsewhere():
 
 
 def test_friction_maps_onto_tangential_history():
-    mapped = map_contact({**LAW, "mu": 0.5}, R, M, 10.0)
+    mapped = map_contact(ContactLaw(**{**LAW, "mu": 0.5}), R, M, 10.0)
     assert mapped.tangential == "history" and mapped.cof == 0.5 and mapped.k_t > 0

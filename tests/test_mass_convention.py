@@ -27,7 +27,9 @@ from granwaves.engines.numpy_engine import NumpyEngine
 from granwaves.errors import InputError
 from granwaves.fields import Fields, read_chunk_file
 from granwaves.geometry import particle_mass
+from granwaves.model import ScenarioModel
 from granwaves.runner import prepare, run_scenario
+from granwaves.timestep import contact_times
 
 SPHERE = 'particles.mass="sphere"'
 #: sphere masses of rho = 1 in the paper's tube: the check allows dt <= 2.69e-5 (a tenth
@@ -151,7 +153,7 @@ def test_bins_and_dump_binner_carry_the_sphere_masses(sphere_tube_runs):
     sphere_total = particle_mass(prepared.packing.radius, 1.0, "sphere").sum()
     in_run = Fields.load(run / "fields.npz")
     np.testing.assert_allclose(in_run.mass.sum(axis=1), sphere_total, rtol=1e-12)
-    dumped = fields_from_dump(run / "dump.lammpstrj", spec)
+    dumped = fields_from_dump(run / "dump.lammpstrj", ScenarioModel.from_spec(spec))
     same = in_run.count == dumped.count
     assert same.mean() > 0.95
     np.testing.assert_allclose(dumped.mass[same], in_run.mass[same], rtol=1e-6)
@@ -188,7 +190,10 @@ def test_dt_check_scales_with_the_mass():
     sets = [SPHERE, SPHERE_DT]
     sphere = scenario.load(None, sets)
     ratio = (4.0 / 3.0 * 0.1) ** 0.4
-    td, ts = scenario.contact_times(disc), scenario.contact_times(sphere)
+    td, ts = (
+        contact_times(ScenarioModel.from_spec(disc)),
+        contact_times(ScenarioModel.from_spec(sphere)),
+    )
     for side in ("contact", "wall"):
         assert ts[side] / td[side] == pytest.approx(ratio, rel=1e-12)
     m = 4.0 / 3.0 * math.pi * 0.1**3
@@ -199,7 +204,9 @@ def test_dt_check_scales_with_the_mass():
     scenario.load(None, [SPHERE, "run.dt=2.6e-05"])  # the suggestion passes
     # a denser sphere (rho^(2/5)) has the disc's contact time at rho = 1 / (4 r / 3)
     heavy = scenario.load(None, [SPHERE, f"particles.density={1.0 / (4.0 / 3.0 * 0.1)!r}"])
-    assert scenario.contact_times(heavy)["wall"] == pytest.approx(td["wall"], rel=1e-12)
+    assert contact_times(ScenarioModel.from_spec(heavy))["wall"] == pytest.approx(
+        td["wall"], rel=1e-12
+    )
 
 
 def test_dt_from_contact_follows_the_mass():

@@ -17,6 +17,7 @@ from granwaves.deck.reader import DeckOutputs
 from granwaves.dumpbins import fields_from_dump, open_dump
 from granwaves.engines.numpy_engine import NumpyEngine, deck_contacts
 from granwaves.fields import Fields
+from granwaves.model import ScenarioModel
 from granwaves.validate.dumps import read_dump
 
 #: DESIGN.md "Run directory" (log.lammps is the lammps engine's own) plus the pictures.
@@ -83,7 +84,9 @@ def test_fields_and_dump_readable_count_conserved(numpy_run):
 
 def test_in_run_bins_equal_dump_bins(numpy_run):
     in_run = Fields.load(numpy_run / "fields.npz")
-    dumped = fields_from_dump(numpy_run / "dump.lammpstrj", read_spec(numpy_run))
+    dumped = fields_from_dump(
+        numpy_run / "dump.lammpstrj", ScenarioModel.from_spec(read_spec(numpy_run))
+    )
     assert np.array_equal(in_run.count, dumped.count)
     both = in_run.count > 0
     assert np.allclose(in_run.vy[both], dumped.vy[both], rtol=1e-5, atol=1e-4)

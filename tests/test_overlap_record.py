@@ -23,6 +23,7 @@ from granwaves.analysis.regimes import (
 from granwaves.analysis.validity import MAX_OVERLAP_FRACTION, check_validity
 from granwaves.contact import ContactLaw, hertz_max_overlap, map_to_lammps
 from granwaves.fields import Fields
+from granwaves.model import ScenarioModel
 from granwaves.overlaps import pair_overlap_bound, pair_overlap_ratio, wall_overlap_bound
 
 
@@ -105,17 +106,19 @@ def test_recorded_overlap_decides_validity():
         "wall": {"mu": 0.5},
         "geometry": {"half_angle_deg": 0.0},
     }
-    inferred = check_validity(f, spec)
+    inferred = check_validity(f, ScenarioModel.from_spec(spec))
     assert not inferred.valid and inferred.method == "inferred"
     assert inferred.invalid_reason.startswith("inferred")
     ok = {"pair": 0.04, "wall": 0.02, "method": "exact"}
-    measured = check_validity(f, spec, {"max_overlap_over_diameter": ok})
+    measured = check_validity(f, ScenarioModel.from_spec(spec), {"max_overlap_over_diameter": ok})
     assert measured.valid and measured.method == "recorded"
     assert measured.to_json()["max_overlap_over_diameter"] == ok
     bad = {"pair": 0.1, "wall": MAX_OVERLAP_FRACTION + 0.01, "method": "exact"}
-    v = check_validity(f, spec, {"max_overlap_over_diameter": bad})
+    v = check_validity(f, ScenarioModel.from_spec(spec), {"max_overlap_over_diameter": bad})
     assert not v.valid and "wall overlap" in v.invalid_reason
-    beyond = check_validity(f, spec, {"max_overlap_over_diameter": {"pair": None, "wall": 0.0}})
+    beyond = check_validity(
+        f, ScenarioModel.from_spec(spec), {"max_overlap_over_diameter": {"pair": None, "wall": 0.0}}
+    )
     assert not beyond.valid
 
 

@@ -9,11 +9,16 @@ from granwaves import packing, scenario
 from granwaves.deck import build_deck
 from granwaves.errors import InputError
 from granwaves.geometry import Geometry
+from granwaves.model import ScenarioModel
 
 
 def _make(*sets):
     spec = scenario.load(None, list(sets))
-    return spec, packing.make_packing(spec), Geometry.from_spec(spec)
+    return (
+        spec,
+        packing.make_packing(ScenarioModel.from_spec(spec)),
+        ScenarioModel.from_spec(spec).geometry,
+    )
 
 
 def _assert_valid(pk, geom):
@@ -57,8 +62,14 @@ def test_same_seed_same_data_file_other_seed_differs():
     spec, a, geom = _make("particles.seed=3")
     _, b, _ = _make("particles.seed=3")
     _, c, _ = _make("particles.seed=4")
-    assert build_deck(spec, a).data_text == build_deck(spec, b).data_text
-    assert build_deck(spec, a).data_text != build_deck(spec, c).data_text
+    assert (
+        build_deck(ScenarioModel.from_spec(spec), a).data_text
+        == build_deck(ScenarioModel.from_spec(spec), b).data_text
+    )
+    assert (
+        build_deck(ScenarioModel.from_spec(spec), a).data_text
+        != build_deck(ScenarioModel.from_spec(spec), c).data_text
+    )
 
 
 def test_radii_truncated_positive_and_gaussian():

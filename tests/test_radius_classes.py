@@ -38,6 +38,7 @@ from granwaves.deck.reader import DeckOutputs, deck_type_coefficients
 from granwaves.engines.lammps_engine import load_lammps, new_lammps, split_run
 from granwaves.engines.numpy_engine import NumpyEngine
 from granwaves.fields import Fields
+from granwaves.model import ScenarioModel
 from granwaves.overlaps import without_record
 from granwaves.packing import make_packing
 from granwaves.runner import prepare
@@ -155,7 +156,7 @@ def test_largest_errors_are_those_of_brute_force_over_the_radii(seed, k):
 
 
 def test_k0_error_is_the_mean_mapping_by_brute_force():
-    radii = make_packing(scenario.load(None)).radius
+    radii = make_packing(ScenarioModel.from_spec(scenario.load(None))).radius
     pair, wall = mean_mapping_errors(radii.min(), radii.max(), 0.1)
     bf_pair, bf_wall = _brute_force(radii, np.ones(len(radii), np.int64), [0.1])
     assert pair == pytest.approx(bf_pair, rel=1e-12) and wall == pytest.approx(bf_wall, rel=1e-12)
@@ -178,7 +179,7 @@ PAPER_ERRORS = {0: 0.3234, 1: 0.2994, 2: 0.1521, 4: 0.0766, 8: 0.0383, 16: 0.018
 
 
 def test_error_falls_with_k_on_the_paper_radii_and_geometric_bins_are_best():
-    radii = make_packing(scenario.load(None)).radius
+    radii = make_packing(ScenarioModel.from_spec(scenario.load(None))).radius
     errs = {}
     for k in PAPER_ERRORS:
         s = contact_classes_summary(radii, k, 0.1)

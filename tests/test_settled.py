@@ -11,7 +11,7 @@ import pytest
 from conftest import granwaves
 
 from granwaves import scenario
-from granwaves.geometry import Geometry
+from granwaves.model import ScenarioModel
 from granwaves.packing import make_packing, overlapping_pairs
 from granwaves.settle import KE_FRACTION, SETTLED_CSV, cache_root
 
@@ -92,8 +92,8 @@ def test_lattice_packs_every_seed_of_the_papers_geometries(kind):
         if kind == "hopper":
             sets += ['geometry.kind="hopper"', "geometry.half_angle_deg=10"]
         spec = scenario.load(None, sets)
-        geom = Geometry.from_spec(spec)
-        pk = make_packing(spec, geom)
+        geom = ScenarioModel.from_spec(spec).geometry
+        pk = make_packing(ScenarioModel.from_spec(spec))
         assert pk.count == 225
         assert len(overlapping_pairs(pk.x, pk.radius, geom)) == 0
         assert np.all((pk.x[:, 1] >= 0) & (pk.x[:, 1] < geom.length))

@@ -25,6 +25,7 @@ from granwaves.fields import (  # noqa: F401 - re-exported for the analysis modu
     validate,
 )
 from granwaves.integrity import Integrity, require_intact
+from granwaves.model import ScenarioModel
 from granwaves.rundir import DUMP_FILE, FIELDS_FILE, MANIFEST_FILE, SPEC_FILE
 
 
@@ -66,12 +67,17 @@ class Run:
     integrity: Integrity | None = None  # the manifest's hashes against the files
 
     @property
+    def scenario(self) -> ScenarioModel | None:
+        """The typed scenario of ``spec.toml`` (None without one)."""
+        return None if self.spec is None else ScenarioModel.from_spec(self.spec)
+
+    @property
     def particle_count(self) -> float:
         """N from the spec, else the mean total count in the bins."""
-        try:
-            return float(self.spec["particles"]["count"])  # type: ignore[index]
-        except (TypeError, KeyError):
-            return float(np.mean(self.fields.count.sum(axis=1)))
+        scenario = self.scenario
+        if scenario is not None:
+            return float(scenario.particles.count)
+        return float(np.mean(self.fields.count.sum(axis=1)))
 
     @property
     def name(self) -> str:
@@ -107,6 +113,6 @@ def load_run(run_dir: str | Path, accept_modified: bool = False) -> Run:
             )
         from granwaves.dumpbins import fields_from_dump
 
-        fields = fields_from_dump(dump_path, spec)
+        fields = fields_from_dump(dump_path, ScenarioModel.from_spec(spec))
         return Run(run_dir, fields, spec, manifest, DUMP_FILE, integrity)
     raise InputError(f"{run_dir}: neither fields.npz nor dump.lammpstrj found; nothing to analyze")

@@ -54,10 +54,8 @@ def _array_digest(run: Run) -> str:
 
 
 def _seed(run: Run):
-    try:
-        return run.spec["particles"]["seed"]  # type: ignore[index]
-    except (TypeError, KeyError):
-        return None
+    scenario = run.scenario
+    return None if scenario is None else scenario.particles.seed
 
 
 @dataclass

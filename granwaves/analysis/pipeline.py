@@ -143,7 +143,7 @@ def analyze_run(run: Run, opts: AnalysisOptions | None = None) -> RunAnalysis:
     """One run: validity, mean flow, regime, waves and their kinetic tests."""
     opts = opts or AnalysisOptions()
     fields = run.fields.skip_transient(opts.skip)
-    validity = check_validity(fields, run.spec, run.manifest)
+    validity = check_validity(fields, run.scenario, run.manifest)
     v_cm = fields.cm_velocity()
     flow = block_mean(v_cm)
     tau_flow = autocorrelation_time(v_cm)

@@ -49,6 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from granwaves.analysis.fieldsio import Fields
+from granwaves.model import ScenarioModel
 
 #: invalid when the undamped Hertz overlap at the impact speed exceeds this x mean diameter
 MAX_OVERLAP_FRACTION = 0.25
@@ -84,14 +85,14 @@ class Validity:
         }
 
 
-def container_speed(fields: Fields, spec: dict) -> float:
+def container_speed(fields: Fields, scenario: ScenarioModel) -> float:
     """Robust largest speed at which a disc can hit a disc held by the walls (cm/s)."""
     vy = np.abs(fields.vy[(fields.count > 0) & np.isfinite(fields.vy)])
     if vy.size == 0:
         return 0.0
     v = float(np.percentile(vy, IMPACT_PERCENTILE))
-    wall_mu = float(spec.get("wall", {}).get("mu", 0.0) or 0.0)
-    theta = float(spec.get("geometry", {}).get("half_angle_deg", 0.0) or 0.0)
+    wall_mu = float(scenario.wall.mu)
+    theta = float(scenario.geometry.half_angle_deg)
     return v if wall_mu > 0 else v * math.sin(math.radians(theta))
 
 
@@ -149,7 +150,9 @@ def recorded_validity(record: dict) -> Validity:
     return Validity(True, None, None, None, largest, **common)
 
 
-def check_validity(fields: Fields, spec: dict | None, manifest: dict | None = None) -> Validity:
+def check_validity(
+    fields: Fields, scenario: ScenarioModel | None, manifest: dict | None = None
+) -> Validity:
     """From the run's recorded overlaps (manifest) when it has them; otherwise inferred:
     valid unless the Hertz overlap at the measured impact speed exceeds the threshold."""
     record = (manifest or {}).get("max_overlap_over_diameter")
@@ -161,16 +164,15 @@ def check_validity(fields: Fields, spec: dict | None, manifest: dict | None = No
         # a LAMMPS pair bound above the limit proves nothing (it is loose in dense
         # packings): the inference decides, and says the record was inconclusive
         fallback = f"recorded pair bound inconclusive ({measured.invalid_reason}); "
-    try:
-        kn = float(spec["contact"]["kn"])  # type: ignore[index]
-        r = float(spec["particles"]["radius_mean"])  # type: ignore[index]
-        rho = float(spec["particles"]["density"])  # type: ignore[index]
-    except (TypeError, KeyError, ValueError):
+    if scenario is None:
         return Validity(True, None, None, None, None, note="no spec.toml: validity not checked")
+    kn = float(scenario.contact.kn)
+    r = float(scenario.particles.radius_mean)
+    rho = float(scenario.particles.density)
     # with a recorded wall overlap (fallback), the record replaces the container term,
     # which took |v_y| as an impact speed whenever wall.mu > 0 (a factor 50 too high for
     # free-falling tubes, issue 21)
-    container = 0.0 if fallback else container_speed(fields, spec)  # type: ignore[arg-type]
+    container = 0.0 if fallback else container_speed(fields, scenario)
     v = max(impact_speed(fields), container)
     m_eff = 0.5 * rho * math.pi * r * r
     delta = hertz_overlap(kn, m_eff, v)

@@ -66,7 +66,7 @@ def calibrate(
     checker = get_engine(engine)
     for s in sweeps:
         for p in s.points:
-            checker.check(p.spec)
+            checker.check(p.scenario)
     n_runs = sum(len(s.points) for s in sweeps)
     say(
         f"{len(used)} targets, parameters {', '.join(params)}, "

@@ -76,8 +76,7 @@ class Target:
     def matches(self, spec: dict) -> bool:
         """True when the resolved scenario ``spec`` has every value of ``point``."""
         for dotted, want in self.point.items():
-            section, name = dotted.split(".", 1)
-            have = spec[section][name]
+            have = scenario.value(spec, dotted)
             if isinstance(want, float) or isinstance(have, float):
                 if not math.isclose(float(have), float(want), rel_tol=1e-9, abs_tol=1e-12):
                     return False

@@ -29,6 +29,7 @@ import numpy as np
 
 from granwaves import scenario
 from granwaves.geometry import particle_mass
+from granwaves.model import ScenarioModel
 
 
 def wall_contact(run_dir: str | Path, skip: float = 0.1) -> dict[str, Any]:
@@ -36,25 +37,25 @@ def wall_contact(run_dir: str | Path, skip: float = 0.1) -> dict[str, Any]:
     from granwaves.validate.dumps import read_dump
 
     run_dir = Path(run_dir)
-    spec = scenario.load(run_dir / "spec.toml")
+    model = ScenarioModel.from_spec(scenario.load(run_dir / "spec.toml"))
     d = read_dump(run_dir / "dump.lammpstrj")
     fx_key = next(k for k in d if k in ("f_walls[2]", "wall_fx"))
     fy_key = next(k for k in d if k in ("f_walls[3]", "wall_fy"))
     start = int(len(d["step"]) * skip)
     fx, fy, vy = d[fx_key][start:], d[fy_key][start:], d["vy"][start:]
     r = d["radius"][start:]
-    p = spec["particles"]
-    mass = particle_mass(r, p["density"], p["mass"])
+    p = model.particles
+    mass = particle_mass(r, p.density, p.mass)
     touching = (fx != 0.0) | (fy != 0.0)
     f = float(touching.mean())
     v_w = float((vy * touching).sum() / max(touching.sum(), 1))
-    g, gamma_t = spec["run"]["gravity"], spec["wall"]["gamma_t"]
+    g, gamma_t = model.run.gravity, model.wall.gamma_t
     weight = float((mass * g).sum(axis=1).mean())
     wall_up = float(fy.sum(axis=1).mean())
     return {
         "run": run_dir.name,
-        "density": spec["particles"]["density"],
-        "count": spec["particles"]["count"],
+        "density": p.density,
+        "count": p.count,
         "wall_contact_fraction": f,
         "mean_vy": float(vy.mean()),
         "wall_discs_vy": v_w,

@@ -17,6 +17,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from granwaves import scenario
 from granwaves.calibrate.targets import Target
 from granwaves.errors import InputError
 from granwaves.sweep.plan import Point, load_plan, point_id, swept_keys
@@ -39,8 +40,7 @@ class Sweep:
 
 
 def lookup(spec: dict, dotted: str) -> Any:
-    section, name = dotted.split(".", 1)
-    return spec[section][name]
+    return scenario.value(spec, dotted)
 
 
 def _freeze(v: Any) -> Any:
@@ -69,8 +69,6 @@ def infer_parameters(
     where_keys = {k for t in targets for k in t.point}
     if declared:
         params = list(dict.fromkeys(declared))
-        from granwaves import scenario
-
         for k in params:
             section, _, name = k.partition(".")
             if section not in scenario.DEFAULTS or name not in scenario.DEFAULTS[section]:
@@ -111,11 +109,12 @@ def quick_points(points: list[Point], params: list[str]) -> list[Point]:
         key = tuple(sorted((k, _freeze(v)) for k, v in p.values.items() if k != SEED_KEY))
         if lookup(p.spec, SEED_KEY) != first_seed[key]:
             continue
+        run = p.scenario.run
+        every = run.sample_every
+        steps = max(run.steps // QUICK_STEPS_DIVISOR, QUICK_MIN_SAMPLES * every)
         spec = json.loads(json.dumps(p.spec))
-        run = spec["run"]
-        every = run["sample_every"]
-        steps = max(run["steps"] // QUICK_STEPS_DIVISOR, QUICK_MIN_SAMPLES * every)
-        run["steps"] = min(run["steps"], (steps // every) * every)
+        shorter = {"steps": min(run.steps, (steps // every) * every)}
+        scenario.merge(spec, {"run": shorter}, "--quick")
         out.append(replace(p, spec=spec, run_id=point_id(p.values, spec)))
     return out
 

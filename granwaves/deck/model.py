@@ -30,6 +30,7 @@ from granwaves.contact import (
 )
 from granwaves.errors import InputError
 from granwaves.geometry import Geometry, particle_mass
+from granwaves.model import ScenarioModel
 from granwaves.packing import Packing
 from granwaves.rundir import BINS_FILE, DUMP_FILE, OUTFLOW_FILE
 
@@ -272,12 +273,15 @@ class DeckModel:
     run: RunSettings
     classes: RadiusClasses | None = None
     contact_classes: dict = field(default_factory=dict, compare=False)
-    #: the resolved scenario the model was built from: for engines that write their own
-    #: deck language from it (LIGGGHTS' contact law needs the paper's coefficients)
-    spec: dict = field(default_factory=dict, compare=False, repr=False)
-    #: (contact.tangential, wall.tangential): "lammps" (what the deck says) or "paper"
-    #: (eq. eq:fshear's total-displacement law: the numpy engine only)
-    tangential: tuple[str, str] = ("lammps", "lammps")
+    #: the scenario the model was built from (LIGGGHTS writes its own deck language from
+    #: it: its contact law needs the paper's coefficients)
+    scenario: ScenarioModel | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def tangential(self) -> tuple[str, str]:
+        """(contact.tangential, wall.tangential): "lammps" (what the deck says) or "paper"
+        (eq. eq:fshear's total-displacement law: the numpy engine only)."""
+        return self.laws[0].tangential, self.laws[1].tangential
 
     def packing(self) -> Packing:
         """The starting discs as a :class:`~granwaves.packing.Packing`."""
@@ -285,16 +289,11 @@ class DeckModel:
         return Packing(p.x, p.v, p.radius, p.density, p.mass_convention)
 
 
-def contact_law(side: dict) -> ContactLaw:
-    """The paper's coefficients of a scenario's [contact] or [wall] table."""
-    return ContactLaw(**{k: side[k] for k in ("kn", "kt", "gamma_n", "gamma_t", "mu")})
-
-
-def contact_mapping(spec: dict) -> tuple[LammpsContact, LammpsContact]:
+def contact_mapping(scenario: ScenarioModel) -> tuple[LammpsContact, LammpsContact]:
     """Particle-particle and particle-wall LAMMPS coefficients at the mean radius."""
-    r_mean = spec["particles"]["radius_mean"]
-    pair = map_to_lammps(contact_law(spec["contact"]), r_ref=r_mean / 2.0)
-    wall = map_to_lammps(contact_law(spec["wall"]), r_ref=r_mean)
+    r_mean = scenario.particles.radius_mean
+    pair = map_to_lammps(scenario.contact, r_ref=r_mean / 2.0)
+    wall = map_to_lammps(scenario.wall, r_ref=r_mean)
     return pair, wall
 
 
@@ -313,27 +312,26 @@ def _class_contacts(classes: RadiusClasses, kn: float, wall_kn: float):
     return pair, wall
 
 
-def build_model(spec: dict, packing: Packing, geom: Geometry | None = None) -> DeckModel:
-    """The deck model of ``spec`` starting from ``packing`` (the spec is not changed)."""
-    geom = geom or Geometry.from_spec(spec)
-    run, c, w = spec["run"], spec["contact"], spec["wall"]
-    r_mean = spec["particles"]["radius_mean"]
-    k = run.get("radius_classes", 0)
+def build_model(scenario: ScenarioModel, packing: Packing) -> DeckModel:
+    """The deck model of ``scenario`` starting from ``packing``."""
+    geom, run, c, w = scenario.geometry, scenario.run, scenario.contact, scenario.wall
+    r_mean = scenario.particles.radius_mean
+    k = run.radius_classes
     if k > packing.count:
         raise InputError(
             f"run.radius_classes={k} is more than the {packing.count} discs of the packing; "
             "use at most one class per disc"
         )
     classes = radius_classes(packing.radius, k) if k >= 1 else None
-    summary = contact_classes_summary(packing.radius, k, r_mean, c["kn"], w["kn"])
-    pair, wall = contact_mapping(spec)
+    summary = contact_classes_summary(packing.radius, k, r_mean, c.kn, w.kn)
+    pair, wall = contact_mapping(scenario)
     contacts = Contacts(as_evaluated(pair), as_evaluated(wall), pair, wall)
     if classes is not None:
-        pk, wk = _class_contacts(classes, lammps_number(c["kn"]), lammps_number(w["kn"]))
+        pk, wk = _class_contacts(classes, lammps_number(c.kn), lammps_number(w.kn))
         contacts = replace(contacts, pair_k_N=pk, wall_k_N=wk)
     tube = geom.kind == "tube" and geom.periodic
     parking = None if geom.periodic else Parking.layout(geom, packing)
-    nbins = len(geom.bin_edges(run["bin_height"])) - 1
+    nbins = scenario.nbins
     fixes: tuple[tuple[str, int | None], ...] = (("walls", None),)
     if classes is not None:
         fixes = tuple((f"walls_{t}", t) for t in range(1, classes.k + 1))
@@ -355,18 +353,18 @@ def build_model(spec: dict, packing: Packing, geom: Geometry | None = None) -> D
     box = data_box(packing, geom, None if parking is None else parking.box_top)
     if tube:  # $(ly/v_nbins): the box's y extent
         bins = replace(bins, span=box.y[1] - box.y[0])
-    dump = Dump(run["sample_every"], *dump_layout(walls)) if run["dump"] else None
+    dump = Dump(run.sample_every, *dump_layout(walls)) if run.dump else None
     settings = RunSettings(
-        steps=int(run["steps"]),
-        sample_every=int(run["sample_every"]),
-        overlap_every=int(run.get("overlap_every") or run["sample_every"]),
-        dt=lammps_number(run["dt"]),
-        gravity=lammps_number(run["gravity"]),
+        steps=int(run.steps),
+        sample_every=int(run.sample_every),
+        overlap_every=int(run.overlap_every or run.sample_every),
+        dt=lammps_number(run.dt),
+        gravity=lammps_number(run.gravity),
         skin=lammps_number(NEIGHBOR_SKIN_RADII * r_mean),
         neigh_every=NEIGHBOR_EVERY,
-        integrator=run.get("integrator", "verlet"),
-        rotation=bool(run["rotation"]),
-        thermo_every=min(THERMO_EVERY_MAX, max(1, run["steps"])),
+        integrator=run.integrator,
+        rotation=bool(run.rotation),
+        thermo_every=min(THERMO_EVERY_MAX, max(1, run.steps)),
     )
     particles = Particles(
         packing.x,
@@ -378,11 +376,11 @@ def build_model(spec: dict, packing: Packing, geom: Geometry | None = None) -> D
         packing.mass_convention,
     )
     return DeckModel(
-        name=f"scenario {spec.get('_name', '')} N={packing.count}".strip(),
+        name=f"scenario  N={packing.count}",  # (two spaces: the decks' header as it was)
         geometry=geom,
         box=box,
         particles=particles,
-        laws=(contact_law(c), contact_law(w)),
+        laws=(c, w),
         r_mean=r_mean,
         contacts=contacts,
         walls=walls,
@@ -392,8 +390,7 @@ def build_model(spec: dict, packing: Packing, geom: Geometry | None = None) -> D
         run=settings,
         classes=classes,
         contact_classes=summary,
-        spec=spec,
-        tangential=(c.get("tangential", "lammps"), w.get("tangential", "lammps")),
+        scenario=scenario,
     )
 
 

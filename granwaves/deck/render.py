@@ -25,7 +25,7 @@ from pathlib import Path
 from granwaves import templates
 from granwaves.contact import LammpsContact, RadiusClasses
 from granwaves.deck.model import DUMP_FORMAT, SORT_EVERY, DeckModel, build_model, dump_layout
-from granwaves.geometry import Geometry
+from granwaves.model import ScenarioModel
 from granwaves.packing import Packing
 from granwaves.rundir import DATA_FILE, DECK_FILE, atomic_write_text
 
@@ -83,9 +83,9 @@ class Deck:
         atomic_write_text(directory / DECK_FILE, self.input_text)
 
 
-def build_deck(spec: dict, packing: Packing, geom: Geometry | None = None) -> Deck:
-    """Build the model of ``spec`` starting from ``packing`` and render it."""
-    return render(build_model(spec, packing, geom))
+def build_deck(scenario: ScenarioModel, packing: Packing) -> Deck:
+    """Build the deck model of ``scenario`` starting from ``packing`` and render it."""
+    return render(build_model(scenario, packing))
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ if TYPE_CHECKING:  # annotations only: this module loads without numpy
     import numpy as np
 
     from granwaves.deck import Deck
+    from granwaves.model import ScenarioModel
 
 #: progress(steps_done) is called as the run advances.
 Progress = Callable[[int], None]
@@ -106,29 +107,31 @@ def _elsewhere(test) -> str:
     return f"; use --engine {' or '.join(names)}" if names else ""
 
 
-def check_capabilities(engine: str, caps: Capabilities, spec: dict, ranks: int = 1) -> None:
-    """InputError naming the key when ``spec`` (on ``ranks`` ranks) asks for what ``caps``
-    lack: the one place where a scenario meets an engine."""
+def check_capabilities(
+    engine: str, caps: Capabilities, scenario: ScenarioModel, ranks: int = 1
+) -> None:
+    """InputError naming the key when ``scenario`` (on ``ranks`` ranks) asks for what
+    ``caps`` lack: the one place where a scenario meets an engine."""
     if ranks > caps.max_ranks:
         raise InputError(
             f"--np {ranks}: the {engine} engine runs on at most {caps.max_ranks} process(es)"
             + _elsewhere(lambda c: c.max_ranks >= ranks)
         )
-    integrator = spec["run"].get("integrator", "verlet")
+    integrator = scenario.run.integrator
     if integrator not in caps.integrators:
         known = ", ".join(repr(i) for i in caps.integrators)
         raise InputError(
             f"run.integrator = {integrator!r} is not available with the {engine} engine "
             f"(it has {known})" + _elsewhere(lambda c: integrator in c.integrators)
         )
-    mass = spec["particles"].get("mass", "disc")
+    mass = scenario.particles.mass
     if mass not in caps.masses:
         raise InputError(
             f"particles.mass = {mass!r} is not available with the {engine} engine"
             + _elsewhere(lambda c: mass in c.masses)
         )
     for side in ("contact", "wall"):
-        law = spec[side].get("tangential", "lammps")
+        law = getattr(scenario, side).tangential
         if law not in caps.tangential:
             raise InputError(
                 f"{side}.tangential = {law!r} is not available with the {engine} engine "
@@ -136,12 +139,12 @@ def check_capabilities(engine: str, caps: Capabilities, spec: dict, ranks: int =
                 "paper's total-displacement law is in the reference DEM)"
                 + _elsewhere(lambda c, v=law: v in c.tangential)
             )
-    g = spec["geometry"]
+    g = scenario.geometry
     wants = {
-        "rotation": bool(spec["run"]["rotation"]),
-        "radius_classes": spec["run"].get("radius_classes", 0) >= 1,
-        "open_bottom": g["boundary"] == "open",
-        "lid": g["kind"] == "hopper" and g["boundary"] == "periodic" and g["half_angle_deg"] > 0,
+        "rotation": bool(scenario.run.rotation),
+        "radius_classes": scenario.run.radius_classes >= 1,
+        "open_bottom": not g.periodic,
+        "lid": g.has_lid,
     }
     for name, wanted in wants.items():
         if wanted and not getattr(caps, name):
@@ -204,9 +207,9 @@ class Engine(ABC):
     capabilities: Capabilities = Capabilities()
     ranks: int = 1
 
-    def check(self, spec: dict) -> None:
+    def check(self, scenario: ScenarioModel) -> None:
         """Refuse (InputError, naming the key) a scenario this engine cannot run."""
-        check_capabilities(self.name, self.capabilities, spec, self.ranks)
+        check_capabilities(self.name, self.capabilities, scenario, self.ranks)
 
     @abstractmethod
     def open(self, deck: Deck, directory: Path, extra_commands: tuple[str, ...] = ()) -> Session:

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from granwaves.bundle import BundleKind
+from granwaves.model import ScenarioModel
 from granwaves.rundir import (
     LOG_FILE,
 )
@@ -75,13 +76,13 @@ def _deck(spec: dict) -> tuple[Any, dict]:
     from granwaves.liggghts.deck import check_supported, render_liggghts_deck
     from granwaves.packing import make_packing
 
-    check_capabilities("liggghts", ENGINE_CAPABILITIES["liggghts"], spec)
-    check_supported(spec)
-    packing = make_packing(spec)
-    run_spec = spec
-    if spec["particles"]["count"] != packing.count:  # init = "file": the file decides
-        run_spec = {**spec, "particles": {**spec["particles"], "count": packing.count}}
-    return render_liggghts_deck(run_spec, packing), run_spec
+    scenario = ScenarioModel.from_spec(spec)
+    check_capabilities("liggghts", ENGINE_CAPABILITIES["liggghts"], scenario)
+    check_supported(scenario)
+    packing = make_packing(scenario)
+    as_run = scenario.with_count(packing.count)  # init = "file": the file decides
+    run_spec = spec if as_run is scenario else as_run.to_spec()
+    return render_liggghts_deck(as_run, packing), run_spec
 
 
 LIGGGHTS_BUNDLE = BundleKind(
@@ -114,7 +115,6 @@ def finalize_liggghts_run(run_dir: Path, spec: dict) -> bool:
     from granwaves import __version__
     from granwaves.bundle import loop_times, record_collected, record_failed, spec_with_variables
     from granwaves.engines.base import BINS_FILE
-    from granwaves.geometry import Geometry
     from granwaves.liggghts.bins import SPATIAL_FILE, spatial_to_chunk
     from granwaves.liggghts.engine import liggghts_version
     from granwaves.scenario import spec_hash
@@ -125,10 +125,11 @@ def finalize_liggghts_run(run_dir: Path, spec: dict) -> bool:
     text = log.read_text(errors="replace")
     errors = [ln for ln in text.splitlines() if ln.startswith("ERROR")]
     spec, changed = spec_with_variables(spec, printed_variables(text))
+    scenario = ScenarioModel.from_spec(spec)
     manifest = {
         "engine": "liggghts (plain liggghts)",
         "spec_hash": spec_hash(spec),
-        "seed": spec["particles"]["seed"],
+        "seed": scenario.particles.seed,
         "versions": {"granwaves": __version__, "liggghts": liggghts_version(text)},
         "collected": datetime.now(UTC).isoformat(timespec="seconds"),
     }
@@ -137,7 +138,6 @@ def finalize_liggghts_run(run_dir: Path, spec: dict) -> bool:
     loops = loop_times(text)
     if not loops or not (run_dir / SPATIAL_FILE).is_file():
         return False
-    geom = Geometry.from_spec(spec)
-    nbins = len(geom.bin_edges(spec["run"]["bin_height"])) - 1
-    spatial_to_chunk(run_dir / SPATIAL_FILE, run_dir / BINS_FILE, geom.length, nbins)
+    length = scenario.geometry.length
+    spatial_to_chunk(run_dir / SPATIAL_FILE, run_dir / BINS_FILE, length, scenario.nbins)
     return record_collected(run_dir, spec, changed, manifest, loops)

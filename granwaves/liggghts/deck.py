@@ -1,7 +1,7 @@
 """Scenario -> LIGGGHTS deck (``deck.lmp``) and data file (``particles.data``).
 
-:func:`render_liggghts_deck` takes plain inputs (the resolved scenario dict and the
-packing) and returns the files; templates are in ``liggghts_templates/``. Types
+:func:`render_liggghts_deck` takes the scenario model and the
+packing and returns the files; templates are in ``liggghts_templates/``. Types
 1..K are the discs' radius classes (``run.radius_classes``, K = 0: one type at the
 mean radius), type K+1 the wall material; every type pair gets its own mapped
 hertz/stiffness values (:mod:`granwaves.liggghts.mapping`).
@@ -31,21 +31,17 @@ from granwaves.deck import (
     data_file_text,
 )
 from granwaves.errors import InputError
-from granwaves.geometry import Geometry
-from granwaves.liggghts.mapping import (
-    LiggghtsPair,
-    disc_mass,
-    map_contact,
-    reference_speed,
-)
+from granwaves.geometry import Geometry, disc_mass
+from granwaves.liggghts.mapping import LiggghtsPair, map_contact, reference_speed
 from granwaves.liggghts.meshes import hopper_meshes
+from granwaves.model import RunParameters, ScenarioModel
 from granwaves.packing import Packing
 from granwaves.rundir import atomic_write_text
 
 
-def check_supported(spec: dict) -> None:
+def check_supported(scenario: ScenarioModel) -> None:
     """InputError, naming the key, for what the LIGGGHTS decks cannot do."""
-    integrator = spec["run"].get("integrator", "verlet")
+    integrator = scenario.run.integrator
     if integrator != "verlet":
         raise InputError(
             f"run.integrator = {integrator!r} is not available with the liggghts engine: "
@@ -53,7 +49,8 @@ def check_supported(spec: dict) -> None:
             "predictor-corrector runs with --engine numpy"
         )
     for part in ("contact", "wall"):
-        if spec[part]["gamma_n"] < 0 or spec[part]["kn"] <= 0:
+        law = getattr(scenario, part)
+        if law.gamma_n < 0 or law.kn <= 0:
             raise InputError(f"{part}.kn must be > 0 and {part}.gamma_n >= 0 for LIGGGHTS")
 
 
@@ -71,16 +68,16 @@ PROGRESS_LINES = 20
 PARK_EVERY_MAX = 10
 
 
-def park_every(run: dict, fall_room: float, length: float) -> int:
+def park_every(run: RunParameters, fall_room: float, length: float) -> int:
     """Steps between parkings of an open bottom: the largest divisor of both
     ``run.steps`` and ``run.sample_every`` (so every sample sees parked discs at the
     same phase), at most :data:`PARK_EVERY_MAX`, such that a disc falling at twice
     the free-fall speed over the hopper, 2 sqrt(2 g L), travels less than half of
     ``fall_room`` (the empty band at the box top it wraps into) between parkings."""
-    v_max = 2.0 * (2.0 * float(run["gravity"]) * length) ** 0.5
-    g = np.gcd(int(run["steps"]), int(run["sample_every"])) if run["steps"] else 1
+    v_max = 2.0 * (2.0 * float(run.gravity) * length) ** 0.5
+    g = np.gcd(int(run.steps), int(run.sample_every)) if run.steps else 1
     for m in range(min(PARK_EVERY_MAX, int(g)), 0, -1):
-        if g % m == 0 and v_max * m * float(run["dt"]) < 0.5 * fall_room:
+        if g % m == 0 and v_max * m * float(run.dt) < 0.5 * fall_room:
             return m
     return 1
 
@@ -118,20 +115,25 @@ def _fill(name: str, values: dict) -> str:
     return templates.DeckTemplate(text).substitute({k: str(v) for k, v in values.items()})
 
 
-def type_pair_mapping(spec: dict, type_radii: np.ndarray) -> dict[tuple[int, int], LiggghtsPair]:
+def type_pair_mapping(
+    scenario: ScenarioModel, type_radii: np.ndarray
+) -> dict[tuple[int, int], LiggghtsPair]:
     """Mapped values for every (i, j) of types 1..K (discs) and K+1 (wall)."""
-    p, run = spec["particles"], spec["run"]
-    v_ref = reference_speed(run["gravity"], p["radius_mean"], "pair")
-    v_wall = reference_speed(run["gravity"], p["radius_mean"], "wall")
+    p, run = scenario.particles, scenario.run
+    v_ref = reference_speed(run.gravity, p.radius_mean, "pair")
+    v_wall = reference_speed(run.gravity, p.radius_mean, "wall")
     k = len(type_radii)
     out: dict[tuple[int, int], LiggghtsPair] = {}
     for a in range(k):
-        ra, ma = float(type_radii[a]), disc_mass(p["density"], float(type_radii[a]))
+        # LIGGGHTS with dimension 2 sets m = density pi r^2 (checked)
+        ra = float(type_radii[a])
+        ma = float(disc_mass(ra, p.density))
         for b in range(a, k):
-            rb, mb = float(type_radii[b]), disc_mass(p["density"], float(type_radii[b]))
-            pair = map_contact(spec["contact"], ra * rb / (ra + rb), ma * mb / (ma + mb), v_ref)
+            rb = float(type_radii[b])
+            mb = float(disc_mass(rb, p.density))
+            pair = map_contact(scenario.contact, ra * rb / (ra + rb), ma * mb / (ma + mb), v_ref)
             out[(a + 1, b + 1)] = pair
-        out[(a + 1, k + 1)] = map_contact(spec["wall"], ra, ma, v_wall)
+        out[(a + 1, k + 1)] = map_contact(scenario.wall, ra, ma, v_wall)
     return out
 
 
@@ -147,20 +149,19 @@ def _matrix(pairs: dict[tuple[int, int], LiggghtsPair], n: int, attr: str) -> st
     return " ".join(vals)
 
 
-def render_liggghts_deck(spec: dict, packing: Packing) -> LiggghtsDeck:
-    """Render ``deck.lmp`` and ``particles.data`` for ``spec`` from ``packing``."""
-    check_supported(spec)
-    geom = Geometry.from_spec(spec)
-    run, p = spec["run"], spec["particles"]
-    k = int(run.get("radius_classes", 0))
+def render_liggghts_deck(scenario: ScenarioModel, packing: Packing) -> LiggghtsDeck:
+    """Render ``deck.lmp`` and ``particles.data`` for ``scenario`` from ``packing``."""
+    check_supported(scenario)
+    geom, run, p = scenario.geometry, scenario.run, scenario.particles
+    k = int(run.radius_classes)
     if k > packing.count:
         raise InputError(f"run.radius_classes={k} is more than the {packing.count} discs")
     classes = radius_classes(packing.radius, k) if k >= 1 else None
-    radii = np.asarray(classes.r_ref if classes else (p["radius_mean"],), dtype=float)
+    radii = np.asarray(classes.r_ref if classes else (p.radius_mean,), dtype=float)
     ndisc = len(radii)
     ntypes = ndisc + 1
-    pairs = type_pair_mapping(spec, radii)
-    edges = geom.bin_edges(run["bin_height"])
+    pairs = type_pair_mapping(scenario, radii)
+    edges = geom.bin_edges(run.bin_height)
     nbins = len(edges) - 1
     notes = [
         f"#   type {t + 1}: reference radius {radii[t]:.6g} cm"
@@ -207,23 +208,23 @@ def render_liggghts_deck(spec: dict, packing: Packing) -> LiggghtsDeck:
     integration = _fill(
         "integrate.lmp",
         {
-            "integrator": "nve/sphere" if run["rotation"] else "nve",
+            "integrator": "nve/sphere" if run.rotation else "nve",
             "outflow_block": outflow,
-            "thermo_every": min(THERMO_EVERY_MAX, max(1, run["steps"] // PROGRESS_LINES)),
+            "thermo_every": min(THERMO_EVERY_MAX, max(1, run.steps // PROGRESS_LINES)),
             "run_block": run_block,
         },
     ).rstrip()
     values = {
-        "header": f"scenario {spec.get('_name', '')} N={packing.count}".strip(),
+        "header": f"scenario  N={packing.count}",  # (two spaces: the decks' header as it was)
         "datafile": "particles.data",
-        "steps": run["steps"],
-        "dt": repr(float(run["dt"])),
-        "gravity": repr(float(run["gravity"])),
-        "sample_every": run["sample_every"],
+        "steps": run.steps,
+        "dt": repr(float(run.dt)),
+        "gravity": repr(float(run.gravity)),
+        "sample_every": run.sample_every,
         "bin_dy": repr(float(edges[1] - edges[0])),
-        "dump_every": run["sample_every"] if run["dump"] else 0,
+        "dump_every": run.sample_every if run.dump else 0,
         "width": repr(float(geom.width)),
-        "skin": repr(NEIGHBOR_SKIN_RADII * p["radius_mean"]),
+        "skin": repr(NEIGHBOR_SKIN_RADII * p.radius_mean),
         "ndisc_types": ndisc,
         "wall_type": ntypes,
         "tangential_wall": pairs[(1, ntypes)].tangential,
@@ -232,7 +233,7 @@ def render_liggghts_deck(spec: dict, packing: Packing) -> LiggghtsDeck:
     }
     # the LAMMPS model's data file (same box, discs, classes as types), with one more
     # atom type: the walls' (LIGGGHTS gives walls a type of their own)
-    model = build_model(spec, packing, geom)
+    model = build_model(scenario, packing)
     data = data_file_text(replace(model, particles=replace(model.particles, ntypes=ntypes)))
     if not tube:
         data = data.replace(f"{Z_BOX_DATA} zlo zhi", f"{_mesh_z_box(data)} zlo zhi")

@@ -24,6 +24,7 @@ from granwaves.deck import Deck
 from granwaves.engines.base import ENGINE_CAPABILITIES, Engine, EngineResult, Progress, Session
 from granwaves.errors import InputError, RunFailed
 from granwaves.liggghts.bins import SPATIAL_FILE, spatial_to_chunk
+from granwaves.model import ScenarioModel
 from granwaves.rundir import BINS_FILE, LOG_FILE, OUTFLOW_FILE
 
 INSTALL_LINE = "apt-get install liggghts  (or set GRANWAVES_LIGGGHTS to the binary)"
@@ -113,7 +114,7 @@ class LiggghtsSession(Session):
 
         self.engine, self.model = engine, deck.model
         self.directory = Path(directory).resolve()
-        self.lig = render_liggghts_deck(self.model.spec, self.model.packing())
+        self.lig = render_liggghts_deck(self.model.scenario, self.model.packing())
         self.lig.write(self.directory)
         for stale in (SPATIAL_FILE, LOG_FILE, SCREEN_FILE, OUTFLOW_FILE):
             (self.directory / stale).unlink(missing_ok=True)
@@ -185,11 +186,11 @@ class LiggghtsEngine(Engine):
         if np > 1:
             mpirun_binary()
 
-    def check(self, spec: dict) -> None:
+    def check(self, scenario: ScenarioModel) -> None:
         from granwaves.liggghts.deck import check_supported
 
-        super().check(spec)  # the capabilities table
-        check_supported(spec)  # what only the LIGGGHTS decks refuse (coefficients)
+        super().check(scenario)  # the capabilities table
+        check_supported(scenario)  # what only the LIGGGHTS decks refuse (coefficients)
 
     def open(self, deck: Deck, directory: Path, extra_commands: tuple[str, ...] = ()) -> Session:
         if extra_commands:

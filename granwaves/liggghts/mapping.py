@@ -29,6 +29,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from granwaves.contact import ContactLaw
+
 #: Speeds (cm/s) over which the mapping's errors are reported: the runs' impacts.
 SPEED_RANGE = (1.0, 3.0, 10.0, 30.0, 100.0, 300.0)
 #: cof standing for "no Coulomb cap" (paper: mu = 0 means a purely viscous shear force)
@@ -135,37 +137,37 @@ class LiggghtsPair:
         return asdict(self)
 
 
-def map_contact(law: dict, r_eff: float, m_eff: float, v_ref: float) -> LiggghtsPair:
+def map_contact(law: ContactLaw, r_eff: float, m_eff: float, v_ref: float) -> LiggghtsPair:
     """Map the paper's ``law`` (kn, kt, gamma_n, gamma_t, mu) at (r_eff, m_eff, v_ref)."""
-    kn, mu = law["kn"], law["mu"]
+    kn, mu = law.kn, law.mu
     k_n = kn / math.sqrt(r_eff)
-    g_n = solve_damping(kn, law["gamma_n"], r_eff, m_eff, v_ref)
-    paper = collision("paper", kn, law["gamma_n"], r_eff, m_eff, v_ref)
+    g_n = solve_damping(kn, law.gamma_n, r_eff, m_eff, v_ref)
+    paper = collision("paper", kn, law.gamma_n, r_eff, m_eff, v_ref)
     lig = collision("liggghts", k_n, g_n, r_eff, m_eff, v_ref)
     # tangential impulse per unit v_t: paper gamma_t m t_c, LIGGGHTS gamma_t' m int(s dt)
     scale = paper.duration / lig.sqrt_integral
     if mu == 0:
         return LiggghtsPair(
-            k_n, 0.0, g_n, law["gamma_t"] * scale, NO_CAP_COF, r_eff, m_eff, v_ref, "no_history"
+            k_n, 0.0, g_n, law.gamma_t * scale, NO_CAP_COF, r_eff, m_eff, v_ref, "no_history"
         )
     return LiggghtsPair(
-        k_n, law["kt"] * scale, g_n, law["gamma_t"] * scale, mu, r_eff, m_eff, v_ref, "history"
+        k_n, law.kt * scale, g_n, law.gamma_t * scale, mu, r_eff, m_eff, v_ref, "history"
     )
 
 
 def restitution_table(
-    law: dict, mapped: LiggghtsPair, speeds: tuple[float, ...] = SPEED_RANGE
+    law: ContactLaw, mapped: LiggghtsPair, speeds: tuple[float, ...] = SPEED_RANGE
 ) -> list[dict]:
     """Per impact speed: the paper's and LIGGGHTS' restitution, their difference, the
     relative error of the energy loss 1 - e^2, and the tangential impulse ratio - 1."""
     rows = []
     for v in speeds:
-        p = collision("paper", law["kn"], law["gamma_n"], mapped.r_eff, mapped.m_eff, v)
+        p = collision("paper", law.kn, law.gamma_n, mapped.r_eff, mapped.m_eff, v)
         g = collision("liggghts", mapped.k_n, mapped.gamma_n, mapped.r_eff, mapped.m_eff, v)
         loss_p, loss_g = 1.0 - p.restitution**2, 1.0 - g.restitution**2
         t_ratio = (
-            mapped.gamma_t * g.sqrt_integral / (law["gamma_t"] * p.duration) - 1.0
-            if law["gamma_t"] > 0
+            mapped.gamma_t * g.sqrt_integral / (law.gamma_t * p.duration) - 1.0
+            if law.gamma_t > 0
             else 0.0
         )
         rows.append(
@@ -179,14 +181,6 @@ def restitution_table(
             }
         )
     return rows
-
-
-def disc_mass(density: float, radius: float) -> float:
-    """2-d disc mass (LIGGGHTS with dimension 2 sets m = density pi r^2, checked):
-    :func:`granwaves.geometry.particle_mass` for discs."""
-    from granwaves.geometry import particle_mass
-
-    return float(particle_mass(np.asarray(radius, dtype=float), density, "disc"))
 
 
 def type_radii(radius_mean: float, class_radii: tuple[float, ...] | None) -> np.ndarray:

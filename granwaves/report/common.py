@@ -17,6 +17,7 @@ from pathlib import Path
 
 from granwaves.analysis.pipeline import AnalysisOptions, analyze_point
 from granwaves.analysis.result import Analysis
+from granwaves.model import ScenarioModel
 from granwaves.rundir import MANIFEST_FILE
 from granwaves.stats import RunMean, mean_over_runs, z_score
 from granwaves.sweep.plan import Point
@@ -103,6 +104,10 @@ class PointGroup:
     def spec(self) -> dict:
         return self.point.spec
 
+    @property
+    def scenario(self) -> ScenarioModel:
+        return self.point.scenario
+
     def failures(self, wf) -> list[str]:
         out = []
         for p in self.points:
@@ -120,7 +125,7 @@ def point_groups(wf, opts: AnalysisOptions = REPORT_OPTIONS) -> list[PointGroup]
         groups.setdefault(seedless(p), []).append(p)
     out = []
     for pts in groups.values():
-        pts = sorted(pts, key=lambda p: p.spec["particles"]["seed"])
+        pts = sorted(pts, key=lambda p: p.scenario.particles.seed)
         dirs = [wf.run_dir(p) for p in pts if (wf.run_dir(p) / MANIFEST_FILE).exists()]
         a = analyze_point(dirs, opts)
         n_failed = len(dirs) - len(a.runs)

@@ -20,8 +20,8 @@ def paper_exact_contact(ctx: Context) -> list[Section]:
     velocity and leading wave branch of each, over seed replicas (errors between seeds)."""
     wf = run_workflow("paper_exact_contact", ctx.out, ctx.jobs, ctx.quick)
     rows, stats = [], {}
-    for g in sorted(point_groups(wf), key=lambda g: g.spec["run"]["radius_classes"]):
-        k = g.spec["run"]["radius_classes"]
+    for g in sorted(point_groups(wf), key=lambda g: g.scenario.run.radius_classes):
+        k = g.scenario.run.radius_classes
         errors = [
             json.loads((wf.run_dir(p) / MANIFEST_FILE).read_text())["contact_classes"]
             for p in g.points

@@ -30,8 +30,8 @@ def steady_branches(g: PointGroup) -> list:
 def static_friction(ctx: Context) -> list[Section]:
     wf = run_workflow("fig_mdstube", ctx.out, ctx.jobs, ctx.quick)
     rows, figs, verdicts = [], [], []
-    for g in sorted(point_groups(wf), key=lambda g: g.spec["geometry"]["length"]):
-        length = g.spec["geometry"]["length"]
+    for g in sorted(point_groups(wf), key=lambda g: g.scenario.geometry.length):
+        length = g.scenario.geometry.length
         n = len(g.analysis.runs) + g.n_failed
         branches = steady_branches(g)
         lead = branches[0] if branches else None
@@ -46,7 +46,7 @@ def static_friction(ctx: Context) -> list[Section]:
         rows.append(
             {
                 "L": length,
-                "N": g.spec["particles"]["count"],
+                "N": g.scenario.particles.count,
                 "regimes": fraction_text(g.analysis.regime_fractions, n),
                 "paper": pm(*want) if want else "upwards",
                 "leading branch of the steady seeds": pm(v, e),
@@ -81,8 +81,8 @@ def _majority(fractions: dict[str, float]) -> str | None:
 def mu_wp_regimes(ctx: Context) -> list[Section]:
     wf = run_workflow("mu_wp_regimes", ctx.out, ctx.jobs, ctx.quick)
     rows, ok = [], True
-    for g in sorted(point_groups(wf), key=lambda g: (g.spec["wall"]["mu"], g.spec["run"]["steps"])):
-        mu = g.spec["wall"]["mu"]
+    for g in sorted(point_groups(wf), key=lambda g: (g.scenario.wall.mu, g.scenario.run.steps)):
+        mu = g.scenario.wall.mu
         n = len(g.analysis.runs) + g.n_failed
         fr = g.analysis.regime_fractions
         accel = [
@@ -106,7 +106,7 @@ def mu_wp_regimes(ctx: Context) -> list[Section]:
         rows.append(
             {
                 "mu_wp": mu,
-                "steps": g.spec["run"]["steps"],
+                "steps": g.scenario.run.steps,
                 "seeds": n,
                 "steady": f"{round(fr.get('steady waves', 0) * n)}/{n}",
                 "free fall": f"{round(fr.get('free fall', 0) * n)}/{n}",
@@ -152,12 +152,12 @@ def question_b(ctx: Context) -> list[Section]:
     """The L = 45 static-friction tube: seeds at L = 15, 30, 45, steady ones' branches."""
     wf = run_workflow("question_b_static_length", ctx.out, ctx.jobs, ctx.quick)
     rows = []
-    for g in sorted(point_groups(wf), key=lambda g: g.spec["geometry"]["length"]):
+    for g in sorted(point_groups(wf), key=lambda g: g.scenario.geometry.length):
         n = len(g.analysis.runs) + g.n_failed
         branches = steady_branches(g)
         rows.append(
             {
-                "L": g.spec["geometry"]["length"],
+                "L": g.scenario.geometry.length,
                 "seeds": n,
                 "regimes": fraction_text(g.analysis.regime_fractions, n),
                 "branches of the steady seeds": ", ".join(

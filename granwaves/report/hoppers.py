@@ -41,8 +41,8 @@ def _fig_mdhop(ctx: Context) -> Section:
     wf = run_workflow("fig_mdhop", ctx.out, ctx.jobs, ctx.quick)
     rows, figs = [], []
     up1 = down1 = tube_up = None
-    for g in sorted(point_groups(wf), key=lambda g: g.spec["geometry"]["half_angle_deg"]):
-        theta = g.spec["geometry"]["half_angle_deg"]
+    for g in sorted(point_groups(wf), key=lambda g: g.scenario.geometry.half_angle_deg):
+        theta = g.scenario.geometry.half_angle_deg
         a = g.analysis
         ref = paper.HOPPER_UPWARD if theta > 0 else paper.HOPPER_TUBE_REFERENCE
         for w in shown_waves(a):  # one row per physical wave (issue 23)
@@ -82,8 +82,8 @@ def _fig_mdhop(ctx: Context) -> Section:
 def _table_vhop(ctx: Context) -> Section:
     wf = run_workflow("table_vhop", ctx.out, ctx.jobs, ctx.quick)
     rows, n_agree, n_dynamic = [], 0, 0
-    for g in sorted(point_groups(wf), key=lambda g: g.spec["geometry"]["half_angle_deg"]):
-        theta = g.spec["geometry"]["half_angle_deg"]
+    for g in sorted(point_groups(wf), key=lambda g: g.scenario.geometry.half_angle_deg):
+        theta = g.scenario.geometry.half_angle_deg
         vp, ep = paper.TABLE_VHOP[theta]
         dyn = _wave(g.analysis, "down", "dynamic")
         down = _wave(g.analysis, "down")
@@ -131,8 +131,8 @@ def _table_vhop(ctx: Context) -> Section:
 def _fig_dhopper(ctx: Context) -> Section:
     wf = run_workflow("fig_dhopper", ctx.out, ctx.jobs, ctx.quick)
     rows, figs = [], []
-    for g in sorted(point_groups(wf), key=lambda g: g.spec["contact"]["gamma_n"]):
-        gamma = g.spec["contact"]["gamma_n"]
+    for g in sorted(point_groups(wf), key=lambda g: g.scenario.contact.gamma_n):
+        gamma = g.scenario.contact.gamma_n
         c, ce = _contrast(g)
         lead = g.analysis.leading_branch
         rows.append(
@@ -173,7 +173,7 @@ def _fig_mdohop(ctx: Context) -> Section:
     wf = run_workflow("fig_mdohop", ctx.out, ctx.jobs, ctx.quick)
     rows, figs = [], []
     for g in point_groups(wf):
-        theta, mu = g.spec["geometry"]["half_angle_deg"], g.spec["contact"]["mu"]
+        theta, mu = g.scenario.geometry.half_angle_deg, g.scenario.contact.mu
         c, ce = _contrast(g)
         up = g.analysis.branch("up")
         rows.append(

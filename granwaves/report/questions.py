@@ -7,7 +7,6 @@ import math
 from granwaves.contact import damped_contact
 from granwaves.report.common import Context, Section, pm, point_groups
 from granwaves.report.runs import run_workflow
-from granwaves.timestep import mean_particle_mass
 
 
 def _gamma_question(
@@ -16,13 +15,11 @@ def _gamma_question(
     """Does a branch's density contrast grow (a dynamic instability) as gamma_n grows?"""
     wf = run_workflow(workflow, ctx.out, ctx.jobs, ctx.quick)
     rows, figs, growing = [], [], []
-    for g in sorted(point_groups(wf), key=lambda g: g.spec["contact"]["gamma_n"]):
-        spec = g.spec
-        gamma = spec["contact"]["gamma_n"]
-        v = math.sqrt(2 * spec["run"]["gravity"] * spec["geometry"]["length"])
-        e = damped_contact(
-            spec["contact"]["kn"], gamma, mean_particle_mass(spec) / 2, v
-        ).restitution
+    for g in sorted(point_groups(wf), key=lambda g: g.scenario.contact.gamma_n):
+        model = g.scenario
+        gamma = model.contact.gamma_n
+        v = math.sqrt(2 * model.run.gravity * model.geometry.length)
+        e = damped_contact(model.contact.kn, gamma, model.particles.mean_mass / 2, v).restitution
         lead = g.analysis.leading_branch
         dyn = [b for b in g.analysis.branches if b.verdict == "dynamic" and not b.weak_only]
         if dyn:
@@ -30,7 +27,7 @@ def _gamma_question(
         rows.append(
             {
                 "gamma_n": gamma,
-                "dt": spec["run"]["dt"],
+                "dt": model.run.dt,
                 "restitution e": round(e, 3),
                 "seeds": len(g.analysis.runs),
                 "invalid": g.analysis.n_invalid,

@@ -23,6 +23,7 @@ import numpy as np
 from granwaves.analysis.binomial import fraction_with_interval
 from granwaves.analysis.pipeline import analyze_point
 from granwaves.analysis.regimes import REGIMES
+from granwaves.model import ScenarioModel
 from granwaves.report.common import REPORT_OPTIONS, Context, Section, pm, seedless
 from granwaves.report.runs import WorkflowRuns, run_points, workflow_file
 from granwaves.rundir import MANIFEST_FILE
@@ -65,25 +66,25 @@ def workflow(name: str, ctx: Context, engine: str = "lammps", quick_filter=None)
     return WorkflowRuns(name, directory, points, table)
 
 
-def finished_groups(wf: WorkflowRuns) -> list[tuple[dict, list[Path], int]]:
-    """(spec of the lowest seed, finished run dirs, planned seeds) per point."""
+def finished_groups(wf: WorkflowRuns) -> list[tuple[ScenarioModel, list[Path], int]]:
+    """(scenario of the lowest seed, finished run dirs, planned seeds) per point."""
     groups: dict[str, list] = {}
     for p in wf.points:
         groups.setdefault(seedless(p), []).append(p)
     out = []
     for pts in groups.values():
-        pts = sorted(pts, key=lambda p: p.spec["particles"]["seed"])
+        pts = sorted(pts, key=lambda p: p.scenario.particles.seed)
         dirs = []
         for p in pts:
             m = wf.run_dir(p) / MANIFEST_FILE
             status = json.loads(m.read_text()).get("status") if m.exists() else None
             if status in ("ok", "failed"):
                 dirs.append(wf.run_dir(p))
-        out.append((pts[0].spec, dirs, len(pts)))
+        out.append((pts[0].scenario, dirs, len(pts)))
     return out
 
 
-def point_row(spec: dict, dirs: list[Path], planned: int) -> dict | None:
+def point_row(scenario: ScenarioModel, dirs: list[Path], planned: int) -> dict | None:
     """One map point: regime counts with intervals, overlaps, wall share, a/g."""
     if not dirs:
         return None
@@ -112,13 +113,13 @@ def point_row(spec: dict, dirs: list[Path], planned: int) -> dict | None:
         return f"{np.mean(xs):.2f}" if xs else "-"
 
     row = {
-        "mu_wp": spec["wall"]["mu"],
+        "mu_wp": scenario.wall.mu,
         "seeds": f"{n}/{planned}",
         "regimes (68 % Wilson)": "; ".join(
             f"{k} {fraction_with_interval(counts[k], n)}" for k in REGIMES if counts.get(k)
         ),
         "majority": max(counts, key=counts.get) if counts else None,
-        "paper": paper_regime(spec["wall"]["mu"]),
+        "paper": paper_regime(scenario.wall.mu),
         "max overlap pair (recorded / sampled)": f"{top(pair)} / {top(sampled, False)}",
         "max overlap wall": top(wall, False),
         "wall share of weight (run)": mean(share),
@@ -130,7 +131,7 @@ def point_row(spec: dict, dirs: list[Path], planned: int) -> dict | None:
 
 
 def _quick_mu(p) -> bool:
-    return p.spec["wall"]["mu"] in QUICK_MU
+    return p.scenario.wall.mu in QUICK_MU
 
 
 def regime_map(ctx: Context) -> list[Section]:
@@ -139,10 +140,10 @@ def regime_map(ctx: Context) -> list[Section]:
     for start in STARTS:
         wf = workflow(f"regime_map_{start}", ctx, quick_filter=_quick_mu)
         commands.append(f"granwaves sweep workflows/regime_map_{start}.toml -j 1")
-        for spec, dirs, planned in sorted(finished_groups(wf), key=lambda g: g[0]["wall"]["mu"]):
-            row = point_row(spec, dirs, planned)
+        for model, dirs, planned in sorted(finished_groups(wf), key=lambda g: g[0].wall.mu):
+            row = point_row(model, dirs, planned)
             if row is None:
-                rows.append({"start": start, "mu_wp": spec["wall"]["mu"], "seeds": f"0/{planned}"})
+                rows.append({"start": start, "mu_wp": model.wall.mu, "seeds": f"0/{planned}"})
                 continue
             agree_all &= row["majority"] == row["paper"]
             rows.append({"start": start, **row})
@@ -177,11 +178,11 @@ def tangential_law(ctx: Context) -> list[Section]:
         return []
     wf = workflow("tangential_law", ctx, engine="numpy")
     rows = []
-    key = lambda g: (g[0]["wall"]["mu"], g[0]["contact"]["tangential"])  # noqa: E731
-    for spec, dirs, planned in sorted(finished_groups(wf), key=key):
-        row = point_row(spec, dirs, planned)
-        base = {"tangential law": spec["contact"]["tangential"]}
-        rows.append({**base, **(row or {"mu_wp": spec["wall"]["mu"], "seeds": f"0/{planned}"})})
+    key = lambda g: (g[0].wall.mu, g[0].contact.tangential)  # noqa: E731
+    for model, dirs, planned in sorted(finished_groups(wf), key=key):
+        row = point_row(model, dirs, planned)
+        base = {"tangential law": model.contact.tangential}
+        rows.append({**base, **(row or {"mu_wp": model.wall.mu, "seeds": f"0/{planned}"})})
     return [
         Section(
             "tangential_law",
@@ -209,8 +210,8 @@ def janssen_section(ctx: Context) -> list[Section]:
 
     wf = workflow("regime_map_settled", ctx, quick_filter=_quick_mu)
     rows = []
-    for spec, dirs, _ in sorted(finished_groups(wf), key=lambda g: g[0]["wall"]["mu"]):
-        mu = spec["wall"]["mu"]
+    for model, dirs, _ in sorted(finished_groups(wf), key=lambda g: g[0].wall.mu):
+        mu, width, gravity = model.wall.mu, model.geometry.width, model.run.gravity
         fits = []
         for d in dirs:
             m = json.loads((d / MANIFEST_FILE).read_text())
@@ -218,13 +219,12 @@ def janssen_section(ctx: Context) -> list[Section]:
             csv = cache_root() / str(key) / SETTLED_CSV
             if not key or not csv.exists():
                 continue
-            g, p = spec["geometry"], spec["particles"]
-            prof = janssen_profile(csv, g["width"], p["density"], spec["run"]["gravity"])
+            prof = janssen_profile(csv, width, model.particles.density, gravity)
             f = fit_janssen(prof)
             if f.get("P_s") is None:
                 continue
-            f.update(derived(f, mu, g["width"], spec["run"]["gravity"]))
-            f.update(criterion(f["P_s"], mu, f["rho_b"], g["width"], spec["run"]["gravity"]))
+            f.update(derived(f, mu, width, gravity))
+            f.update(criterion(f["P_s"], mu, f["rho_b"], width, gravity))
             fits.append(f)
         if not fits:
             continue
@@ -233,7 +233,7 @@ def janssen_section(ctx: Context) -> list[Section]:
             _mean_err([f[x] for f in fits])
             for x in ("P_s", "lambda", "K", "mu_eff", "rho_g_W_over_P_s")
         )
-        janssen = np.mean([f["rho_b"] for f in fits]) * spec["run"]["gravity"] / (2 * mu)
+        janssen = np.mean([f["rho_b"] for f in fits]) * gravity / (2 * mu)
         static = sum(f["static_by_paper"] for f in fits)
         observed = analyze_point(dirs, REPORT_OPTIONS).regime_fractions.get("static column", 0)
         rows.append(
@@ -288,10 +288,10 @@ def long_mu_06(ctx: Context) -> list[Section]:
         return []
     wf = workflow("mu_wp_06_long", ctx)
     rows = []
-    key = lambda g: g[0]["particles"]["init"]  # noqa: E731
-    for spec, dirs, planned in sorted(finished_groups(wf), key=key):
-        row = point_row(spec, dirs, planned)
-        rows.append({"start": spec["particles"]["init"], **(row or {"seeds": f"0/{planned}"})})
+    key = lambda g: g[0].particles.init  # noqa: E731
+    for model, dirs, planned in sorted(finished_groups(wf), key=key):
+        row = point_row(model, dirs, planned)
+        rows.append({"start": model.particles.init, **(row or {"seeds": f"0/{planned}"})})
     return [
         Section(
             "mu_wp_06_long",

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from granwaves import scenario
 from granwaves.sweep.plan import Point, load_plan, point_id, swept_keys, write_plan
 
 #: --quick: at most this much simulated flow per run (200 samples at the paper's 5 ms) ...
@@ -54,12 +55,12 @@ def workflow_file(name: str) -> Path:
 def shorten(point: Point, seconds: float) -> Point:
     """The point with at most ``seconds`` of flow and QUICK_MAX_STEPS steps, sampled at
     least QUICK_SAMPLES times (steps a multiple of sample_every)."""
+    run = point.scenario.run
+    steps = min(run.steps, math.ceil(seconds / run.dt), QUICK_MAX_STEPS)
+    every = max(1, min(run.sample_every, steps // QUICK_SAMPLES))
     spec = json.loads(json.dumps(point.spec))
-    run = spec["run"]
-    steps = min(run["steps"], math.ceil(seconds / run["dt"]), QUICK_MAX_STEPS)
-    every = max(1, min(run["sample_every"], steps // QUICK_SAMPLES))
-    run["sample_every"] = every
-    run["steps"] = int(max(every, steps // every * every))
+    shorter = {"sample_every": every, "steps": int(max(every, steps // every * every))}
+    scenario.merge(spec, {"run": shorter}, "the quick report")
     return Point(point_id(point.values, spec), point.values, spec)
 
 
@@ -73,9 +74,9 @@ def thin(points: list[Point]) -> list[Point]:
 
     lowest: dict[str, int] = {}
     for p in points:
-        seed = p.spec["particles"]["seed"]
+        seed = p.scenario.particles.seed
         lowest[others(p)] = min(seed, lowest.get(others(p), seed))
-    return [p for p in points if p.spec["particles"]["seed"] == lowest[others(p)]]
+    return [p for p in points if p.scenario.particles.seed == lowest[others(p)]]
 
 
 def run_points(

@@ -17,7 +17,7 @@ def tube_sections(ctx: Context) -> list[Section]:
     from granwaves.analysis.pipeline import set_waves
 
     wf = run_workflow("table_vdense", ctx.out, ctx.jobs, ctx.quick)
-    groups = sorted(point_groups(wf), key=lambda g: g.spec["particles"]["count"])
+    groups = sorted(point_groups(wf), key=lambda g: g.scenario.particles.count)
     # the fronts of every N are tested on the homogeneous states of all N (issue 23)
     eq = fundamental_diagram([r for g in groups for r in g.analysis.runs])
     for g in groups:
@@ -37,7 +37,7 @@ def shown(group: PointGroup) -> list:
 
 
 def _fig_mdtube(ctx: Context, wf: WorkflowRuns, groups: list[PointGroup]) -> Section:
-    g = next(g for g in groups if g.spec["particles"]["count"] == 225)
+    g = next(g for g in groups if g.scenario.particles.count == 225)
     lead = g.analysis.leading_branch
     figs = [
         ctx.figure(wf.run_dir(g.point) / n, f"mdtube_{n}") for n in ("density.png", "velocity.png")
@@ -72,7 +72,7 @@ def _table_vdense(wf: WorkflowRuns, groups: list[PointGroup]) -> Section:
 
     rows, matched, sentences = [], {}, []
     for g in groups:
-        n_part = g.spec["particles"]["count"]
+        n_part = g.scenario.particles.count
         n_mean, v_paper, e_paper = paper.TABLE_VDENSE[n_part]
         a = g.analysis
         waves = shown_waves(a)
@@ -93,7 +93,7 @@ def _table_vdense(wf: WorkflowRuns, groups: list[PointGroup]) -> Section:
         "density, rising through zero to large positive values",
         f"{n_match} of {len(groups)} densities have a wave that agrees with the paper; "
         + "; ".join(
-            f"N={g.spec['particles']['count']}: "
+            f"N={g.scenario.particles.count}: "
             + ", ".join(wave_text(w) for w in shown_waves(g.analysis))
             for g in groups
         ),
@@ -119,7 +119,7 @@ def _fig_fdtube(ctx: Context, wf: WorkflowRuns, groups: list[PointGroup], eq=Non
     dirs = [d for d in dirs if (d / MANIFEST_FILE).exists()]
     pooled = analyze_point(dirs, AnalysisOptions())
     per_n = [g.analysis.flux_density.pooled for g in groups]
-    labels = [f"N = {g.spec['particles']['count']}" for g in groups]
+    labels = [f"N = {g.scenario.particles.count}" for g in groups]
     test = (
         pooling_consistency(pooled.flux_density.pooled, per_n, labels)
         if pooled.flux_density.pooled is not None
@@ -197,15 +197,15 @@ def _fig_fdtube(ctx: Context, wf: WorkflowRuns, groups: list[PointGroup], eq=Non
 def fig_dtube(ctx: Context) -> list[Section]:
     wf = run_workflow("fig_dtube", ctx.out, ctx.jobs, ctx.quick)
     rows, figs, dynamic = [], [], []
-    for g in sorted(point_groups(wf), key=lambda g: g.spec["contact"]["gamma_n"]):
-        gamma = g.spec["contact"]["gamma_n"]
+    for g in sorted(point_groups(wf), key=lambda g: g.scenario.contact.gamma_n):
+        gamma = g.scenario.contact.gamma_n
         dyn = [b for b in g.analysis.branches if b.verdict == "dynamic" and not b.weak_only]
         dynamic.append(bool(dyn))
         lead = g.analysis.leading_branch
         rows.append(
             {
                 "gamma_n": gamma,
-                "dt": g.spec["run"]["dt"],
+                "dt": g.scenario.run.dt,
                 "seeds": len(g.analysis.runs),
                 "leading branch": pm(lead.speed.mean, lead.speed.err) if lead else "none",
                 "growth rate (1/s)": pm(lead.growth.mean, lead.growth.err, 3) if lead else "n/a",

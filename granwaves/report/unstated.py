@@ -302,13 +302,12 @@ def _wall_rows(ctx: Context) -> tuple[list[dict[str, Any]], Any]:
     from granwaves.contact import damped_contact
     from granwaves.fields import Fields
     from granwaves.rundir import FIELDS_FILE, MANIFEST_FILE
-    from granwaves.timestep import mean_particle_mass
 
     wf = run_workflow(WALLS, ctx.out, ctx.jobs, ctx.quick)
     rows = []
     for point in sorted(
         wf.points,
-        key=lambda p: (p.spec["particles"]["count"], p.spec["particles"]["density"]),
+        key=lambda p: (p.scenario.particles.count, p.scenario.particles.density),
     ):
         d = wf.run_dir(point)
         if not (d / MANIFEST_FILE).exists() or not (d / "dump.lammpstrj").exists():
@@ -316,15 +315,15 @@ def _wall_rows(ctx: Context) -> tuple[list[dict[str, Any]], Any]:
         try:
             w = wall_contact(d)
         except Exception as exc:  # a run that failed: say so in the row
-            rows.append({"N": point.spec["particles"]["count"], "error": str(exc)})
+            rows.append({"N": point.scenario.particles.count, "error": str(exc)})
             continue
-        spec = point.spec
+        model = point.scenario
         v = impact_speed(Fields.load(d / FIELDS_FILE))
         e = (
             damped_contact(
-                spec["contact"]["kn"],
-                spec["contact"]["gamma_n"],
-                mean_particle_mass(spec) / 2,
+                model.contact.kn,
+                model.contact.gamma_n,
+                model.particles.mean_mass / 2,
                 v,
             ).restitution
             if v > 0
@@ -333,9 +332,9 @@ def _wall_rows(ctx: Context) -> tuple[list[dict[str, Any]], Any]:
         law = w["drag_law_speed"]
         rows.append(
             {
-                "N": spec["particles"]["count"],
-                "<n> (1/cm)": round(spec["particles"]["count"] / spec["geometry"]["length"], 2),
-                "rho": spec["particles"]["density"],
+                "N": model.particles.count,
+                "<n> (1/cm)": round(model.particles.count / model.geometry.length, 2),
+                "rho": model.particles.density,
                 "f (on a wall)": round(w["wall_contact_fraction"], 3),
                 "mean flow (cm/s)": round(w["mean_vy"], 1),
                 "wall discs v_w (cm/s)": round(w["wall_discs_vy"], 1),

@@ -46,7 +46,7 @@ def run_sweep(
 
     checker = get_engine(engine)
     for p in points:
-        checker.check(p.spec)
+        checker.check(p.scenario)
     claim_sweep_directory(out, points, overwrite, source)
     out.mkdir(parents=True, exist_ok=True)
     keys = swept_keys(points)

@@ -50,7 +50,7 @@ def keep_aside(run_dir: Path, point: Point, saw: dict) -> None:
         {
             "status": "failed",
             "spec_hash": spec_hash(point.spec),
-            "seed": point.spec["particles"]["seed"],
+            "seed": point.scenario.particles.seed,
             "error": "damaged run found by --collect (" + "; ".join(saw["problems"]) + "); "
             f"its manifest is kept as {DAMAGED_MANIFEST}; a sweep resume reruns the point",
             "collect_saw": saw,

@@ -67,7 +67,7 @@ def record_refused(run_dir: Path, point: Point, engine: str, reason: str) -> Non
         "status": "failed",
         "engine": engine,
         "spec_hash": spec_hash(point.spec),
-        "seed": point.spec["particles"]["seed"],
+        "seed": point.scenario.particles.seed,
         "error": f"refused before the run: {reason}",
     }
     atomic_write_json(run_dir / MANIFEST_FILE, manifest)

@@ -18,6 +18,7 @@ from typing import Any
 
 from granwaves import scenario
 from granwaves.errors import InputError
+from granwaves.model import ScenarioModel
 from granwaves.rundir import atomic_write_json
 
 TOP_KEYS = {"base", "set", "grid", "points", "replicas"}
@@ -32,6 +33,11 @@ class Point:
 
     def as_dict(self) -> dict:
         return {"run_id": self.run_id, "values": self.values, "spec": self.spec}
+
+    @property
+    def scenario(self) -> ScenarioModel:
+        """The typed model of the point's resolved spec."""
+        return ScenarioModel.from_spec(self.spec)
 
 
 def _flatten(table: dict, where: str, prefix: str = "") -> dict[str, Any]:
@@ -127,7 +133,8 @@ def load_plan(path: str | Path, sets: list[str] | None = None) -> list[Point]:
             values = dict(combo)
             if replicas > 1:
                 seed = combo.get(
-                    "particles.seed", fixed.get("particles.seed", base_spec["particles"]["seed"])
+                    "particles.seed",
+                    fixed.get("particles.seed", scenario.value(base_spec, "particles.seed")),
                 )
                 values["particles.seed"] = seed + r
             spec = json.loads(json.dumps(base_spec))

@@ -131,5 +131,6 @@ def add_regime_fractions(rows: list[dict[str, Any]], point_keys: list[str]) -> N
 
 def lookup(spec: dict, dotted: str) -> Any:
     """The value of ``section.key`` in a resolved spec."""
-    section, name = dotted.split(".", 1)
-    return spec[section][name]
+    from granwaves.scenario import value
+
+    return value(spec, dotted)

@@ -26,7 +26,6 @@ from granwaves.validate.common import collision_spec as _collision_spec
 from granwaves.validate.common import contact_crossings as _crossings
 from granwaves.validate.common import load_spec as _load
 from granwaves.validate.common import measure_collision as _measure
-from granwaves.validate.common import particle_mass_of as _mass
 from granwaves.validate.common import rel_error as _rel
 from granwaves.validate.common import run_engine as _run_engine
 from granwaves.validate.common import with_run as _with
@@ -90,16 +89,15 @@ def collision(
     mapped ``k_N sqrt(R_eff)`` must equal the paper's ``kn``); ``mass``: ``particles.mass``
     of the discs and of the ODE's m_eff."""
     from granwaves.dem.reference import normal_collision
-    from granwaves.scenario import default_spec
+    from granwaves.model import ScenarioModel
 
     t_start = time.perf_counter()
-    base = default_spec()
-    base["particles"]["mass"] = mass
-    r = base["particles"]["radius_mean"]
-    side = base["contact"] if kind == "pair" else base["wall"]
-    m = _mass(r, base["particles"])
+    base = ScenarioModel.from_spec({"particles": {"mass": mass}})  # the defaults' discs
+    r = base.particles.radius_mean
+    side = base.contact if kind == "pair" else base.wall
+    m = base.particles.mean_mass
     m_eff = m / 2.0 if kind == "pair" else m
-    ref = normal_collision(side["kn"], side["gamma_n"], 1.0, m_eff, v_impact)
+    ref = normal_collision(side.kn, side.gamma_n, 1.0, m_eff, v_impact)
     gap = 50 * dt * v_impact  # touch after ~50 steps
     steps = math.ceil((gap / v_impact + 1.4 * ref.contact_time) / dt)
     length = 2.0
@@ -149,8 +147,8 @@ def collision(
             "restitution": ref.restitution,
             "contact_time": ref.contact_time,
             "max_overlap": ref.max_overlap,
-            "kn": side["kn"],
-            "gamma_n": side["gamma_n"],
+            "kn": side.kn,
+            "gamma_n": side.gamma_n,
             "m_eff": m_eff,
         },
         "engines": engines,
@@ -175,6 +173,7 @@ def friction(workdir: Path, kind: str = "sticking", gear: bool = True) -> dict:
     """
     from granwaves.deck import build_deck, contact_mapping
     from granwaves.engines.numpy_engine import NumpyEngine, lammps_equal
+    from granwaves.model import ScenarioModel
     from granwaves.packing import Packing
     from granwaves.validate.drivers import lammps_trajectory, numpy_trajectory
 
@@ -196,19 +195,20 @@ def friction(workdir: Path, kind: str = "sticking", gear: bool = True) -> dict:
             "run.dump=false",
         ]
     )
-    r = spec["particles"]["radius_mean"]
-    g = spec["run"]["gravity"]
-    k_t = spec["wall"]["kt"]
-    m = _mass(r, spec["particles"])
+    scenario = ScenarioModel.from_spec(spec)
+    r = scenario.particles.radius_mean
+    g = scenario.run.gravity
+    k_t = scenario.wall.kt
+    m = scenario.particles.mean_mass
     load = (4.0 if kind == "sticking" else 0.5) * m * g / mu
-    _, wall = contact_mapping(spec)
+    _, wall = contact_mapping(scenario)
     # at rest at the overlap where LAMMPS's hertz force equals the load (R_eff = r)
     delta = (load / (lammps_equal(wall.k_N) * math.sqrt(r))) ** (2.0 / 3.0)
     y0 = 0.5 * length
     packing = Packing(
         x=np.array([[r - delta, y0]]), v=np.zeros((1, 2)), radius=np.array([r]), density=1.0
     )
-    deck = build_deck(spec, packing)
+    deck = build_deck(scenario, packing)
     trajs = {
         "lammps": lammps_trajectory(
             spec,
@@ -367,8 +367,8 @@ def engines_agree(
     seeded = copy.deepcopy(packing)
     seeded.x[0, 0] += SEED_CM
     c = numpy_trajectory(spec, deck, seeded, steps, every).arrays()
-    length, dt = spec["geometry"]["length"], spec["run"]["dt"]
-    periodic = spec["geometry"]["boundary"] == "periodic"
+    length, dt = deck.model.geometry.length, deck.model.run.dt
+    periodic = deck.model.geometry.periodic
     dx, dv = divergence(a, b, length, periodic)
     dx_seed, _ = divergence(b, c, length, periodic)
     step = a["steps"]

@@ -55,18 +55,6 @@ def write_init_csv(path: Path, rows: list[tuple[float, ...]]) -> Path:
     return path
 
 
-def disc_mass(r: float, density: float = 1.0) -> float:
-    """The paper's 2-d disc mass density * pi * r^2."""
-    return particle_mass_of(r, {"density": density, "mass": "disc"})
-
-
-def particle_mass_of(r: float, particles: dict) -> float:
-    """Mass of a particle of radius ``r`` by the scenario's ``particles.mass``."""
-    from granwaves.geometry import particle_mass
-
-    return float(particle_mass(np.array([r]), particles["density"], particles["mass"])[0])
-
-
 def collision_spec(
     csv: Path, length: float, r: float, dt: float, steps: int, mass: str = "disc"
 ) -> dict:

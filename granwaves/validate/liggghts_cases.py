@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granwaves.model import ScenarioModel
 from granwaves.validate import cases, common, tube_cases
 
 #: impact speeds of the collision cases (cm/s): below, at and above the reference speed
@@ -46,17 +47,17 @@ def collision(workdir: Path, kind: str = "pair", speeds=SPEEDS, dt: float = COLL
     import json
 
     from granwaves.liggghts.mapping import collision as ode
-    from granwaves.scenario import default_spec
+    from granwaves.model import ScenarioModel
 
     t_start = time.perf_counter()
-    base = default_spec()
-    r = base["particles"]["radius_mean"]
-    m = common.disc_mass(r, base["particles"]["density"])
+    base = ScenarioModel.from_spec({})  # the defaults: the paper's discs
+    r = base.particles.radius_mean
+    m = base.particles.mean_mass
     m_eff, r_eff = (m / 2.0, r / 2.0) if kind == "pair" else (m, r)
-    side = base["contact"] if kind == "pair" else base["wall"]
+    side = base.contact if kind == "pair" else base.wall
     rows, passed = [], True
     for v in speeds:
-        paper = ode("paper", side["kn"], side["gamma_n"], r_eff, m_eff, v)
+        paper = ode("paper", side.kn, side.gamma_n, r_eff, m_eff, v)
         gap = 50 * dt * v
         steps = math.ceil((gap / v + 1.4 * paper.duration * 1.5) / dt)
         work = Path(workdir) / f"liggghts_collision_{kind}_{v:.3g}"
@@ -116,6 +117,7 @@ def tube(workdir: Path, steps: int, blocks: int, cache: dict | None = None) -> d
     t_start = time.perf_counter()
     cache = {} if cache is None else cache
     spec = common.load_spec([f"run.steps={steps}", "run.dump=true"])
+    scenario = ScenarioModel.from_spec(spec)
     stats, walls, dirs = {}, {}, {}
     for label in ("lammps", "liggghts"):
         key = (label, steps)
@@ -124,14 +126,14 @@ def tube(workdir: Path, steps: int, blocks: int, cache: dict | None = None) -> d
             t0 = time.perf_counter()
             common.run_engine(spec, dirs[label], label, "verlet")
             cache[key] = (
-                tube_cases.tube_statistics(dirs[label], spec, blocks),
+                tube_cases.tube_statistics(dirs[label], scenario, blocks),
                 time.perf_counter() - t0,
             )
         stats[label], walls[label] = cache[key]
     _, comparison = tube_cases.compare_statistics(stats["lammps"], stats["liggghts"], blocks)
     ok = all(comparison[k]["passed"] for k in CHECKED if k in comparison)
-    speeds = {label: impact_speeds(dirs[label] / "dump.lammpstrj", spec) for label in dirs}
-    contacts = {label: wall_contacts(dirs[label] / "dump.lammpstrj", spec) for label in dirs}
+    speeds = {label: impact_speeds(dirs[label] / "dump.lammpstrj", scenario) for label in dirs}
+    contacts = {label: wall_contacts(dirs[label] / "dump.lammpstrj", scenario) for label in dirs}
     figures = "; ".join(
         f"{k} |z| {c['max_abs_z']:.2f}/{c['critical_z']:.2f}" for k, c in comparison.items()
     )
@@ -174,17 +176,16 @@ CHECKED = ("density_profile", "flow_fluctuation")
 MEASURED = ("flow_velocity", "velocity_fluctuation", "transverse_profile")
 
 
-def wall_contacts(dump: Path, spec: dict) -> dict:
+def wall_contacts(dump: Path, scenario: ScenarioModel) -> dict:
     """Disc-wall contacts per dump frame after the transient, and their mean
     sqrt(R* delta) (the factor LIGGGHTS' damping carries), time-averaged."""
     from granwaves.validate.dumps import read_dump
 
     d = read_dump(dump)
-    keep = d["step"] * spec["run"]["dt"] >= cases.TRANSIENT_S
+    keep = d["step"] * scenario.run.dt >= cases.TRANSIENT_S
     x, r = d["x"][keep], d["radius"][keep]
-    over = np.concatenate(
-        [np.clip(r - x, 0, None), np.clip(x + r - spec["geometry"]["width"], 0, None)], axis=1
-    )
+    width = scenario.geometry.width
+    over = np.concatenate([np.clip(r - x, 0, None), np.clip(x + r - width, 0, None)], axis=1)
     rr = np.concatenate([r, r], axis=1)
     touching = over > 0
     return {
@@ -205,27 +206,23 @@ def weighted_quartiles(v: np.ndarray) -> np.ndarray:
     return np.interp([0.25, 0.5, 0.75], cum, order)
 
 
-def impact_speeds(dump: Path, spec: dict) -> dict:
+def impact_speeds(dump: Path, scenario: ScenarioModel) -> dict:
     """Approach speeds of pairs and wall contacts about to touch (gap < 0.2 r, closing),
     over the dump's frames after the transient: quartiles per collision
     (:func:`weighted_quartiles`), and the mapping's restitution
     error (LIGGGHTS - paper) at them (:func:`granwaves.liggghts.mapping.restitution_table`)."""
     from scipy.spatial import cKDTree
 
-    from granwaves.liggghts.mapping import (
-        disc_mass,
-        map_contact,
-        reference_speed,
-        restitution_table,
-    )
+    from granwaves.geometry import disc_mass
+    from granwaves.liggghts.mapping import map_contact, reference_speed, restitution_table
     from granwaves.validate.dumps import read_dump
 
     d = read_dump(dump)
-    r_mean, rho = spec["particles"]["radius_mean"], spec["particles"]["density"]
-    width = spec["geometry"]["width"]
-    length = spec["geometry"]["length"]
+    r_mean, rho = scenario.particles.radius_mean, scenario.particles.density
+    width = scenario.geometry.width
+    length = scenario.geometry.length
     gap_max = APPROACH_GAP_RADII * r_mean
-    keep = d["step"] * spec["run"]["dt"] >= cases.TRANSIENT_S
+    keep = d["step"] * scenario.run.dt >= cases.TRANSIENT_S
     pair_v, wall_v = [], []
     for k in np.flatnonzero(keep):
         x, y, vx, vy, rad = d["x"][k], d["y"][k], d["vx"][k], d["vy"][k], d["radius"][k]
@@ -242,13 +239,13 @@ def impact_speeds(dump: Path, spec: dict) -> dict:
         near_lo = (x - rad < gap_max) & (x - rad > 0) & (vx < 0)
         near_hi = (width - x - rad < gap_max) & (width - x - rad > 0) & (vx > 0)
         wall_v.extend(np.abs(vx[near_lo | near_hi]).tolist())
-    m = disc_mass(rho, r_mean)
+    m = float(disc_mass(r_mean, rho))  # LIGGGHTS with dimension 2: m = density pi r^2
     out = {}
     for name, vals, law, r_eff, m_eff in (
-        ("pair", pair_v, spec["contact"], r_mean / 2, m / 2),
-        ("wall", wall_v, spec["wall"], r_mean, m),
+        ("pair", pair_v, scenario.contact, r_mean / 2, m / 2),
+        ("wall", wall_v, scenario.wall, r_mean, m),
     ):
-        v_ref = reference_speed(spec["run"]["gravity"], r_mean, name)
+        v_ref = reference_speed(scenario.run.gravity, r_mean, name)
         if not vals:
             out[name] = {"count": 0}
             continue

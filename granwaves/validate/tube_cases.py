@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from granwaves.errors import InputError
+from granwaves.model import ScenarioModel
 from granwaves.rundir import DUMP_FILE, FIELDS_FILE
 from granwaves.validate.cases import ENGINES, FAMILY_ALPHA, GEAR, TRANSIENT_S, X_BINS, collision
 from granwaves.validate.common import load_spec as _load
@@ -30,7 +31,7 @@ def _blocks(a: np.ndarray, nb: int) -> tuple[np.ndarray, np.ndarray]:
     return means.mean(axis=0), means.std(axis=0, ddof=1) / math.sqrt(nb)
 
 
-def tube_statistics(run_dir: Path, spec: dict, blocks: int) -> dict:
+def tube_statistics(run_dir: Path, scenario: ScenarioModel, blocks: int) -> dict:
     """Block-averaged flow statistics of one tube run (after :data:`TRANSIENT_S`).
 
     ``flow_velocity``: u(t) = mean vy of all discs (fields), lab frame; ``flow_fluctuation``:
@@ -55,12 +56,12 @@ def tube_statistics(run_dir: Path, spec: dict, blocks: int) -> dict:
     dump = run_dir / DUMP_FILE
     if dump.is_file():
         d = read_dump(dump)
-        sel = d["step"] * spec["run"]["dt"] >= TRANSIENT_S
+        sel = d["step"] * scenario.run.dt >= TRANSIENT_S
         vx, vy = d["vx"][sel], d["vy"][sel]
         dvx = vx - vx.mean(axis=1, keepdims=True)
         dvy = vy - vy.mean(axis=1, keepdims=True)
         out["velocity_fluctuation"] = _blocks(np.sqrt((dvx**2 + dvy**2).mean(axis=1)), blocks)
-        width = spec["geometry"]["width"]
+        width = scenario.geometry.width
         edges = np.linspace(0.0, width, X_BINS + 1)
         xs = d["x"][sel]
         hist = np.stack([np.histogram(row, edges)[0] for row in xs]).astype(float)
@@ -108,10 +109,9 @@ def tube(
     t_start = time.perf_counter()
     cache = {} if cache is None else cache
     spec = _load([f"run.steps={steps}", "run.dump=true"])
-    if (
-        steps * spec["run"]["dt"]
-        <= TRANSIENT_S + blocks * spec["run"]["sample_every"] * spec["run"]["dt"]
-    ):
+    scenario = ScenarioModel.from_spec(spec)
+    run = scenario.run
+    if steps * run.dt <= TRANSIENT_S + blocks * run.sample_every * run.dt:
         raise InputError(f"a tube validation run needs more than {TRANSIENT_S} s")
     every = {**ENGINES, **GEAR}
     stats, walls = {}, {}
@@ -121,7 +121,7 @@ def tube(
             engine, integrator = every[label]
             t0 = time.perf_counter()
             run_dir = _run_engine(spec, Path(workdir) / f"tube_{label}_{steps}", engine, integrator)
-            cache[key] = (tube_statistics(run_dir, spec, blocks), time.perf_counter() - t0)
+            cache[key] = (tube_statistics(run_dir, scenario, blocks), time.perf_counter() - t0)
         stats[label], walls[label] = cache[key]
     a, b = labels
     ok, comparison = compare_statistics(stats[a], stats[b], blocks)

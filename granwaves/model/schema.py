@@ -1,0 +1,171 @@
+"""The scenario's keys: one table (:data:`SCHEMA`) of every ``[section] key``, its default,
+unit, allowed values and meaning (docs/design.md, "The scenario"). The defaults are the
+paper's vertical tube; the scenario reference (docs/scenario.md) is generated from here,
+and :class:`granwaves.model.ScenarioModel` takes every default from :data:`DEFAULTS`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from granwaves.geometry import MASS_CONVENTIONS
+
+#: contact.tangential / wall.tangential: LAMMPS's truncated linear_history spring, or the
+#: paper's total-shear-displacement law (eq. eq:fshear; the numpy engine only)
+TANGENTIAL_LAWS = ("lammps", "paper")
+
+
+@dataclass(frozen=True)
+class Key:
+    """One scenario key: its default (which fixes its type), unit, allowed values, meaning."""
+
+    default: Any
+    unit: str  # "" for pure numbers, counts, switches and names
+    meaning: str
+    choices: tuple[str, ...] = ()
+
+
+#: section -> key -> :class:`Key`: the one table the scenario reference is generated from.
+SCHEMA: dict[str, dict[str, Key]] = {
+    "geometry": {
+        "kind": Key(
+            "tube",
+            "",
+            "tube: a vertical channel of constant width; hopper: two walls opening "
+            "upward at geometry.half_angle_deg",
+            ("tube", "hopper"),
+        ),
+        "length": Key(15.0, "cm", "height L of the domain (paper: L = 15)"),
+        "width": Key(1.0, "cm", "tube width W, or the hopper's bottom opening W0 (paper: 1)"),
+        "half_angle_deg": Key(
+            0.0, "deg", "hopper wall angle theta from the vertical; must be 0 for a tube"
+        ),
+        "boundary": Key(
+            "periodic",
+            "",
+            "periodic: what leaves the bottom re-enters at the top (the paper); open: a disc "
+            "whose centre passes y = 0 is parked above the domain and logged in outflow.dat",
+            ("periodic", "open"),
+        ),
+    },
+    "particles": {
+        "count": Key(225, "", "number of discs N (with init = file: the file decides)"),
+        "radius_mean": Key(0.1, "cm", "mean of the Gaussian disc radii"),
+        "radius_sd": Key(
+            0.02,
+            "cm",
+            "standard deviation of the radii; truncated to [max(mean - 3 sd, "
+            "0.2 mean), mean + 3 sd]",
+        ),
+        "density": Key(
+            1.0, "g/cm^2 or g/cm^3", "density rho: areal (mass = disc) or volume (mass = sphere)"
+        ),
+        "mass": Key(
+            "disc",
+            "",
+            "disc: m = rho pi r^2 (the default); sphere: m = 4/3 rho pi r^3 (the paper "
+            "does not say which; the contact time and run.dt_from_contact follow it)",
+            MASS_CONVENTIONS,
+        ),
+        "init": Key(
+            "spaced",
+            "",
+            "start: spaced (disc i at y = (i + 1/2) L / N), lattice (spacing = mean "
+            "diameter, relaxed overlap-free), file (particles.init_file) or settled "
+            "(poured onto a temporary floor and settled with the run's own contact law "
+            "and friction, the floor removed at t = 0: granwaves.settle)",
+            ("spaced", "lattice", "file", "settled"),
+        ),
+        "init_file": Key(
+            "", "", "CSV with columns x,y,vx,vy,radius (relative to the scenario file)"
+        ),
+        "init_velocity_sd": Key(
+            10.0,
+            "cm/s",
+            "standard deviation of the Gaussian initial velocity components "
+            "(no net drift; the paper gives none)",
+        ),
+        "seed": Key(1, "", "random seed of the radii, positions and velocities"),
+    },
+    "contact": {
+        "kn": Key(1.0e6, "dyn/cm^1.5", "Hertz stiffness k_n between discs (eq. eq:fnormal)"),
+        "kt": Key(1.0e4, "dyn/cm", "tangential spring k_s (eq. eq:fshear; only with mu > 0)"),
+        "gamma_n": Key(500.0, "1/s", "normal damping gamma_n: force -gamma_n m_e v_n"),
+        "gamma_t": Key(500.0, "1/s", "tangential damping gamma_s: force -gamma_s m_e v_s"),
+        "mu": Key(0.0, "", "Coulomb friction coefficient between discs"),
+        "tangential": Key(
+            "lammps",
+            "",
+            "tangential law with mu > 0 (eq. eq:fshear): lammps (linear_history: the spring "
+            "truncated at the Coulomb limit, damping inside the cap) or paper (the total "
+            "shear displacement ds, force -gamma_s m_e v_s - sign(ds) min(k_s |ds|, mu "
+            "|F_n|), the spring never truncated; numpy engine only)",
+            TANGENTIAL_LAWS,
+        ),
+    },
+    "wall": {
+        "kn": Key(5.0e6, "dyn/cm^1.5", "Hertz stiffness k_n of a disc against a wall"),
+        "kt": Key(1.0e4, "dyn/cm", "tangential spring against a wall (only with mu > 0)"),
+        "gamma_n": Key(500.0, "1/s", "normal damping against a wall"),
+        "gamma_t": Key(500.0, "1/s", "tangential damping against a wall"),
+        "mu": Key(0.0, "", "Coulomb friction coefficient mu_wp between disc and wall"),
+        "tangential": Key(
+            "lammps", "", "tangential law against a wall (as contact.tangential)", TANGENTIAL_LAWS
+        ),
+    },
+    "run": {
+        "gravity": Key(981.0, "cm/s^2", "gravitational acceleration g, along -y"),
+        "dt": Key(5.0e-5, "s", "time step; refused above a tenth of the Hertz contact time"),
+        "steps": Key(100000, "", "number of time steps"),
+        "sample_every": Key(100, "steps", "interval between samples of the bins and the dump"),
+        "overlap_every": Key(
+            0,
+            "steps",
+            "steps between evaluations of the LAMMPS overlap record (granwaves.overlaps): "
+            "0 = once per sample (1.06x the loop time, within the noise; peaks between are not "
+            "guaranteed), 1 = every step (catches every peak; 2.2-2.4x the loop time), or a "
+            "divisor of run.sample_every; the numpy engine records exactly every step",
+        ),
+        "bin_height": Key(
+            1.0, "cm", "height of the bins of the fields (adjusted so bins tile [0, L))"
+        ),
+        "dump": Key(True, "", "write dump.lammpstrj (positions, velocities, wall forces)"),
+        "rotation": Key(False, "", "integrate disc rotation (fix nve/sphere); off: fix nve"),
+        "integrator": Key(
+            "verlet",
+            "",
+            "verlet: velocity Verlet (fix nve); gear5: the paper's fifth-order Gear "
+            "predictor-corrector, numpy engine only",
+            ("verlet", "gear5"),
+        ),
+        "dt_from_contact": Key(
+            False, "", "derive dt from the damped Hertz contact time (run.steps_per_contact)"
+        ),
+        "steps_per_contact": Key(
+            11.86, "", "time steps per contact time when run.dt_from_contact is true"
+        ),
+        # 0: one k_N at the mean radius (force exact for mean-sized contacts only);
+        # K >= 1: K radius classes as atom types, per-pair k_N (the paper's kn delta^1.5
+        # to a known tolerance, see granwaves.contact.radius_classes)
+        "radius_classes": Key(
+            0,
+            "",
+            "0: one Hertz k_N at the mean radius; K >= 1: K radius classes with per-pair "
+            "k_N (the paper's law to a known tolerance)",
+        ),
+    },
+}
+
+#: section -> key -> default. A key's type is its default's type (floats also accept ints).
+DEFAULTS: dict[str, dict[str, Any]] = {
+    section: {name: key.default for name, key in table.items()} for section, table in SCHEMA.items()
+}
+
+#: dotted key -> allowed values, for the keys that take one of a few names.
+CHOICES: dict[str, tuple[str, ...]] = {
+    f"{section}.{name}": key.choices
+    for section, table in SCHEMA.items()
+    for name, key in table.items()
+    if key.choices
+}

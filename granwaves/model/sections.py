@@ -1,0 +1,149 @@
+"""The typed scenario: one frozen value built from the resolved spec, asked by everything
+downstream (engines, packing, time step, fields, validity, LIGGGHTS, bundles, reports).
+
+:func:`granwaves.scenario.load` reads and validates the TOML and ``--set`` into the
+resolved ``{section: {key: value}}`` dict of docs/design.md (what ``spec.toml`` records
+and ``spec_hash`` hashes); :meth:`ScenarioModel.from_spec` turns it into sections:
+the geometry (:class:`~granwaves.geometry.Geometry`), the particles, the pair and wall
+contact laws (:class:`~granwaves.contact.ContactLaw`, eqs. eq:fnormal, eq:fshear) and the
+run settings. A key a spec lacks (a ``spec.toml`` written before the key existed) takes
+its default from :data:`granwaves.model.schema.DEFAULTS`, the one place defaults live.
+:meth:`ScenarioModel.to_spec` gives the resolved dict back, key for key.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+from typing import Any
+
+from granwaves.contact import ContactLaw
+from granwaves.geometry import Geometry, particle_mass
+from granwaves.model.schema import DEFAULTS
+
+#: spec sections -> key -> value
+Spec = dict[str, dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class ParticleSettings:
+    """``[particles]``: how many, their radius distribution, density and mass convention,
+    the start and its seed (docs/design.md, "The scenario")."""
+
+    count: int
+    radius_mean: float
+    radius_sd: float
+    density: float
+    mass: str  # "disc" (m = rho pi r^2) | "sphere" (m = 4/3 rho pi r^3)
+    init: str
+    init_file: str
+    init_velocity_sd: float
+    seed: int
+
+    @property
+    def mean_mass(self) -> float:
+        """Mass of a particle of radius ``radius_mean`` under ``particles.mass``."""
+        return float(particle_mass(self.radius_mean, self.density, self.mass))
+
+
+@dataclass(frozen=True)
+class RunParameters:
+    """``[run]``: gravity, time step and length, sampling, bins, integrator, rotation,
+    radius classes (the paper's dt = 5e-5, g = 981)."""
+
+    gravity: float
+    dt: float
+    steps: int
+    sample_every: int
+    overlap_every: int
+    bin_height: float
+    dump: bool
+    rotation: bool
+    integrator: str
+    dt_from_contact: bool
+    steps_per_contact: float
+    radius_classes: int
+
+    @property
+    def samples(self) -> int:
+        """Samples the fields hold: ``steps // sample_every + 1`` (t = 0 included)."""
+        return self.steps // max(1, self.sample_every) + 1
+
+
+def _section(cls: type, name: str, table: dict[str, Any]) -> Any:
+    """``cls`` from a spec table, the keys it lacks at their defaults."""
+    values = {**DEFAULTS[name], **table}
+    return cls(**{f.name: values[f.name] for f in fields(cls)})
+
+
+def _geometry(table: dict[str, Any]) -> Geometry:
+    values = {**DEFAULTS["geometry"], **table}
+    return Geometry(
+        kind=values["kind"],
+        length=values["length"],
+        width=values["width"],
+        half_angle_deg=values["half_angle_deg"],
+        periodic=values["boundary"] == "periodic",
+    )
+
+
+@dataclass(frozen=True)
+class ScenarioModel:
+    """A resolved scenario as typed sections (see the module docstring)."""
+
+    geometry: Geometry
+    particles: ParticleSettings
+    contact: ContactLaw  # between particles
+    wall: ContactLaw  # a particle against a wall
+    run: RunParameters
+
+    @classmethod
+    def from_spec(cls, spec: Spec) -> ScenarioModel:
+        """The model of a resolved spec (missing keys at their defaults)."""
+        return cls(
+            geometry=_geometry(spec.get("geometry", {})),
+            particles=_section(ParticleSettings, "particles", spec.get("particles", {})),
+            contact=_section(ContactLaw, "contact", spec.get("contact", {})),
+            wall=_section(ContactLaw, "wall", spec.get("wall", {})),
+            run=_section(RunParameters, "run", spec.get("run", {})),
+        )
+
+    def to_spec(self) -> Spec:
+        """The resolved ``{section: {key: value}}`` dict (sections and keys in schema order)."""
+        g = self.geometry
+        geometry = {
+            "kind": g.kind,
+            "length": g.length,
+            "width": g.width,
+            "half_angle_deg": g.half_angle_deg,
+            "boundary": "periodic" if g.periodic else "open",
+        }
+        tables = {
+            "geometry": geometry,
+            "particles": _table(self.particles),
+            "contact": _table(self.contact),
+            "wall": _table(self.wall),
+            "run": _table(self.run),
+        }
+        return {s: {k: tables[s][k] for k in DEFAULTS[s]} for s in DEFAULTS}
+
+    def with_count(self, count: int) -> ScenarioModel:
+        """The scenario as run from a packing of ``count`` discs (``init = "file"``: the file
+        decides ``particles.count``)."""
+        if count == self.particles.count:
+            return self
+        return replace(self, particles=replace(self.particles, count=count))
+
+    @property
+    def impact_speed(self) -> float:
+        """The largest impact speed the scenario can reach: free fall over its length."""
+        return math.sqrt(2.0 * self.run.gravity * self.geometry.length) or 1.0
+
+    @property
+    def nbins(self) -> int:
+        """Bins of the fields along the flow axis (:meth:`Geometry.bin_edges`)."""
+        return len(self.geometry.bin_edges(self.run.bin_height)) - 1
+
+
+def _table(section: Any) -> dict[str, Any]:
+    return {f.name: getattr(section, f.name) for f in fields(section)}
