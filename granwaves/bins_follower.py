@@ -3,9 +3,9 @@
 LAMMPS lets go of the interpreter while it integrates, so a thread can parse the
 ``fix ave/chunk`` samples written so far on the second core; at the end of the run
 only the last ones are left. :meth:`BinsFollower.finish` returns exactly what
-:func:`granwaves.fields.read_chunk_file` would parse from the whole file with its
+:func:`granwaves.binsfile.read_chunk_file` would parse from the whole file with its
 fast reader (the pieces are whole samples, each read by
-:func:`granwaves.fields.regular_chunks`, and checked to agree with each other), or
+:func:`granwaves.binsfile.regular_chunks`, and checked to agree with each other), or
 None — a file the fast reader would refuse, or one that was replaced or rewritten
 while it was followed — and then the whole file is read as before, by the careful
 reader where needed, which names the damage.
@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from granwaves.fields import is_sample_line, regular_chunks
+from granwaves.binsfile import is_sample_line, regular_chunks
 
 
 class BinsFollower:

@@ -293,7 +293,7 @@ def record_collected(
     """The end of collecting a plain-``lmp`` or plain-``liggghts`` run: ``bins.chunk`` ->
     ``fields.npz`` (a damaged file makes the run failed), the spec as run when ``-var``
     changed it (``changed``), and the ``ok`` manifest with steps, samples, wall time."""
-    from granwaves.fields import fields_from_chunks
+    from granwaves.binsfile import fields_from_chunks
 
     scenario = ScenarioModel.from_spec(spec)
     try:

@@ -150,16 +150,18 @@ class DampedContact:
     restitution: float
 
 
-def damped_contact(kn: float, gamma_n: float, m_eff: float, v_impact: float) -> DampedContact:
-    """Integrate ``m_eff d'' = -kn d**1.5 - gamma_n m_eff d'`` (scipy DOP853, rtol 1e-10)."""
+def hertz_collision_ode(
+    stiff: float, gamma: float, v_impact: float, horizon: float, rtol: float, atol: float
+):
+    """The normal collision ODE of eq. ``eq:fnormal``, the one place it is written:
+    ``d'' = -stiff d**1.5 - gamma d'`` (``stiff = kn / m_eff``, or ``k_N sqrt(R_eff) /
+    m_eff`` as LAMMPS maps it) from first touch (d = 0, d' = v_impact), integrated with
+    scipy's DOP853 up to ``horizon``. Returns the solution; its events are the
+    separation (d back to 0, terminal) and the deepest overlap (d' = 0)."""
     from scipy.integrate import solve_ivp
 
-    if min(kn, m_eff, v_impact) <= 0 or gamma_n < 0:
-        raise ValueError("kn, m_eff, v_impact must be positive and gamma_n >= 0")
-    stiff = kn / m_eff
-
     def rhs(_t, y):
-        return [y[1], -stiff * max(y[0], 0.0) ** 1.5 - gamma_n * y[1]]
+        return [y[1], -stiff * max(y[0], 0.0) ** 1.5 - gamma * y[1]]
 
     def separated(_t, y):
         return y[0]
@@ -168,16 +170,23 @@ def damped_contact(kn: float, gamma_n: float, m_eff: float, v_impact: float) -> 
         return y[1]
 
     separated.terminal, separated.direction, deepest.direction = True, -1.0, -1.0
-    undamped = hertz_contact_time(kn, m_eff, v_impact)
-    sol = solve_ivp(
+    return solve_ivp(
         rhs,
-        (0.0, 50.0 * undamped),
+        (0.0, horizon),
         [0.0, v_impact],
         method="DOP853",
-        rtol=1e-10,
-        atol=1e-14,
+        rtol=rtol,
+        atol=atol,
         events=(separated, deepest),
     )
+
+
+def damped_contact(kn: float, gamma_n: float, m_eff: float, v_impact: float) -> DampedContact:
+    """Integrate ``m_eff d'' = -kn d**1.5 - gamma_n m_eff d'`` (DOP853, rtol 1e-10)."""
+    if min(kn, m_eff, v_impact) <= 0 or gamma_n < 0:
+        raise ValueError("kn, m_eff, v_impact must be positive and gamma_n >= 0")
+    undamped = hertz_contact_time(kn, m_eff, v_impact)
+    sol = hertz_collision_ode(kn / m_eff, gamma_n, v_impact, 50.0 * undamped, 1e-10, 1e-14)
     t_peak = float(sol.t_events[1][0])
     if len(sol.t_events[0]):
         return DampedContact(t_peak, float(sol.t_events[0][0]), -sol.y_events[0][0][1] / v_impact)

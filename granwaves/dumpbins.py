@@ -148,7 +148,7 @@ def check_dump_complete(path: Path, n_atoms: int, frames: int | None) -> None:
 
 def fields_from_dump(path: str | Path, scenario: ScenarioModel) -> Fields:
     """Fields (with wall_fy, mass, gravity when the dump has them) from ``dump.lammpstrj``
-    (every sample a frame: ``run.samples`` of them)."""
+    (every sample a frame: ``run.samples`` of them, checked when the spec gives them)."""
     path = Path(path)
     geom, run = scenario.geometry, scenario.run
     edges = geom.bin_edges(run.bin_height)
@@ -157,7 +157,8 @@ def fields_from_dump(path: str | Path, scenario: ScenarioModel) -> Fields:
     convention = scenario.particles.mass
     gravity = run.gravity
     universe = open_dump(path, dt=dt * every)
-    check_dump_complete(path, universe.atoms.n_atoms, run.samples)
+    known = not {"run.steps", "run.sample_every"} & scenario.defaulted
+    check_dump_complete(path, universe.atoms.n_atoms, run.samples if known else None)
     try:
         binning = DumpFields(
             universe,

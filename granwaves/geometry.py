@@ -1,4 +1,4 @@
-"""Tube and hopper geometry in docs/design.md coordinates.
+"""Tube and hopper geometry in docs/design.md coordinates: one class per shape.
 
 Flow axis y in [0, L), gravity along -y. A tube has side walls x = 0 and x = W.
 A hopper's bottom opening spans x in [0, W0] at y = 0 and its walls are the lines
@@ -9,28 +9,41 @@ x = -y tan(theta) and x = W0 + y tan(theta), so W(y) = W0 + 2 y tan(theta)
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 
 @dataclass(frozen=True)
-class Wall:
-    """A straight wall: the line through ``point`` with unit ``normal`` pointing inside."""
+class Geometry(ABC):
+    """The domain of a run: flow axis y in [0, ``length``), ``width`` across at y = 0,
+    periodic in y or open at the bottom. One subclass per shape (:data:`GEOMETRIES`);
+    each answers for its walls, its cross-section and its packing bounds, so nothing
+    else branches on the shape (a 3-D cylinder or cone is one more class)."""
 
-    point: tuple[float, float]
-    normal: tuple[float, float]
-
-
-@dataclass(frozen=True)
-class Geometry:
-    """A tube (theta = 0) or a hopper; ``width`` is W for a tube, W0 for a hopper."""
-
-    kind: str
     length: float
     width: float
-    half_angle_deg: float = 0.0
     periodic: bool = True
+
+    #: ``geometry.kind`` of the class
+    kind: ClassVar[str] = ""
+    #: positions and velocities are (N, dimension) arrays
+    dimension: ClassVar[int] = 2
+    #: the flow (and gravity) axis: y
+    axis: ClassVar[int] = 1
+    #: the box's extent along the axis the 2-d discs do not use (``zlo zhi``)
+    z_extent: ClassVar[tuple[float, float]] = (-0.5, 0.5)
+
+    @property
+    @abstractmethod
+    def half_angle_deg(self) -> float:
+        """The walls' angle theta from the vertical (0: parallel walls)."""
+
+    @property
+    def tan_theta(self) -> float:
+        return math.tan(math.radians(self.half_angle_deg))
 
     @property
     def boundary(self) -> str:
@@ -39,17 +52,35 @@ class Geometry:
 
     @property
     def label(self) -> str:
-        """The shape in a picture's title: "tube", or "hopper 10 deg"."""
-        return self.kind + (f" {self.half_angle_deg:g} deg" if self.kind == "hopper" else "")
+        """The shape in a picture's title, e.g. "tube" or "hopper 10 deg"."""
+        return self.kind
 
     @property
-    def is_straight(self) -> bool:
-        """Walls parallel to the flow axis (a tube)."""
-        return self.kind == "tube"
+    def plane_walls(self) -> bool:
+        """The deck's walls are LAMMPS ``xplane`` walls and its bins the box's
+        (``walls_tube.lmp``): a periodic tube. Otherwise the walls are half-planes through
+        (0, 0) and (width, 0) bounded in y, with bins over [0, L) (``walls_hopper.lmp``)."""
+        return False
 
     @property
-    def tan_theta(self) -> float:
-        return math.tan(math.radians(self.half_angle_deg))
+    def parallel_walls(self) -> bool:
+        """Walls parallel to the flow: a start with no agitation never has a contact."""
+        return self.half_angle_deg == 0
+
+    @classmethod
+    def from_section(cls, table: dict) -> Geometry:
+        """The shape of a resolved ``[geometry]`` table of its kind."""
+        return cls(table["length"], table["width"], table["boundary"] == "periodic")
+
+    def to_section(self) -> dict[str, object]:
+        """The ``[geometry]`` table of the resolved spec."""
+        return {
+            "kind": self.kind,
+            "length": self.length,
+            "width": self.width,
+            "half_angle_deg": self.half_angle_deg,
+            "boundary": self.boundary,
+        }
 
     def x_limits(self, y: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """Left and right wall positions at height ``y``."""
@@ -87,19 +118,11 @@ class Geometry:
         return np.linspace(0.0, self.length, nbins + 1)
 
     def bin_areas(self, edges: np.ndarray) -> np.ndarray:
-        """Area of each bin: the integral of W(y) over it (exact for straight walls)."""
+        """Area of each bin (the cross-section integrated over it): the integral of W(y)
+        (exact for straight walls)."""
         edges = np.asarray(edges, dtype=float)
         mid = 0.5 * (edges[1:] + edges[:-1])
         return np.diff(edges) * self.width_at(mid)
-
-    def walls(self) -> list[Wall]:
-        """The two side walls as lines with inward normals (for the reference DEM)."""
-        theta = math.radians(self.half_angle_deg)
-        c, s = math.cos(theta), math.sin(theta)
-        # left wall x = -y tan(theta): inward normal (cos, sin) rotated so it points to +x
-        left = Wall(point=(0.0, 0.0), normal=(c, s))
-        right = Wall(point=(self.width, 0.0), normal=(-c, s))
-        return [left, right]
 
     def x_extent(self) -> tuple[float, float]:
         """Smallest and largest x inside the geometry over y in [0, L]."""
@@ -125,6 +148,53 @@ class Geometry:
         left = np.where(x <= 0.0, below, np.hypot(x, below))
         right = np.where(x >= self.width, below, np.hypot(x - self.width, below))
         return np.minimum(left, right)
+
+
+@dataclass(frozen=True)
+class Tube(Geometry):
+    """A vertical channel of constant width W: side walls x = 0 and x = W (the paper's
+    section "Waves without static friction")."""
+
+    kind: ClassVar[str] = "tube"
+
+    @property
+    def half_angle_deg(self) -> float:
+        return 0.0
+
+    @property
+    def plane_walls(self) -> bool:
+        return self.periodic
+
+
+@dataclass(frozen=True)
+class Hopper(Geometry):
+    """Two walls opening upward at ``half_angle_deg`` from the bottom opening W0 = ``width``
+    (the paper's section "Density waves in hoppers")."""
+
+    half_angle: float = 0.0
+    kind: ClassVar[str] = "hopper"
+
+    @property
+    def half_angle_deg(self) -> float:
+        return self.half_angle
+
+    @classmethod
+    def from_section(cls, table: dict) -> Hopper:
+        periodic = table["boundary"] == "periodic"
+        return cls(table["length"], table["width"], periodic, table["half_angle_deg"])
+
+    @property
+    def label(self) -> str:
+        return f"{self.kind} {self.half_angle_deg:g} deg"
+
+
+#: ``geometry.kind`` -> its class
+GEOMETRIES: dict[str, type[Geometry]] = {cls.kind: cls for cls in (Tube, Hopper)}
+
+
+def geometry_from_section(table: dict) -> Geometry:
+    """The geometry of a resolved ``[geometry]`` table (its ``kind`` picks the class)."""
+    return GEOMETRIES[table["kind"]].from_section(table)
 
 
 #: ``particles.mass``: how a particle's mass follows from its radius and ``density``.

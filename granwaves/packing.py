@@ -35,7 +35,7 @@ GOLDEN = (5**0.5 - 1) / 2
 
 @dataclass
 class Packing:
-    """Particle arrays in cgs units: positions (N, 2), velocities (N, 2), radii, masses."""
+    """Particle arrays in cgs units: positions and velocities (N, dimension), radii, masses."""
 
     x: np.ndarray
     v: np.ndarray
@@ -77,18 +77,21 @@ def make_packing(model: ScenarioModel) -> Packing:
         x = spaced_positions(geom, radii, rng)
     else:
         x = lattice_positions(geom, radii, 2.0 * p.radius_mean)
-    v = initial_velocities(np.random.default_rng([p.seed, 1]), len(radii), p.init_velocity_sd)
+    rng_v = np.random.default_rng([p.seed, 1])
+    v = initial_velocities(rng_v, len(radii), p.init_velocity_sd, geom.dimension)
     return Packing(x=x, v=v, radius=radii, density=p.density, mass_convention=p.mass)
 
 
-def initial_velocities(rng: np.random.Generator, n: int, sd: float) -> np.ndarray:
+def initial_velocities(
+    rng: np.random.Generator, n: int, sd: float, dimension: int = 2
+) -> np.ndarray:
     """Gaussian velocity components of sd ``init_velocity_sd``, centre-of-mass motion removed.
 
     The paper does not give its initial velocities; with none at all, equally
     spaced discs fall side by side and never touch. The default (10 cm/s, a tenth
     of the flow speeds in the paper) seeds the collisions; it is a granwaves key.
     """
-    v = rng.normal(0.0, sd, (n, 2))
+    v = rng.normal(0.0, sd, (n, dimension))
     if n > 1:
         v -= v.mean(axis=0)
     return v

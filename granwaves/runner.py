@@ -154,7 +154,7 @@ def warn_if_never_touching(scenario: ScenarioModel) -> None:
     p, geom = scenario.particles, scenario.geometry
     if (
         geom.periodic
-        and geom.is_straight
+        and geom.parallel_walls
         and p.init in ("spaced", "lattice")
         and p.init_velocity_sd == 0
     ):
@@ -203,10 +203,9 @@ def run_scenario(
     manifest) when the run fails after starting: the engine, a damaged output, a
     file that cannot be written.
     """
-    from granwaves.engines import lammps_worker
+    from granwaves.engines import prestart
 
-    if engine_name == "lammps" and ranks == 1:
-        lammps_worker.prestart()  # its start-up beside the packing (granwaves run: earlier)
+    prestart(engine_name, ranks)  # e.g. the LAMMPS worker beside the packing (run: earlier)
     prepared = prepare(spec, engine_name, ranks)
     run = RunDir(directory)
     manifest = manifest_base(prepared, engine_name)
@@ -264,7 +263,7 @@ def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> di
     finally:
         close()
         parsed = beside.finish()
-    from granwaves.fields import fields_from_chunks
+    from granwaves.binsfile import fields_from_chunks
 
     fields = fields_from_chunks(run.bins, prepared.scenario, parsed)
     saving = Concurrently(fields.save, run.fields)  # zlib lets go: the pictures meanwhile

@@ -173,6 +173,7 @@ def load(path: str | Path | None, sets: list[str] | None = None) -> dict[str, di
 
 def finalize(spec: dict[str, dict[str, Any]]) -> None:
     """Resolve ``run.dt_from_contact`` (in place), then :func:`validate`."""
+    check_choices(spec)  # the model's classes follow geometry.kind and the like
     derived = derived_timestep(ScenarioModel.from_spec(spec))
     if derived is not None:
         spec["run"].update(derived)
@@ -187,8 +188,8 @@ def _positive(spec: dict, dotted: str, allow_zero: bool = False) -> None:
         raise InputError(f"{dotted} {word}, got {value}")
 
 
-def validate(spec: dict[str, dict[str, Any]]) -> None:
-    """Check values and their consistency; raise InputError naming the key."""
+def check_choices(spec: dict[str, dict[str, Any]]) -> None:
+    """The keys that take one of a few names (:data:`CHOICES`), before a model is built."""
     for dotted, choices in CHOICES.items():
         section, key = dotted.split(".")
         if spec[section][key] not in choices:
@@ -196,6 +197,11 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
                 f"{dotted} must be one of {', '.join(map(repr, choices))}, "
                 f"got {spec[section][key]!r}"
             )
+
+
+def validate(spec: dict[str, dict[str, Any]]) -> None:
+    """Check values and their consistency; raise InputError naming the key."""
+    check_choices(spec)
     g, p, run = spec["geometry"], spec["particles"], spec["run"]
     for dotted in (
         "geometry.length",

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from granwaves.bins_follower import BinsFollower
-from granwaves.fields import read_chunk_file, regular_chunks
+from granwaves.binsfile import read_chunk_file, regular_chunks
 from granwaves.model import ScenarioModel
 
 
@@ -83,7 +83,8 @@ def test_a_runs_fields_equal_the_finished_bins_file_read_whole(short_tube_run):
     """What the run saved (its bins followed during the run) is the file read after."""
     import tomllib
 
-    from granwaves.fields import Fields, fields_from_chunks
+    from granwaves.binsfile import fields_from_chunks
+    from granwaves.fields import Fields
 
     spec = tomllib.loads((short_tube_run / "spec.toml").read_text())
     saved = Fields.load(short_tube_run / "fields.npz").to_npz_dict()

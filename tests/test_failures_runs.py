@@ -110,8 +110,8 @@ def test_zero_gravity_sweep_with_plots_finishes_and_is_not_rerun(tmp_path, tube_
 
 
 def test_cut_bins_file_fails_naming_file_and_line(tmp_path, short_tube_run):
+    from granwaves.binsfile import fields_from_chunks
     from granwaves.errors import InputError
-    from granwaves.fields import fields_from_chunks
     from granwaves.scenario import load
 
     spec = load(short_tube_run / "spec.toml")
@@ -143,8 +143,8 @@ def test_fast_bins_reader_agrees_and_sends_damage_to_the_careful_one(tmp_path, s
     in the next, a word for a number) is still found and named by line."""
     import numpy as np
 
+    from granwaves.binsfile import _chunks_line_by_line, read_chunk_file, regular_chunks
     from granwaves.errors import InputError
-    from granwaves.fields import _chunks_line_by_line, read_chunk_file, regular_chunks
 
     text = (short_tube_run / "bins.chunk").read_text()
     fast = regular_chunks(text)

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from granwaves.binsfile import read_chunk_file
 from granwaves.errors import InputError
-from granwaves.fields import Fields, bin_index, read_chunk_file
+from granwaves.fields import Fields, bin_index
 
 
 def _fields():

@@ -21,13 +21,15 @@ from conftest import granwaves
 
 from granwaves import scenario
 from granwaves.analysis.fieldsio import read_spec
+from granwaves.binsfile import read_outflow_file
 from granwaves.deck import build_deck
 from granwaves.deck.reader import data_box
 from granwaves.dumpbins import fields_from_dump, open_dump
 from granwaves.errors import InputError
-from granwaves.fields import OUTFLOW_FILE, Fields, read_outflow_file
+from granwaves.fields import Fields
 from granwaves.model import ScenarioModel
 from granwaves.packing import make_packing
+from granwaves.rundir import OUTFLOW_FILE
 
 STEPS, EVERY = 3000, 100
 DT = 5e-5

@@ -7,8 +7,8 @@ from dataclasses import replace
 
 import pytest
 
+from granwaves.binsfile import read_chunk_file
 from granwaves.errors import InputError
-from granwaves.fields import read_chunk_file
 from granwaves.liggghts.bins import spatial_to_chunk
 from granwaves.liggghts.deck import render_liggghts_deck
 from granwaves.model import ScenarioModel

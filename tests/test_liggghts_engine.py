@@ -223,7 +223,7 @@ def test_hopper_wall_force_where_discs_touch_the_walls(hop_run):
 
 
 def test_hopper_conserves_discs_and_counts_the_outflow(hop_run):
-    from granwaves.fields import read_outflow_file
+    from granwaves.binsfile import read_outflow_file
     from granwaves.validate.dumps import read_dump
 
     kind, out = hop_run

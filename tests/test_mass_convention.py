@@ -19,13 +19,14 @@ from conftest import granwaves
 
 from granwaves import scenario
 from granwaves.analysis.fieldsio import read_spec
+from granwaves.binsfile import read_chunk_file
 from granwaves.contact import hertz_contact_time
 from granwaves.deck.reader import parse
 from granwaves.dumpbins import fields_from_dump
 from granwaves.engines.lammps_engine import new_lammps, split_run
 from granwaves.engines.numpy_engine import NumpyEngine
 from granwaves.errors import InputError
-from granwaves.fields import Fields, read_chunk_file
+from granwaves.fields import Fields
 from granwaves.geometry import particle_mass
 from granwaves.model import ScenarioModel
 from granwaves.runner import prepare, run_scenario

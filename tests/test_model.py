@@ -27,12 +27,17 @@ def test_model_round_trips_the_resolved_spec(sets):
     assert back == spec
     assert [list(t) for t in back.values()] == [list(t) for t in DEFAULTS.values()]
     assert scenario.spec_hash(back) == scenario.spec_hash(spec)
+    assert model.defaulted == frozenset()  # a resolved spec has every key
 
 
 def test_model_sections_are_the_schema_and_take_its_defaults():
     model = ScenarioModel.from_spec({})  # a spec.toml without any key: every default
     assert model.to_spec() == DEFAULTS
     assert model.geometry.periodic and model.particles.mass == "disc"
+    assert len(model.defaulted) == sum(len(t) for t in DEFAULTS.values())
+    assert type(model.geometry).__name__ == "Tube"
+    hopper = ScenarioModel.from_spec({"geometry": {"kind": "hopper", "half_angle_deg": 10.0}})
+    assert hopper.geometry.half_angle_deg == 10.0 and hopper.geometry.has_lid
     with pytest.raises(FrozenInstanceError):
         model.run.dt = 1.0  # type: ignore[misc]
 

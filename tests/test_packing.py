@@ -8,7 +8,7 @@ import pytest
 from granwaves import packing, scenario
 from granwaves.deck import build_deck
 from granwaves.errors import InputError
-from granwaves.geometry import Geometry
+from granwaves.geometry import Tube
 from granwaves.model import ScenarioModel
 
 
@@ -140,7 +140,7 @@ def test_close_pairs_equals_brute_force(periodic):
 
 def test_overlapping_pairs_equals_brute_force():
     rng = np.random.default_rng(9)
-    geom = Geometry("tube", 5.0, 1.0)
+    geom = Tube(5.0, 1.0)
     x = np.column_stack([rng.uniform(0, 1, 300), rng.uniform(0, 5, 300)])
     r = rng.uniform(0.02, 0.06, 300)
     d = x[:, None, :] - x[None, :, :]

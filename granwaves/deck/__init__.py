@@ -26,9 +26,6 @@ from granwaves.deck.model import (
 )
 from granwaves.deck.render import Deck, build_deck, data_file_text, render
 
-#: the former name of the open-bottom layout
-OpenBottom = Parking
-
 __all__ = [
     "NEIGHBOR_EVERY",
     "NEIGHBOR_SKIN_RADII",
@@ -42,7 +39,6 @@ __all__ = [
     "Deck",
     "DeckModel",
     "Dump",
-    "OpenBottom",
     "Parking",
     "Particles",
     "RunSettings",

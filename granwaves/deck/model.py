@@ -76,7 +76,7 @@ class Box:
 
     x: tuple[float, float]
     y: tuple[float, float]
-    z: tuple[float, float] = (-0.5, 0.5)
+    z: tuple[float, float]  # the geometry's z_extent (2-d: a unit slab)
     boundary: str = "ff pp pp"  # boundary f p p: walls in x, y periodic, z periodic (2-d)
 
 
@@ -142,7 +142,7 @@ class Walls:
     and (width, 0) at ``half_angle`` degrees; ``lid``: the periodic hopper's block-region lid.
     ``fixes``: every wall fix as (id, atom type of its group, None = all discs)."""
 
-    kind: str  # "xplane" | "hopper"
+    style: str  # "xplane" (the periodic tube) | "halfplanes" (bounded, inclined or open)
     lo: float = 0.0
     hi: float = 0.0
     width: float = 0.0
@@ -153,13 +153,13 @@ class Walls:
     @property
     def force_columns(self) -> tuple[str, str]:
         """The per-atom x, y wall force as the bins and the dump name it."""
-        if self.kind == "xplane" and self.fixes == (("walls", None),):
+        if self.style == "xplane" and self.fixes == (("walls", None),):
             return "f_walls[2]", "f_walls[3]"
         return "v_wall_fx", "v_wall_fy"
 
     def planes(self) -> list[tuple[tuple[float, float], tuple[float, float], str]]:
         """(point, inward normal, name) of each wall, computed as LAMMPS does."""
-        if self.kind == "xplane":
+        if self.style == "xplane":
             return [((self.lo, 0.0), (1.0, 0.0), "xlo"), ((self.hi, 0.0), (-1.0, 0.0), "xhi")]
         t = self.half_angle * math.pi / 180.0  # cos(v_half_angle*PI/180.0), left to right
         c, s = math.cos(t), math.sin(t)  # printed by $(...) with %.20g: exact
@@ -329,19 +329,18 @@ def build_model(scenario: ScenarioModel, packing: Packing) -> DeckModel:
     if classes is not None:
         pk, wk = _class_contacts(classes, lammps_number(c.kn), lammps_number(w.kn))
         contacts = replace(contacts, pair_k_N=pk, wall_k_N=wk)
-    tube = geom.kind == "tube" and geom.periodic
+    tube = geom.plane_walls  # a periodic tube: xplane walls, the box's bins
     parking = None if geom.periodic else Parking.layout(geom, packing)
     nbins = scenario.nbins
     fixes: tuple[tuple[str, int | None], ...] = (("walls", None),)
     if classes is not None:
         fixes = tuple((f"walls_{t}", t) for t in range(1, classes.k + 1))
     if tube:
-        lo, hi = geom.x_extent()
         walls = Walls("xplane", lo=0.0, hi=lammps_number(geom.width), fixes=fixes)
         bins = Bins(nbins, 0.0, "lower", None, "mixed", ("vy", walls.force_columns[1], "mass"))
     else:
         walls = Walls(
-            "hopper",
+            "halfplanes",
             width=lammps_number(geom.width),
             half_angle=lammps_number(geom.half_angle_deg),
             lid=geom.has_lid,
@@ -410,4 +409,5 @@ def data_box(packing: Packing, geom: Geometry, y_high: float | None = None) -> B
     lo, hi = geom.x_extent()
     pad = max(4.0 * float(packing.radius.max()), 0.1 * (hi - lo))
     top = geom.length if y_high is None else y_high
-    return Box((lammps_number(lo - pad), lammps_number(hi + pad)), (0.0, lammps_number(top)))
+    x = (lammps_number(lo - pad), lammps_number(hi + pad))
+    return Box(x, (0.0, lammps_number(top)), geom.z_extent)

@@ -236,7 +236,7 @@ class DeckOutputs:
 
     boundary: str  # e.g. "ff pp pp" (dump header)
     wall_fix: str  # id of the fix wall/gran(/region) whose per-atom array is f_<id>[k]
-    walls: tuple  # ("xplane", lo, hi) or ("hopper", width, half_angle)
+    walls: tuple  # ("xplane", lo, hi) or ("halfplanes", width, half_angle)
     lid: bool  # the periodic hopper's block-region lid over the shoulders
     chunk_rule: ChunkRule
     chunk_fix: str
@@ -286,7 +286,7 @@ class DeckOutputs:
             )
             if "half_angle" not in var or "width" not in var:
                 raise RunFailed("deck.lmp: hopper walls without width / half_angle variables")
-            walls = ("hopper", float(var["width"]), float(var["half_angle"]))
+            walls = ("halfplanes", float(var["width"]), float(var["half_angle"]))
             lid = var.get("open") == "0" and float(var["half_angle"]) > 0
         groups = {}
         for ln in lines:
@@ -443,7 +443,7 @@ def parse(input_text: str, data_text: str) -> ParsedDeck:
         walls = Walls("xplane", lo=out.walls[1], hi=out.walls[2], fixes=out.wall_fixes)
     else:
         walls = Walls(
-            "hopper",
+            "halfplanes",
             width=out.walls[1],
             half_angle=out.walls[2],
             lid=out.lid,

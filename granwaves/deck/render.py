@@ -29,7 +29,8 @@ from granwaves.model import ScenarioModel
 from granwaves.packing import Packing
 from granwaves.rundir import DATA_FILE, DECK_FILE, atomic_write_text
 
-DATA_FILE_NAME = DATA_FILE
+#: the walls' LAMMPS style -> their template (lammps_templates/)
+WALL_TEMPLATES = {"xplane": "walls_tube.lmp", "halfplanes": "walls_hopper.lmp"}
 
 #: ``particles.mass`` -> how the deck's comments and the data file's title say it
 MASS_NOTE = {"disc": "density*pi*r^2", "sphere": "4/3*density*pi*r^3"}
@@ -185,7 +186,7 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
     """The places of flow.lmp that the geometry's recipe fills."""
     geom, recipe = (
         model.geometry,
-        f"walls_{'tube' if model.walls.kind == 'xplane' else 'hopper'}.lmp",
+        WALL_TEMPLATES[model.walls.style],
     )
 
     def part(name: str, values: dict | None = None) -> str:
@@ -209,7 +210,7 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
             else "wall_fx, wall_fy = wall force on each disc"
         ),
     }
-    if model.walls.kind == "xplane":
+    if model.walls.style == "xplane":
         walls_sums = "" if fx.startswith("f_") else part("sums", sums)
         values.update(
             parameters=part("parameters", {"width": _num(geom.width)}),
@@ -268,7 +269,7 @@ def render(model: DeckModel) -> Deck:
     colnames = "".join(f" colname {c} {n}" for c, n in zip(columns, names, strict=True) if c != n)
     values = {
         "header": model.name,
-        "datafile": DATA_FILE_NAME,
+        "datafile": DATA_FILE,
         "density": _num(model.particles.density),
         "density_comment": DENSITY_COMMENT[model.particles.mass_convention],
         "mass_keyword": model.particles.set_keyword,
@@ -346,7 +347,7 @@ def data_file_text(model: DeckModel) -> str:
         "",
         f"{_num(box.x[0])} {_num(box.x[1])} xlo xhi",
         f"{_num(box.y[0])} {_num(box.y[1])} ylo yhi",
-        "-0.5 0.5 zlo zhi",
+        f"{_num(box.z[0])} {_num(box.z[1])} zlo zhi",
         "",
         "Atoms # sphere",
         "",

@@ -4,8 +4,9 @@
   LAMMPS maps it (``hertz`` + ``damping mass_velocity``),
   ``m_eff d'' = -k_N sqrt(R_eff) d**1.5 - eta_n0 m_eff d'``, from first touch
   (``d = 0, d' = v``) to separation (``d = 0`` again) with ``scipy.integrate.solve_ivp``
-  at tight tolerances: coefficient of restitution ``e = -d'(t_c) / v`` and contact time
-  ``t_c``. A pair has ``R_eff = r_i r_j / (r_i + r_j)``, ``m_eff = m_i m_j / (m_i + m_j)``;
+  at tight tolerances (:func:`granwaves.contact.hertz_collision_ode`, the one ODE):
+  coefficient of restitution ``e = -d'(t_c) / v`` and contact time ``t_c``. A pair has
+  ``R_eff = r_i r_j / (r_i + r_j)``, ``m_eff = m_i m_j / (m_i + m_j)``;
   a flat rigid wall ``R_eff = r_i``, ``m_eff = m_i``.
 * :func:`hertz_rest_overlap`, :func:`coulomb_limit`, :func:`sticking_displacement`,
   :func:`sliding_acceleration`: a disc pressed on a wall by a load and pushed along it
@@ -19,8 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-from scipy.integrate import solve_ivp
+from granwaves.contact import hertz_collision_ode
 
 
 @dataclass(frozen=True)
@@ -53,31 +53,10 @@ def normal_collision(
     if min(k_N, r_eff, m_eff, v_impact) <= 0 or eta_n0 < 0:
         raise ValueError("k_N, r_eff, m_eff, v_impact must be positive and eta_n0 >= 0")
     stiff = k_N * math.sqrt(r_eff) / m_eff
-
-    def rhs(_t: float, y: np.ndarray) -> list[float]:
-        d, dd = y
-        return [dd, -stiff * max(d, 0.0) ** 1.5 - eta_n0 * dd]
-
-    def separated(_t: float, y: np.ndarray) -> float:
-        return y[0]
-
-    def deepest(_t: float, y: np.ndarray) -> float:
-        return y[1]
-
-    separated.terminal = True
-    separated.direction = -1.0
-    deepest.direction = -1.0
     # the undamped contact lasts 2.94 d_max / v (d_max from energy balance): horizon
     d_max0 = (1.25 * v_impact**2 / stiff) ** 0.4
-    sol = solve_ivp(
-        rhs,
-        (0.0, 100.0 * d_max0 / v_impact),
-        [0.0, v_impact],
-        method="DOP853",
-        rtol=rtol,
-        atol=1e-3 * rtol * d_max0,
-        events=(separated, deepest),
-    )
+    horizon = 100.0 * d_max0 / v_impact
+    sol = hertz_collision_ode(stiff, eta_n0, v_impact, horizon, rtol, 1e-3 * rtol * d_max0)
     if sol.status != 1 or len(sol.t_events[0]) == 0:
         raise RuntimeError("the contact did not end: overdamped collision")
     t_c = float(sol.t_events[0][0])

@@ -64,4 +64,14 @@ def get_engine(name: str, ranks: int = 1) -> Engine:
     raise InputError(f"unknown engine {name!r}; choose one of: {', '.join(ENGINES)}")
 
 
-__all__ = ["ENGINES", *_FROM_BASE, "get_engine"]
+def prestart(name: str, ranks: int = 1) -> None:
+    """Start ahead of a run what engine ``name`` will need (the runner knows no engine's
+    internals): for ``lammps`` on one rank, its worker process, whose start-up then
+    overlaps the packing (:func:`granwaves.engines.lammps_worker.prestart`)."""
+    if name == "lammps" and ranks == 1:
+        from granwaves.engines import lammps_worker
+
+        lammps_worker.prestart()
+
+
+__all__ = ["ENGINES", *_FROM_BASE, "get_engine", "prestart"]

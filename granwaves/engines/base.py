@@ -41,7 +41,8 @@ class EngineResult:
 
 @dataclass(frozen=True)
 class Snapshot:
-    """The discs at ``step`` in atom-id order: x, v and the wall force (N, 2), doubles."""
+    """The particles at ``step`` in atom-id order: x, v and the wall force, each
+    (N, dimension) doubles (the geometry's dimension: 2 for discs)."""
 
     step: int
     ids: np.ndarray

@@ -138,19 +138,25 @@ class LammpsSession(Session):
         n = self.lmp.get_natoms()
         return np.argsort(np.asarray(self.lmp.numpy.extract_atom("id")[:n]))
 
+    @property
+    def dimension(self) -> int:
+        """The deck's ``dimension`` (2: discs; x and v are (N, dimension))."""
+        return int(self.lmp.extract_setting("dimension"))
+
     def atoms(self, name: str) -> np.ndarray:
-        """Per-atom array ``name`` (x, v: the x and y columns) in atom-id order, a copy."""
+        """Per-atom array ``name`` (x, v: the first ``dimension`` columns) in atom-id
+        order, a copy."""
         import numpy as np
 
         order = self._order()
         arr = np.asarray(self.lmp.numpy.extract_atom(name))[: len(order)]
-        arr = arr[:, :2] if arr.ndim == 2 else arr
+        arr = arr[:, : self.dimension] if arr.ndim == 2 else arr
         return np.array(arr[order], dtype=float)
 
     def set_atoms(self, name: str, values: np.ndarray) -> None:
         """Write ``values`` (id order) into LAMMPS's own array ``name`` (no text rounding)."""
         arr = self.lmp.numpy.extract_atom(name)
-        arr[self._order(), :2] = values
+        arr[self._order(), : self.dimension] = values
 
     def fix_array(self, fix: str) -> np.ndarray:
         """The per-atom array of fix ``fix`` (e.g. ``wall/gran ... contacts``), id order."""
@@ -164,8 +170,9 @@ class LammpsSession(Session):
 
         order = self._order()
         ids = np.asarray(self.lmp.numpy.extract_atom("id")[: len(order)])[order]
-        fw = sum(self.fix_array(f)[:, 1:3] for f in self.walls)
-        fw = np.zeros((len(ids), 2)) if isinstance(fw, int) else fw
+        dim = self.dimension  # wall/gran contacts: flag, then the force's components
+        fw = sum(self.fix_array(f)[:, 1 : 1 + dim] for f in self.walls)
+        fw = np.zeros((len(ids), dim)) if isinstance(fw, int) else fw
         step = int(self.lmp.get_thermo("step"))
         return Snapshot(step, ids, self.atoms("x"), self.atoms("v"), np.array(fw, dtype=float))
 

@@ -70,7 +70,7 @@ def build_dem(
         raise RunFailed("deck.lmp has a block-region lid the numpy engine cannot mirror")
     if model.box.y[0] != 0.0 or model.box.boundary.split()[1] != "pp":
         raise RunFailed("the numpy engine mirrors decks periodic in y with ylo = 0")
-    style = WALL_GRAN if model.walls.kind == "xplane" else WALL_GRAN_REGION
+    style = WALL_GRAN if model.walls.style == "xplane" else WALL_GRAN_REGION
     walls = [StraightWall(pt, n, style, name) for pt, n, name in model.walls.planes()]
     p, run, c = model.particles, model.run, model.contacts
     pair, wall = contacts or (c.pair, c.wall)

@@ -4,7 +4,7 @@ LIGGGHTS 3.8 has no ``ave/chunk``; its ``ave/spatial`` file has one header line
 ``step nbins`` per sample and rows ``bin coord count vy wall_fy mass`` (per-atom
 means), with bins covering the whole box. The conversion keeps the bins whose
 centre lies in [0, L) and writes the LAMMPS layout (``step nbins total`` + rows),
-so :func:`granwaves.fields.fields_from_chunks` reads both engines alike.
+so :func:`granwaves.binsfile.fields_from_chunks` reads both engines alike.
 """
 
 from __future__ import annotations

@@ -26,7 +26,7 @@ from granwaves.deck import (
     NEIGHBOR_SKIN_RADII,
     PARK_TOP_ROWS,
     THERMO_EVERY_MAX,
-    OpenBottom,
+    Parking,
     build_model,
     data_file_text,
 )
@@ -185,8 +185,8 @@ def render_liggghts_deck(scenario: ScenarioModel, packing: Packing) -> LiggghtsD
             "tangential_pair": any_pair.tangential,
         },
     ).rstrip()
-    tube = geom.kind == "tube" and geom.periodic
-    park = None if geom.periodic else OpenBottom.layout(geom, packing)
+    tube = geom.plane_walls  # a periodic tube: primitive xplane walls (tube.lmp)
+    park = None if geom.periodic else Parking.layout(geom, packing)
     outflow, run_block = "", "run             ${steps}"
     if park is not None:
         m = park_every(run, PARK_TOP_ROWS * park.pitch, geom.length)

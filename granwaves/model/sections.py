@@ -14,11 +14,11 @@ its default from :data:`granwaves.model.schema.DEFAULTS`, the one place defaults
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 from granwaves.contact import ContactLaw
-from granwaves.geometry import Geometry, particle_mass
+from granwaves.geometry import Geometry, geometry_from_section, particle_mass
 from granwaves.model.schema import DEFAULTS
 
 #: spec sections -> key -> value
@@ -77,14 +77,7 @@ def _section(cls: type, name: str, table: dict[str, Any]) -> Any:
 
 
 def _geometry(table: dict[str, Any]) -> Geometry:
-    values = {**DEFAULTS["geometry"], **table}
-    return Geometry(
-        kind=values["kind"],
-        length=values["length"],
-        width=values["width"],
-        half_angle_deg=values["half_angle_deg"],
-        periodic=values["boundary"] == "periodic",
-    )
+    return geometry_from_section({**DEFAULTS["geometry"], **table})
 
 
 @dataclass(frozen=True)
@@ -96,6 +89,9 @@ class ScenarioModel:
     contact: ContactLaw  # between particles
     wall: ContactLaw  # a particle against a wall
     run: RunParameters
+    #: dotted keys the spec lacked (taken at their defaults): a spec.toml written before
+    #: they existed, or a hand-written one (e.g. without run.steps: no frame count known)
+    defaulted: frozenset[str] = field(default=frozenset(), compare=False)
 
     @classmethod
     def from_spec(cls, spec: Spec) -> ScenarioModel:
@@ -106,20 +102,18 @@ class ScenarioModel:
             contact=_section(ContactLaw, "contact", spec.get("contact", {})),
             wall=_section(ContactLaw, "wall", spec.get("wall", {})),
             run=_section(RunParameters, "run", spec.get("run", {})),
+            defaulted=frozenset(
+                f"{s}.{k}"
+                for s, table in DEFAULTS.items()
+                for k in table
+                if k not in spec.get(s, {})
+            ),
         )
 
     def to_spec(self) -> Spec:
         """The resolved ``{section: {key: value}}`` dict (sections and keys in schema order)."""
-        g = self.geometry
-        geometry = {
-            "kind": g.kind,
-            "length": g.length,
-            "width": g.width,
-            "half_angle_deg": g.half_angle_deg,
-            "boundary": "periodic" if g.periodic else "open",
-        }
         tables = {
-            "geometry": geometry,
+            "geometry": self.geometry.to_section(),
             "particles": _table(self.particles),
             "contact": _table(self.contact),
             "wall": _table(self.wall),
