@@ -335,6 +335,11 @@ def _num(x: float) -> str:
     return repr(float(x))
 
 
+def _xyz(vector) -> str:
+    """Three components as the data file writes them; a 2-d vector's z is 0.0."""
+    return " ".join([_num(c) for c in vector] + ["0.0"] * (3 - len(vector)))
+
+
 def data_file_text(model: DeckModel) -> str:
     """LAMMPS data file, ``atom_style sphere``: id type diameter density x y z + velocities,
     the box of ``model.box`` (:func:`granwaves.deck.model.data_box`)."""
@@ -353,9 +358,9 @@ def data_file_text(model: DeckModel) -> str:
         "",
     ]
     rows = zip(p.x, p.radius, p.types.tolist(), strict=True)
-    for k, ((x, y), r, t) in enumerate(rows, start=1):
-        lines.append(f"{k} {t} {_num(2 * r)} {_num(p.density)} {_num(x)} {_num(y)} 0.0")
+    for k, (x, r, t) in enumerate(rows, start=1):  # x: (dimension,), z = 0.0 in 2-d
+        lines.append(f"{k} {t} {_num(2 * r)} {_num(p.density)} {_xyz(x)}")
     lines += ["", "Velocities", ""]
-    for k, (vx, vy) in enumerate(p.v, start=1):
-        lines.append(f"{k} {_num(vx)} {_num(vy)} 0.0 0.0 0.0 0.0")
+    for k, v in enumerate(p.v, start=1):  # vx vy vz, then the angular velocity (0)
+        lines.append(f"{k} {_xyz(v)} 0.0 0.0 0.0")
     return "\n".join(lines) + "\n"
