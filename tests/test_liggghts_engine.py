@@ -13,6 +13,7 @@ from conftest import granwaves
 
 from granwaves.errors import RunFailed
 from granwaves.fields import Fields
+from granwaves.model import ScenarioModel
 from granwaves.validate import liggghts_cases
 
 REASON = liggghts_cases.liggghts_available()
@@ -79,7 +80,7 @@ def test_dump_bins_match_in_run_bins(lig_run):
 
     spec = load(lig_run / "spec.toml")
     a = Fields.load(lig_run / "fields.npz")
-    b = fields_from_dump(lig_run / "dump.lammpstrj", spec)
+    b = fields_from_dump(lig_run / "dump.lammpstrj", ScenarioModel.from_spec(spec))
     assert np.array_equal(a.count, b.count)
 
 
@@ -222,7 +223,7 @@ def test_hopper_wall_force_where_discs_touch_the_walls(hop_run):
 
 
 def test_hopper_conserves_discs_and_counts_the_outflow(hop_run):
-    from granwaves.fields import read_outflow_file
+    from granwaves.binsfile import read_outflow_file
     from granwaves.validate.dumps import read_dump
 
     kind, out = hop_run

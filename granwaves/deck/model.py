@@ -30,6 +30,7 @@ from granwaves.contact import (
 )
 from granwaves.errors import InputError
 from granwaves.geometry import Geometry, particle_mass
+from granwaves.model import ScenarioModel
 from granwaves.packing import Packing
 from granwaves.rundir import BINS_FILE, DUMP_FILE, OUTFLOW_FILE
 
@@ -75,7 +76,7 @@ class Box:
 
     x: tuple[float, float]
     y: tuple[float, float]
-    z: tuple[float, float] = (-0.5, 0.5)
+    z: tuple[float, float]  # the geometry's z_extent (2-d: a unit slab)
     boundary: str = "ff pp pp"  # boundary f p p: walls in x, y periodic, z periodic (2-d)
 
 
@@ -141,7 +142,7 @@ class Walls:
     and (width, 0) at ``half_angle`` degrees; ``lid``: the periodic hopper's block-region lid.
     ``fixes``: every wall fix as (id, atom type of its group, None = all discs)."""
 
-    kind: str  # "xplane" | "hopper"
+    style: str  # "xplane" (the periodic tube) | "halfplanes" (bounded, inclined or open)
     lo: float = 0.0
     hi: float = 0.0
     width: float = 0.0
@@ -152,13 +153,13 @@ class Walls:
     @property
     def force_columns(self) -> tuple[str, str]:
         """The per-atom x, y wall force as the bins and the dump name it."""
-        if self.kind == "xplane" and self.fixes == (("walls", None),):
+        if self.style == "xplane" and self.fixes == (("walls", None),):
             return "f_walls[2]", "f_walls[3]"
         return "v_wall_fx", "v_wall_fy"
 
     def planes(self) -> list[tuple[tuple[float, float], tuple[float, float], str]]:
         """(point, inward normal, name) of each wall, computed as LAMMPS does."""
-        if self.kind == "xplane":
+        if self.style == "xplane":
             return [((self.lo, 0.0), (1.0, 0.0), "xlo"), ((self.hi, 0.0), (-1.0, 0.0), "xhi")]
         t = self.half_angle * math.pi / 180.0  # cos(v_half_angle*PI/180.0), left to right
         c, s = math.cos(t), math.sin(t)  # printed by $(...) with %.20g: exact
@@ -272,12 +273,15 @@ class DeckModel:
     run: RunSettings
     classes: RadiusClasses | None = None
     contact_classes: dict = field(default_factory=dict, compare=False)
-    #: the resolved scenario the model was built from: for engines that write their own
-    #: deck language from it (LIGGGHTS' contact law needs the paper's coefficients)
-    spec: dict = field(default_factory=dict, compare=False, repr=False)
-    #: (contact.tangential, wall.tangential): "lammps" (what the deck says) or "paper"
-    #: (eq. eq:fshear's total-displacement law: the numpy engine only)
-    tangential: tuple[str, str] = ("lammps", "lammps")
+    #: the scenario the model was built from (LIGGGHTS writes its own deck language from
+    #: it: its contact law needs the paper's coefficients)
+    scenario: ScenarioModel | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def tangential(self) -> tuple[str, str]:
+        """(contact.tangential, wall.tangential): "lammps" (what the deck says) or "paper"
+        (eq. eq:fshear's total-displacement law: the numpy engine only)."""
+        return self.laws[0].tangential, self.laws[1].tangential
 
     def packing(self) -> Packing:
         """The starting discs as a :class:`~granwaves.packing.Packing`."""
@@ -285,16 +289,11 @@ class DeckModel:
         return Packing(p.x, p.v, p.radius, p.density, p.mass_convention)
 
 
-def contact_law(side: dict) -> ContactLaw:
-    """The paper's coefficients of a scenario's [contact] or [wall] table."""
-    return ContactLaw(**{k: side[k] for k in ("kn", "kt", "gamma_n", "gamma_t", "mu")})
-
-
-def contact_mapping(spec: dict) -> tuple[LammpsContact, LammpsContact]:
+def contact_mapping(scenario: ScenarioModel) -> tuple[LammpsContact, LammpsContact]:
     """Particle-particle and particle-wall LAMMPS coefficients at the mean radius."""
-    r_mean = spec["particles"]["radius_mean"]
-    pair = map_to_lammps(contact_law(spec["contact"]), r_ref=r_mean / 2.0)
-    wall = map_to_lammps(contact_law(spec["wall"]), r_ref=r_mean)
+    r_mean = scenario.particles.radius_mean
+    pair = map_to_lammps(scenario.contact, r_ref=r_mean / 2.0)
+    wall = map_to_lammps(scenario.wall, r_ref=r_mean)
     return pair, wall
 
 
@@ -313,37 +312,35 @@ def _class_contacts(classes: RadiusClasses, kn: float, wall_kn: float):
     return pair, wall
 
 
-def build_model(spec: dict, packing: Packing, geom: Geometry | None = None) -> DeckModel:
-    """The deck model of ``spec`` starting from ``packing`` (the spec is not changed)."""
-    geom = geom or Geometry.from_spec(spec)
-    run, c, w = spec["run"], spec["contact"], spec["wall"]
-    r_mean = spec["particles"]["radius_mean"]
-    k = run.get("radius_classes", 0)
+def build_model(scenario: ScenarioModel, packing: Packing) -> DeckModel:
+    """The deck model of ``scenario`` starting from ``packing``."""
+    geom, run, c, w = scenario.geometry, scenario.run, scenario.contact, scenario.wall
+    r_mean = scenario.particles.radius_mean
+    k = run.radius_classes
     if k > packing.count:
         raise InputError(
             f"run.radius_classes={k} is more than the {packing.count} discs of the packing; "
             "use at most one class per disc"
         )
     classes = radius_classes(packing.radius, k) if k >= 1 else None
-    summary = contact_classes_summary(packing.radius, k, r_mean, c["kn"], w["kn"])
-    pair, wall = contact_mapping(spec)
+    summary = contact_classes_summary(packing.radius, k, r_mean, c.kn, w.kn)
+    pair, wall = contact_mapping(scenario)
     contacts = Contacts(as_evaluated(pair), as_evaluated(wall), pair, wall)
     if classes is not None:
-        pk, wk = _class_contacts(classes, lammps_number(c["kn"]), lammps_number(w["kn"]))
+        pk, wk = _class_contacts(classes, lammps_number(c.kn), lammps_number(w.kn))
         contacts = replace(contacts, pair_k_N=pk, wall_k_N=wk)
-    tube = geom.kind == "tube" and geom.periodic
+    tube = geom.plane_walls  # a periodic tube: xplane walls, the box's bins
     parking = None if geom.periodic else Parking.layout(geom, packing)
-    nbins = len(geom.bin_edges(run["bin_height"])) - 1
+    nbins = scenario.nbins
     fixes: tuple[tuple[str, int | None], ...] = (("walls", None),)
     if classes is not None:
         fixes = tuple((f"walls_{t}", t) for t in range(1, classes.k + 1))
     if tube:
-        lo, hi = geom.x_extent()
         walls = Walls("xplane", lo=0.0, hi=lammps_number(geom.width), fixes=fixes)
         bins = Bins(nbins, 0.0, "lower", None, "mixed", ("vy", walls.force_columns[1], "mass"))
     else:
         walls = Walls(
-            "hopper",
+            "halfplanes",
             width=lammps_number(geom.width),
             half_angle=lammps_number(geom.half_angle_deg),
             lid=geom.has_lid,
@@ -355,18 +352,18 @@ def build_model(spec: dict, packing: Packing, geom: Geometry | None = None) -> D
     box = data_box(packing, geom, None if parking is None else parking.box_top)
     if tube:  # $(ly/v_nbins): the box's y extent
         bins = replace(bins, span=box.y[1] - box.y[0])
-    dump = Dump(run["sample_every"], *dump_layout(walls)) if run["dump"] else None
+    dump = Dump(run.sample_every, *dump_layout(walls)) if run.dump else None
     settings = RunSettings(
-        steps=int(run["steps"]),
-        sample_every=int(run["sample_every"]),
-        overlap_every=int(run.get("overlap_every") or run["sample_every"]),
-        dt=lammps_number(run["dt"]),
-        gravity=lammps_number(run["gravity"]),
+        steps=int(run.steps),
+        sample_every=int(run.sample_every),
+        overlap_every=int(run.overlap_every or run.sample_every),
+        dt=lammps_number(run.dt),
+        gravity=lammps_number(run.gravity),
         skin=lammps_number(NEIGHBOR_SKIN_RADII * r_mean),
         neigh_every=NEIGHBOR_EVERY,
-        integrator=run.get("integrator", "verlet"),
-        rotation=bool(run["rotation"]),
-        thermo_every=min(THERMO_EVERY_MAX, max(1, run["steps"])),
+        integrator=run.integrator,
+        rotation=bool(run.rotation),
+        thermo_every=min(THERMO_EVERY_MAX, max(1, run.steps)),
     )
     particles = Particles(
         packing.x,
@@ -378,11 +375,11 @@ def build_model(spec: dict, packing: Packing, geom: Geometry | None = None) -> D
         packing.mass_convention,
     )
     return DeckModel(
-        name=f"scenario {spec.get('_name', '')} N={packing.count}".strip(),
+        name=f"scenario  N={packing.count}",  # (two spaces: the decks' header as it was)
         geometry=geom,
         box=box,
         particles=particles,
-        laws=(contact_law(c), contact_law(w)),
+        laws=(c, w),
         r_mean=r_mean,
         contacts=contacts,
         walls=walls,
@@ -392,8 +389,7 @@ def build_model(spec: dict, packing: Packing, geom: Geometry | None = None) -> D
         run=settings,
         classes=classes,
         contact_classes=summary,
-        spec=spec,
-        tangential=(c.get("tangential", "lammps"), w.get("tangential", "lammps")),
+        scenario=scenario,
     )
 
 
@@ -413,4 +409,5 @@ def data_box(packing: Packing, geom: Geometry, y_high: float | None = None) -> B
     lo, hi = geom.x_extent()
     pad = max(4.0 * float(packing.radius.max()), 0.1 * (hi - lo))
     top = geom.length if y_high is None else y_high
-    return Box((lammps_number(lo - pad), lammps_number(hi + pad)), (0.0, lammps_number(top)))
+    x = (lammps_number(lo - pad), lammps_number(hi + pad))
+    return Box(x, (0.0, lammps_number(top)), geom.z_extent)

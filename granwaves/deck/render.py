@@ -25,11 +25,12 @@ from pathlib import Path
 from granwaves import templates
 from granwaves.contact import LammpsContact, RadiusClasses
 from granwaves.deck.model import DUMP_FORMAT, SORT_EVERY, DeckModel, build_model, dump_layout
-from granwaves.geometry import Geometry
+from granwaves.model import ScenarioModel
 from granwaves.packing import Packing
 from granwaves.rundir import DATA_FILE, DECK_FILE, atomic_write_text
 
-DATA_FILE_NAME = DATA_FILE
+#: the walls' LAMMPS style -> their template (lammps_templates/)
+WALL_TEMPLATES = {"xplane": "walls_tube.lmp", "halfplanes": "walls_hopper.lmp"}
 
 #: ``particles.mass`` -> how the deck's comments and the data file's title say it
 MASS_NOTE = {"disc": "density*pi*r^2", "sphere": "4/3*density*pi*r^3"}
@@ -83,9 +84,9 @@ class Deck:
         atomic_write_text(directory / DECK_FILE, self.input_text)
 
 
-def build_deck(spec: dict, packing: Packing, geom: Geometry | None = None) -> Deck:
-    """Build the model of ``spec`` starting from ``packing`` and render it."""
-    return render(build_model(spec, packing, geom))
+def build_deck(scenario: ScenarioModel, packing: Packing) -> Deck:
+    """Build the deck model of ``scenario`` starting from ``packing`` and render it."""
+    return render(build_model(scenario, packing))
 
 
 @dataclass(frozen=True)
@@ -185,7 +186,7 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
     """The places of flow.lmp that the geometry's recipe fills."""
     geom, recipe = (
         model.geometry,
-        f"walls_{'tube' if model.walls.kind == 'xplane' else 'hopper'}.lmp",
+        WALL_TEMPLATES[model.walls.style],
     )
 
     def part(name: str, values: dict | None = None) -> str:
@@ -209,7 +210,7 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
             else "wall_fx, wall_fy = wall force on each disc"
         ),
     }
-    if model.walls.kind == "xplane":
+    if model.walls.style == "xplane":
         walls_sums = "" if fx.startswith("f_") else part("sums", sums)
         values.update(
             parameters=part("parameters", {"width": _num(geom.width)}),
@@ -268,7 +269,7 @@ def render(model: DeckModel) -> Deck:
     colnames = "".join(f" colname {c} {n}" for c, n in zip(columns, names, strict=True) if c != n)
     values = {
         "header": model.name,
-        "datafile": DATA_FILE_NAME,
+        "datafile": DATA_FILE,
         "density": _num(model.particles.density),
         "density_comment": DENSITY_COMMENT[model.particles.mass_convention],
         "mass_keyword": model.particles.set_keyword,
@@ -334,6 +335,11 @@ def _num(x: float) -> str:
     return repr(float(x))
 
 
+def _xyz(vector) -> str:
+    """Three components as the data file writes them; a 2-d vector's z is 0.0."""
+    return " ".join([_num(c) for c in vector] + ["0.0"] * (3 - len(vector)))
+
+
 def data_file_text(model: DeckModel) -> str:
     """LAMMPS data file, ``atom_style sphere``: id type diameter density x y z + velocities,
     the box of ``model.box`` (:func:`granwaves.deck.model.data_box`)."""
@@ -346,15 +352,15 @@ def data_file_text(model: DeckModel) -> str:
         "",
         f"{_num(box.x[0])} {_num(box.x[1])} xlo xhi",
         f"{_num(box.y[0])} {_num(box.y[1])} ylo yhi",
-        "-0.5 0.5 zlo zhi",
+        f"{_num(box.z[0])} {_num(box.z[1])} zlo zhi",
         "",
         "Atoms # sphere",
         "",
     ]
     rows = zip(p.x, p.radius, p.types.tolist(), strict=True)
-    for k, ((x, y), r, t) in enumerate(rows, start=1):
-        lines.append(f"{k} {t} {_num(2 * r)} {_num(p.density)} {_num(x)} {_num(y)} 0.0")
+    for k, (x, r, t) in enumerate(rows, start=1):  # x: (dimension,), z = 0.0 in 2-d
+        lines.append(f"{k} {t} {_num(2 * r)} {_num(p.density)} {_xyz(x)}")
     lines += ["", "Velocities", ""]
-    for k, (vx, vy) in enumerate(p.v, start=1):
-        lines.append(f"{k} {_num(vx)} {_num(vy)} 0.0 0.0 0.0 0.0")
+    for k, v in enumerate(p.v, start=1):  # vx vy vz, then the angular velocity (0)
+        lines.append(f"{k} {_xyz(v)} 0.0 0.0 0.0")
     return "\n".join(lines) + "\n"
