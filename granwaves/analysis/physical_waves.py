@@ -24,7 +24,8 @@ changes shape as it moves) appears as several branches (:mod:`.branches`). Here:
    each direction's component (:mod:`.components`): where an up- and a down-going
    pattern cross, a region of the summed density is pulled by both and its speed falls
    between them (on synthetic pairs of patterns the summed tracking lies within 2
-   errors of the truth in 27 % of cases, each component's in >= 90 %).
+   errors of the truth in 37 % of 30 cases, each component's in 100 % and 93 %,
+   tests/test_analysis_components.py).
 4. **Waves and spectral patterns** (:func:`split_tracked`). A wave is what the paper
    measured: a pattern whose regions can be tracked. A spectral pattern without
    tracks in at least half of its runs is reported apart (``spectral_patterns``): a
