@@ -56,6 +56,10 @@ DISAGREE_SIGMA = 3.0
 #: a peak joins a pattern's line only if its SNR is at least this fraction of the
 #: pattern's strongest peak's
 MEMBER_SNR = 0.05
+#: the line search runs over this many of the strongest peaks (it is cubic in their
+#: number, and a stick-slip column's spectrum holds thousands of comparable peaks); the
+#: weaker ones are patterns of one mode each
+MAX_LINE_PEAKS = 80
 
 
 @dataclass
@@ -113,7 +117,8 @@ def dispersion(fields: Fields, snr: float = 12.0) -> list[Pattern]:
         return []
     peaks, d_omega = _peaks(fields, snr)
     tol = 2.0 * d_omega
-    free = sorted(peaks, key=lambda p: -p[3])
+    ranked = sorted(peaks, key=lambda p: -p[3])
+    free, rest = ranked[:MAX_LINE_PEAKS], ranked[MAX_LINE_PEAKS:]
     out: list[Pattern] = []
     while free:
         seed = free[0]
@@ -154,6 +159,7 @@ def dispersion(fields: Fields, snr: float = 12.0) -> list[Pattern]:
         )
         used = {id(p) for p in best}
         free = [p for p in free if id(p) not in used]
+    out += [Pattern([p[1]], [p[2]], [p[3]], None, False) for p in rest]
     return out
 
 
