@@ -3,9 +3,9 @@
     gwslot python benchmarks/bench_bookkeeping.py [--points 10000] [--out DIR]
 
 Each point is a 10-disc numpy-engine tube of 200 steps (about 0.05 s of simulation and
-a short analysis), run by ``granwaves.sweep.batch.run_sweep`` with one job, exactly as
+a short analysis), run by ``granwaves.sweep.batch.run_points`` with one job, exactly as
 ``granwaves sweep`` runs it. Bookkeeping is everything a point costs besides its
-simulation (``runner.run_scenario``) and its analysis (``execute.analyze_run``): the
+simulation (``runner.run_scenario``) and its analysis (``execute.write_run_analysis``): the
 lock, the finished check, the row, results.csv, the progress callback. It is printed
 per point at several point indices, with its share of the total; beside it, at the same
 indices, the cost of one rebuild of the table the way the sweep did it before (every
@@ -66,7 +66,7 @@ def main() -> None:
 
     import importlib
 
-    from granwaves.sweep.batch import run_sweep
+    from granwaves.sweep.batch import run_points
 
     runner = importlib.import_module("granwaves.runner")
     execute = importlib.import_module("granwaves.sweep.execute")  # granwaves.sweep: the API
@@ -76,7 +76,7 @@ def main() -> None:
     tmp = None if args.out else tempfile.mkdtemp(prefix="bench_bookkeeping_")
     out = Path(args.out or tmp) / "sweep"
     physics: list[float] = [0.0]  # seconds in simulation + analysis for the current point
-    run_scenario, analyze_run = runner.run_scenario, execute.analyze_run
+    run_scenario, analyze_run = runner.run_scenario, execute.write_run_analysis
 
     def timed(fn):
         def wrapper(*a, **k):
@@ -88,7 +88,7 @@ def main() -> None:
 
         return wrapper
 
-    runner.run_scenario, execute.analyze_run = timed(run_scenario), timed(analyze_run)
+    runner.run_scenario, execute.write_run_analysis = timed(run_scenario), timed(analyze_run)
     marks = sorted({min(args.points, m) for m in (100, 1000, 2500, 5000, 7500, args.points)})
     per_point: list[tuple[float, float]] = []  # (total, bookkeeping) of each point
     old: dict[int, float] = {}
@@ -107,7 +107,7 @@ def main() -> None:
         last[0] = time.perf_counter()  # the old rebuild is not this sweep's time
 
     t0 = time.perf_counter()
-    run_sweep(points, out, "bench", jobs=1, engine="numpy", on_row=on_row)
+    run_points(points, out, "bench", jobs=1, engine="numpy", on_row=on_row)
     wall = time.perf_counter() - t0 - sum(old.values())
     total = sum(t for t, _ in per_point)
     books = sum(b for _, b in per_point)

@@ -14,23 +14,16 @@ The Python API (:mod:`granwaves.api`, :mod:`granwaves.api_analysis`)::
     a = gw.analyze(r)
 
 Names are imported on first use, so ``import granwaves`` stays cheap (no numpy,
-LAMMPS or matplotlib until a call needs them).
+LAMMPS or matplotlib until a call needs them). ``granwaves.sweep`` is the subpackage
+(plans, executors, results); the API call that runs a sweep is ``gw.run_sweep``.
 """
 
 from __future__ import annotations
 
 import importlib
 
-# The subpackage granwaves.sweep (plans, executors, results) is imported here, once, and
-# its name dropped, so that ``granwaves.sweep`` is the API function below and stays so
-# (a package's first import would bind the name to the subpackage otherwise). The
-# subpackage itself is reached by ``from granwaves.sweep.plan import ...`` as before.
-from granwaves import sweep as _sweep_package  # noqa: F401
 from granwaves._version import __version__
 from granwaves.errors import InputError, RunFailed
-
-globals().pop("sweep", None)
-
 
 #: public name -> "module:attribute", resolved on first access
 _LAZY: dict[str, str] = {
@@ -39,7 +32,7 @@ _LAZY: dict[str, str] = {
     "load_scenario": "granwaves.api:load_scenario",
     "run": "granwaves.api:run",
     "open_run": "granwaves.api:open_run",
-    "sweep": "granwaves.api:sweep",
+    "run_sweep": "granwaves.api:run_sweep",
     "collect_sweep": "granwaves.api:collect_sweep",
     "Analysis": "granwaves.analysis.result:Analysis",
     "analyze": "granwaves.api_analysis:analyze",

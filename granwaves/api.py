@@ -196,6 +196,10 @@ class Run:
         self.path = path
         self._fields: Fields | None = None
 
+    def __fspath__(self) -> str:
+        """A run is a path-like run directory (``Path(run)``, ``gw.analyze(run)``)."""
+        return os.fspath(self.path)
+
     @property
     def manifest(self) -> dict[str, Any]:
         """``manifest.json`` (status, engine, versions, seed, timings, LAMMPS coefficients)."""
@@ -382,7 +386,7 @@ def _plan_file(plan: Mapping[str, Any], directory: Path) -> Path:
     return atomic_write_text(directory / "sweep.toml", text)
 
 
-def sweep(
+def run_sweep(
     plan_or_path: Mapping[str, Any] | PathLike,
     directory: PathLike,
     jobs: int = 1,
@@ -408,7 +412,7 @@ def sweep(
     """
     import pandas as pd
 
-    from granwaves.sweep.batch import run_sweep
+    from granwaves.sweep.batch import run_points
     from granwaves.sweep.plan import load_plan
 
     out = _path(directory, "the sweep directory")
@@ -432,7 +436,7 @@ def sweep(
         source = _path(plan_or_path, "the sweep file")
     try:
         points = load_plan(source)
-        rows = run_sweep(
+        rows = run_points(
             points,
             out,
             str(source),

@@ -34,13 +34,13 @@ OPTIONS: dict[str, tuple[Any, Any, str]] = {
 
 
 def analysis_options(**options: Any):
-    """:class:`~granwaves.analysis.pipeline.AnalysisOptions` from the keyword options
+    """:class:`~granwaves.analysis.options.AnalysisOptions` from the keyword options
     (``r``, ``force_window``, ``skip``, ``blocks``, ``bootstrap``, ``degree``,
     ``max_bins_per_sample``: the ``granwaves analyze`` flags); InputError names a bad one."""
     from granwaves.analysis.character import CharacterOptions
     from granwaves.analysis.flux import FluxOptions
-    from granwaves.analysis.pipeline import AnalysisOptions
-    from granwaves.analysis.waves import WaveOptions
+    from granwaves.analysis.options import AnalysisOptions
+    from granwaves.analysis.wavecore import WaveOptions
 
     unknown = set(options) - set(OPTIONS)
     if unknown:
@@ -71,16 +71,14 @@ def analysis_options(**options: Any):
 
 
 def _run_dirs(run_or_runs: Any) -> list[Path]:
-    from granwaves.api import Run
-
+    """The run directories given: a :class:`~granwaves.api.Run` is a path-like run
+    directory (``os.fspath(run)``), like a ``str`` or ``Path``."""
     items = run_or_runs
-    if isinstance(run_or_runs, (Run, str, os.PathLike)) or not isinstance(items, Sequence):
+    if isinstance(run_or_runs, (str, os.PathLike)) or not isinstance(items, Sequence):
         items = [run_or_runs]
     dirs = []
     for item in items:
-        if isinstance(item, Run):
-            dirs.append(item.path)
-        elif isinstance(item, (str, os.PathLike)):
+        if isinstance(item, (str, os.PathLike)):
             dirs.append(Path(item))
         else:
             raise InputError(f"analyze needs a granwaves.Run or a run directory, got {item!r}")

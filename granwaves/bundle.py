@@ -101,66 +101,6 @@ LAMMPS_BUNDLE = BundleKind(
 )
 
 
-def bundle_kind(engine: str) -> BundleKind:
-    """The bundle for ``engine`` (``lammps`` or ``liggghts``)."""
-    if engine == "liggghts":
-        from granwaves.liggghts.bundle import LIGGGHTS_BUNDLE
-
-        return LIGGGHTS_BUNDLE
-    if engine != "lammps":
-        raise InputError(f"--engine {engine!r}: bundles are for lammps or liggghts")
-    return LAMMPS_BUNDLE
-
-
-def write_single_bundle(spec: dict, directory: Path, source: str, engine: str = "lammps") -> Path:
-    """One scenario: deck.lmp, particles.data, spec.toml, job.sbatch, README.md."""
-    from granwaves.scenario import to_toml
-
-    kind = bundle_kind(engine)
-    deck, run_spec = kind.decks(spec)
-    directory.mkdir(parents=True, exist_ok=True)
-    deck.write(directory)
-    atomic_write_text(directory / SPEC_FILE, to_toml(run_spec))
-    atomic_write_text(directory / "job.sbatch", kind.job_script)
-    (directory / "job.sbatch").chmod(0o755)
-    body = f"Run it:\n\n    sbatch job.sbatch            # or: {kind.single_hint}"
-    atomic_write_text(directory / "README.md", _readme(kind, source, body, str(directory)))
-    return directory
-
-
-def write_sweep_bundle(points, directory: Path, source: str, engine: str = "lammps") -> Path:
-    """A sweep: runs/<run_id>/{deck.lmp, particles.data, spec.toml}, run_ids.txt and a
-    job array (array.sbatch); every point is checked before anything is written."""
-    from granwaves.scenario import to_toml
-    from granwaves.sweep.plan import write_plan
-
-    kind = bundle_kind(engine)
-    decks = [(p, *kind.decks(p.spec)) for p in points]  # all checked first
-    for p, deck, run_spec in decks:
-        run_dir = directory / "runs" / p.run_id
-        run_dir.mkdir(parents=True, exist_ok=True)
-        deck.write(run_dir)
-        atomic_write_text(run_dir / SPEC_FILE, to_toml(run_spec))
-    atomic_write_text(directory / "run_ids.txt", "".join(f"{p.run_id}\n" for p in points))
-    atomic_write_text(
-        directory / "array.sbatch", kind.array_script.replace("@LAST@", str(len(points) - 1))
-    )
-    (directory / "array.sbatch").chmod(0o755)
-    write_plan(directory, points, source)
-    body = (
-        f"{len(points)} runs, one per line of `run_ids.txt`. Submit them as one job array:"
-        f"\n\n    sbatch array.sbatch\n\nor run one by hand: `cd runs/<run_id> && "
-        f"{kind.run_hint}`. Re-submitting skips runs whose log is complete."
-    )
-    atomic_write_text(directory / "README.md", _readme(kind, source, body, str(directory)))
-    return directory
-
-
-def _readme(kind: BundleKind, source: str, body: str, collect_dir: str) -> str:
-    date = datetime.now(UTC).strftime("%Y-%m-%d")
-    return kind.readme.format(date=date, source=source, body=body, collect_dir=collect_dir)
-
-
 #: deck index variable -> scenario key: what a ``lmp -in deck.lmp -var NAME VALUE`` changes
 DECK_VARIABLES = {
     "steps": "run.steps",
@@ -230,16 +170,13 @@ def spec_with_variables(spec: dict, variables: dict[str, str]) -> tuple[dict, di
     return ran, changed
 
 
-def finalize_plain_run(run_dir: Path, spec: dict) -> bool:
+def finalize_lammps_run(run_dir: Path, spec: dict) -> bool:
     """Turn a plain-``lmp`` run (log + bins.chunk) into fields.npz and an ok manifest.
 
     Returns False (and writes nothing) while the log is missing or incomplete.
-    A LIGGGHTS bundle run is finalized by :mod:`granwaves.liggghts.bundle`.
+    A LIGGGHTS bundle run is finalized by :mod:`granwaves.liggghts.bundle`; which of the
+    two a run is decides :func:`granwaves.sweep.bundles.finalize_bundle_run`.
     """
-    from granwaves.liggghts.bundle import finalize_liggghts_run, is_liggghts_run
-
-    if is_liggghts_run(run_dir):
-        return finalize_liggghts_run(run_dir, spec)
     from granwaves import __version__
     from granwaves.deck import contact_mapping
     from granwaves.scenario import spec_hash
@@ -310,8 +247,8 @@ def record_collected(
         steps_per_s=steps / wall_s if wall_s else None,
         **(extra or {}),
     )
+    from granwaves.fields_mean import fields_mean_vy
     from granwaves.integrity import HASHES_KEY, output_hashes
-    from granwaves.sweep.results import fields_mean_vy
 
     manifest.update(mean_vy=fields_mean_vy(fields))
     manifest[HASHES_KEY] = output_hashes(run_dir)  # what the collected manifest vouches for

@@ -26,8 +26,6 @@ DUMP_FILE = "dump.lammpstrj"
 OUTFLOW_FILE = "outflow.dat"
 FIELDS_FILE = "fields.npz"
 MANIFEST_FILE = "manifest.json"
-DENSITY_PNG = "density.png"
-VELOCITY_PNG = "velocity.png"
 
 #: manifest statuses: written ``running`` first, then ``ok`` or ``failed``
 RUNNING, OK, FAILED = "running", "ok", "failed"
@@ -65,19 +63,19 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
 
 def atomic_write_json(path: str | os.PathLike, obj: Any) -> Path:
     """Write ``obj`` as indented JSON to ``path`` atomically (NaN written as null)."""
-    return atomic_write_text(path, json.dumps(_jsonable(obj), indent=2, sort_keys=False) + "\n")
+    return atomic_write_text(path, json.dumps(jsonable(obj), indent=2, sort_keys=False) + "\n")
 
 
-def _jsonable(obj: Any) -> Any:
+def jsonable(obj: Any) -> Any:
     """Plain-JSON copy of ``obj``: numpy scalars/arrays to Python, NaN/inf to None."""
     import math
 
     if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
+        return [jsonable(v) for v in obj]
     if hasattr(obj, "tolist") and not isinstance(obj, (str, bytes)):
-        return _jsonable(obj.tolist())
+        return jsonable(obj.tolist())
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
     return obj
@@ -97,14 +95,18 @@ RUN_OUTPUTS = (
     FIELDS_FILE,
     "overlaps.dat",  # granwaves.overlaps.OVERLAP_FILE
     "settle.log",  # granwaves.settle.SETTLE_LOG
-    "density.png",
+    "density.png",  # granwaves.plot
     "velocity.png",
+    # the analysis of the run (granwaves.analysis.outputs.write_outputs)
     "analysis.json",
     "flux_density.csv",
     "flux_density.png",
+    "branches.csv",
+    "branches.md",
     "wave_speeds.csv",
     "wave_speeds.md",
     "waves.png",
+    "tracks.png",
 )
 
 

@@ -285,8 +285,8 @@ def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> di
             facts["warnings"] = draw_pictures(run.path, fields)
     finally:
         saving.wait()
+    from granwaves.fields_mean import fields_mean_vy
     from granwaves.integrity import HASHES_KEY, output_hashes
-    from granwaves.sweep.results import fields_mean_vy
 
     facts["mean_vy"] = fields_mean_vy(fields)  # the sweep's table reads it here, not the npz
     facts[HASHES_KEY] = output_hashes(run.path)  # what this manifest vouches for

@@ -8,8 +8,8 @@ One place for the error bars of granwaves (analysis, report, validate):
 * :func:`block_mean`: a time series' mean with the standard error of block means, the
   blocks at least ``2 tau`` long; a record shorter than :data:`MIN_TAUS` tau gives no
   error (``err`` None and a note) instead of one it cannot support;
-* :func:`agree` / :func:`z_score`: two numbers agree when they differ by less than
-  :data:`AGREE_SIGMA` combined standard errors;
+* :func:`z_score`: two numbers agree when they differ by less than :data:`AGREE_SIGMA`
+  combined standard errors (:func:`granwaves.report.common.agree` says so with the z);
 * :func:`mean_over_runs`: the mean over independent runs (seeds, replicas) with the
   standard error *between* runs, the runs' own errors and chi2/dof of their scatter.
 
@@ -210,12 +210,6 @@ def z_score(a: float | None, ea: float | None, b: float | None, eb: float | None
     if se == 0:
         return 0.0 if a == b else math.copysign(math.inf, a - b)  # type: ignore[operator]
     return (a - b) / se  # type: ignore[operator]
-
-
-def agree(a: float | None, ea: float | None, b: float | None, eb: float | None) -> bool | None:
-    """|a - b| < AGREE_SIGMA combined errors; None when it cannot be tested."""
-    z = z_score(a, ea, b, eb)
-    return None if z is None else bool(abs(z) < AGREE_SIGMA)
 
 
 def significant(value: float | None, err: float | None, sigma: float = SIGNIFICANT_SIGMA) -> bool:

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from granwaves.analysis.branches import group_waves
-from granwaves.analysis.fieldsio import Fields, load_run
-from granwaves.analysis.pipeline import AnalysisOptions, analyze_runs
+from granwaves.analysis.fieldsio import load_run
+from granwaves.analysis.options import AnalysisOptions
+from granwaves.analysis.pipeline import analyze_runs
 from granwaves.analysis.synthetic import (
     PARTICLE_MASS,
     Bump,
@@ -19,6 +20,7 @@ from granwaves.analysis.synthetic import (
     synthetic_fields,
     write_run,
 )
+from granwaves.fields import Fields
 
 FLUX = parabolic_flux()
 OPTS = AnalysisOptions(r_scan=())

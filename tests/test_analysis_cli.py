@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from granwaves.analysis.fieldsio import save_fields
 from granwaves.analysis.synthetic import (
     Bump,
     parabolic_flux,
@@ -26,6 +25,7 @@ from granwaves.analysis.synthetic import (
     without_forces,
     write_run,
 )
+from granwaves.fields import save_fields
 
 FLUX = parabolic_flux()
 
@@ -110,13 +110,24 @@ def test_analyze_single_run(kinetic_run, tmp_path):
     options_id = json.loads((out / "analysis.json").read_text())["analysis_options"]["id"]
     assert all(row["analysis_options"] == options_id for row in rows)  # how it was made
     assert "| N |" in (out / "wave_speeds.md").read_text()
+    # every file the analysis writes is one a rerun into the directory removes first
+    # (granwaves.rundir.RUN_OUTPUTS: branches.csv/.md were missing, and stayed stale)
+    from granwaves.rundir import RUN_OUTPUTS, clear_stale_outputs
+
+    written = {p.name for p in out.iterdir()}
+    assert {"branches.csv", "branches.md"} <= written
+    assert written <= set(RUN_OUTPUTS), written - set(RUN_OUTPUTS)
+    clear_stale_outputs(out)
+    assert list(out.iterdir()) == []
 
 
 def test_speed_and_slope_agree_over_seeds(tmp_path):
     """10 kinetic runs: the wave speed agrees with dj/dn at <n> (|z| <= 2) in >= 70 %
     (about 90 % expected for block errors with 7 degrees of freedom)."""
     from granwaves.analysis.fieldsio import load_run
-    from granwaves.analysis.report import AnalysisOptions, FluxOptions, analyze_runs
+    from granwaves.analysis.flux import FluxOptions
+    from granwaves.analysis.options import AnalysisOptions
+    from granwaves.analysis.pipeline import analyze_runs
 
     agree = []
     for seed in range(10):
@@ -243,7 +254,8 @@ def test_analyze_too_short_writes_not_enough_data(bad_dir):
     proc = gw("analyze", d, "--json", "--no-figures")
     _bad(proc, "not enough data")
     a = json.loads(proc.stdout)  # the JSON is still written, saying why
-    assert a["wave_speed"] is None and a["wave_status"].startswith("not enough data")
+    assert a["wave_speed"] is None and a["wave_status"] == "not enough data"
+    assert a["wave_status_reason"].startswith("not enough data: ")
 
 
 def test_analyze_missing_directory(bad_dir):
@@ -290,7 +302,7 @@ def test_nonuniform_time(bad_dir):
 def test_analyze_directory_for_the_sweep(tmp_path):
     """The sweep's entry point: outputs in the run directory, flat ``summary`` scalars;
     a run too short for a wave speed is no error there (the columns stay empty)."""
-    from granwaves.analysis.report import analyze_directory
+    from granwaves.analysis.pipeline import analyze_directory
 
     f, c = _kinetic_fields(seed=5)
     d = write_run(tmp_path / "ok", f)
@@ -302,7 +314,11 @@ def test_analyze_directory_for_the_sweep(tmp_path):
     assert all(isinstance(v, (int, float, str, bool)) or v is None for v in s.values())
     short = write_run(tmp_path / "short", synthetic_fields([Bump(10.0, 10.0)], nt=100, seed=0))
     s = analyze_directory(short, figures=False)["summary"]
-    assert s["wave_speed"] is None and s["wave_status"].startswith("not enough data")
+    assert s["wave_speed"] is None and s["wave_status"] == "not enough data"
+    # one meaning: the table's wave_status is analysis.json's, the detail beside it
+    full = json.loads((short / "analysis.json").read_text())
+    assert s["wave_status"] == full["wave_status"] == full["runs"][0]["wave_status"]
+    assert s["wave_status_reason"] == full["runs"][0]["wave_status_reason"]
 
 
 def test_one_sample_run_is_not_enough_data_not_a_crash(bad_dir):

@@ -11,10 +11,8 @@ import math
 import numpy as np
 import pytest
 
-from granwaves.analysis.fieldsio import Fields
 from granwaves.analysis.flux import (
     FluxOptions,
-    autocorrelation_time,
     flux_density_curve,
     flux_samples,
     running_mean,
@@ -22,6 +20,7 @@ from granwaves.analysis.flux import (
 )
 from granwaves.analysis.synthetic import Bump, parabolic_flux, synthetic_fields, without_forces
 from granwaves.errors import InputError
+from granwaves.fields import Fields
 
 FLUX = parabolic_flux()
 
@@ -133,16 +132,6 @@ def test_running_mean():
     r = running_mean(a, 3)
     assert r[0, 0] == pytest.approx(0.5) and r[5, 0] == pytest.approx(5.0)
     assert r[-1, 0] == pytest.approx(8.5)
-
-
-def test_autocorrelation_time_of_ar1():
-    """AR(1) with phi = 0.8: tau_int = (1 + phi) / (2 (1 - phi)) = 4.5 samples."""
-    rng = np.random.default_rng(0)
-    x = np.zeros(200_000)
-    e = rng.standard_normal(x.size)
-    for i in range(1, x.size):
-        x[i] = 0.8 * x[i - 1] + e[i]
-    assert autocorrelation_time(x) == pytest.approx(4.5, rel=0.1)
 
 
 def test_no_steady_bins_is_an_input_error():

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from granwaves.analysis.fieldsio import load_fields, read_spec
 from granwaves.dumpbins import fields_from_dump
+from granwaves.fields import load_fields, read_spec
 
 
 def gw(*args) -> subprocess.CompletedProcess:

@@ -15,14 +15,11 @@ import numpy as np
 import pytest
 
 from granwaves.analysis.synthetic import Bump, synthetic_fields
-from granwaves.analysis.waves import (
-    WaveOptions,
-    block_bounds,
-    correlation_map,
-    density_fluctuations,
-    measure_waves,
-)
+from granwaves.analysis.wavecore import WaveOptions, density_fluctuations
+from granwaves.analysis.waves import measure_waves
+from granwaves.analysis.xcorr import correlation_map
 from granwaves.errors import InputError
+from granwaves.stats import block_bounds
 
 METHODS = ("xcorr", "fourier")
 
@@ -222,9 +219,9 @@ def test_fluctuations_and_blocks():
     x, how = density_fluctuations(f)
     assert how == "spatial mean"
     assert np.allclose(x.mean(axis=1), 0.0)
-    bounds = block_bounds(1000, 8, 32)
+    bounds = block_bounds(1000, 32, 8)  # (samples, min length, max blocks)
     assert len(bounds) == 8 and bounds[0] == (0, 125) and bounds[-1][1] == 1000
-    assert block_bounds(100, 8, 32) == [(0, 33), (33, 66), (66, 99)]
+    assert block_bounds(100, 32, 8) == [(0, 33), (33, 66), (66, 99)]
 
 
 def test_options_change_the_guard():

@@ -161,8 +161,8 @@ def test_with_overrides_resolves_dt_from_contact_again():
         (lambda: gw.open_run("/no/such/run"), "/no/such/run"),
         (lambda: gw.analyze("/no/such/run"), "/no/such/run"),
         (lambda: gw.analyze([]), "at least one run"),
-        (lambda: gw.sweep(TUBE, "/tmp/x", jobs=0), "jobs"),
-        (lambda: gw.sweep(TUBE, "/tmp/x", executor="pbs"), "executor"),
+        (lambda: gw.run_sweep(TUBE, "/tmp/x", jobs=0), "jobs"),
+        (lambda: gw.run_sweep(TUBE, "/tmp/x", executor="pbs"), "executor"),
     ],
 )
 def test_bad_input_is_an_input_error_naming_it(call, named):
@@ -204,10 +204,10 @@ def test_sweep_from_a_dict_and_from_its_file(tmp_path):
         "set": {"run.steps": 2000, "run.dump": False},
         "grid": {"particles.seed": [1, 2]},
     }
-    table = gw.sweep(plan, tmp_path / "sw")
+    table = gw.run_sweep(plan, tmp_path / "sw")
     assert list(table["status"]) == ["ok", "ok"]
     assert list(table["particles.seed"]) == [1, 2]
-    again = gw.sweep(tmp_path / "sw" / "sweep.toml", tmp_path / "sw")  # resumes: no rerun
+    again = gw.run_sweep(tmp_path / "sw" / "sweep.toml", tmp_path / "sw")  # resumes: no rerun
     assert list(again["run_id"]) == list(table["run_id"])
     assert list(again["wall_s"]) == list(table["wall_s"])
     assert gw.collect_sweep(tmp_path / "sw")["run_id"].tolist() == table["run_id"].tolist()

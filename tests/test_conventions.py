@@ -80,7 +80,8 @@ def test_run_mean_reads_as_its_mean():
 
 def test_branch_speed_as_attribute_and_item_agree(tmp_path):
     from granwaves.analysis.fieldsio import load_run
-    from granwaves.analysis.pipeline import AnalysisOptions, analyze_runs
+    from granwaves.analysis.options import AnalysisOptions
+    from granwaves.analysis.pipeline import analyze_runs
 
     fields = [synthetic_fields([Bump(12.0, 8.0, 1.5, 3.0)], seed=s) for s in range(2)]
     runs = [load_run(write_run(tmp_path / f"r{i}", f)) for i, f in enumerate(fields)]

@@ -44,7 +44,8 @@ def test_one_sample_point_does_not_crash_the_sweep(tmp_path, tube_spec_file, job
     rows = _rows(tmp_path / "out")
     assert [r["run.steps"] for r in rows] == ["50", "1500"]
     assert [r["status"] for r in rows] == ["ok", "ok"]
-    assert "not enough data" in rows[0]["wave_status"]
+    assert rows[0]["wave_status"] == "not enough data"  # a status, as in analysis.json
+    assert rows[0]["wave_status_reason"].startswith("not enough data: ")
     assert proc.returncode == 0
 
 
@@ -314,7 +315,7 @@ def test_non_empty_foreign_directory_is_refused(tmp_path, tube_spec_file):
 
 
 def test_run_takes_the_sweeps_lock(tmp_path, tube_spec_file):
-    from granwaves.sweep.results import run_lock
+    from granwaves.rundir import run_lock
 
     run = tmp_path / "r"
     with run_lock(run) as mine:

@@ -7,9 +7,9 @@ import json
 import pytest
 from conftest import granwaves
 
+from granwaves.report.common import agree, mean_of_runs
 from granwaves.report.markdown import table
 from granwaves.report.runs import QUICK_MAX_STEPS, QUICK_SAMPLES, shorten, thin
-from granwaves.report.studies import agree, mean_of_runs
 from granwaves.sweep.plan import load_plan
 
 

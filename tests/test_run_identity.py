@@ -13,7 +13,8 @@ import pytest
 from conftest import granwaves
 
 from granwaves.analysis.fieldsio import load_run
-from granwaves.analysis.pipeline import AnalysisOptions, analyze_runs
+from granwaves.analysis.options import AnalysisOptions
+from granwaves.analysis.pipeline import analyze_runs
 from granwaves.analysis.synthetic import Bump, synthetic_fields, write_run
 
 OPTS = AnalysisOptions(r_scan=())

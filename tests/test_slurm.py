@@ -86,7 +86,7 @@ def test_slurm_array_limit_progress_and_wait_timeout(slurm_cluster, tmp_path, tu
     growing pause (issue 24)."""
     from granwaves.errors import RunFailed
     from granwaves.sweep import slurm
-    from granwaves.sweep.batch import run_sweep
+    from granwaves.sweep.batch import run_points
     from granwaves.sweep.plan import load_plan
 
     assert list(zip(range(6), slurm.poll_intervals(1.0, 1.5, 3.0), strict=False)) == [
@@ -99,7 +99,7 @@ def test_slurm_array_limit_progress_and_wait_timeout(slurm_cluster, tmp_path, tu
     )
     points, out = load_plan(f), tmp_path / "sw"
     jobs = []
-    run_sweep(points, out, str(f), executor="slurm", engine="numpy", wait=False,
+    run_points(points, out, str(f), executor="slurm", engine="numpy", wait=False,
               array_limit=1, on_submit=jobs.append)  # fmt: skip
     script = (out / "slurm" / "array.sbatch").read_text()
     assert "#SBATCH --array=0-2%1" in script
@@ -117,7 +117,7 @@ def test_slurm_array_limit_progress_and_wait_timeout(slurm_cluster, tmp_path, tu
     for p in points[:2]:  # two damaged points must run again
         (out / "runs" / p.run_id / "fields.npz").write_bytes(os.urandom(500))
     rows: list[dict] = []
-    table = run_sweep(points, out, str(f), executor="slurm", engine="numpy",
+    table = run_points(points, out, str(f), executor="slurm", engine="numpy",
                       array_limit=2, on_row=rows.append)  # fmt: skip
     assert sorted(r["run_id"] for r in rows) == sorted(p.run_id for p in points)
     assert sorted(r.get("skipped", False) for r in rows) == [False, False, True]

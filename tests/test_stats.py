@@ -15,7 +15,6 @@ import pytest
 from scipy.signal import lfilter
 
 from granwaves.stats import (
-    agree,
     autocorrelation_time,
     block_error,
     block_mean,
@@ -97,7 +96,7 @@ def test_mean_over_runs_uses_the_scatter_between_runs():
 
 
 def test_agreement_and_chi2():
-    assert agree(10.0, 1.0, 12.0, 1.0) and not agree(10.0, 1.0, 14.0, 1.0)
-    assert agree(None, 1.0, 1.0, 1.0) is None and z_score(1.0, None, 2.0, None) is None
+    assert z_score(10.0, 1.0, 12.0, 1.0) == pytest.approx(-math.sqrt(2.0))
+    assert z_score(None, 1.0, 1.0, 1.0) is None and z_score(1.0, None, 2.0, None) is None
     chi2, dof = consistency_chi2([1.0, 3.0], [1.0, 1.0])
     assert (chi2, dof) == (2.0, 1)

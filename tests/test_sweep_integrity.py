@@ -153,5 +153,5 @@ def test_refused_api_sweep_leaves_no_sweep_toml(tmp_path, tube_spec_file):
     out = tmp_path / "new" / "sweep"
     plan = {"base": str(tube_spec_file), "grid": {"particles.count": [40, -5]}}
     with pytest.raises(InputError):
-        gw.sweep(plan, out, engine="numpy")
+        gw.run_sweep(plan, out, engine="numpy")
     assert not (out / "sweep.toml").exists() and not out.exists()

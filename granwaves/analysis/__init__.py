@@ -34,6 +34,9 @@ Modules (matplotlib is imported only by figures; dumps are binned by granwaves.d
 #: fraction of the record dropped as transient, by ``analyze`` and ``waves`` alike
 DEFAULT_SKIP = 0.1
 
+#: the wave status of a run too short for a wave speed (``wave_status_reason`` says why)
+NOT_ENOUGH_DATA = "not enough data"
+
 
 def direction_of(speed: float) -> str:
     """The one sign convention of every command (docs/design.md): speeds are lab-frame,

@@ -29,8 +29,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from granwaves.analysis.fieldsio import Fields
-from granwaves.analysis.wavecore import block_bounds, fan_bands, fan_filter
+from granwaves.analysis.wavecore import fan_bands, fan_filter
+from granwaves.fields import Fields
+from granwaves.stats import block_bounds
 
 
 @dataclass(frozen=True)
@@ -139,7 +140,7 @@ def characterise(
     dn, dv, occ, sign = _fluctuations(fields)
     du = sign * dv
     dt, dy = fields.dt, fields.dy
-    bounds = block_bounds(fields.nt, opts.n_blocks, opts.min_block)
+    bounds = block_bounds(fields.nt, opts.min_block, opts.n_blocks)
     corr_all = _pearson(dn, du, occ)
     mean_v, mean_n = fields.mean_vy(), fields.mean_density()
     t_record = fields.nt * dt

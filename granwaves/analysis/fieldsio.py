@@ -3,7 +3,7 @@
 Every problem with a file is an :class:`~granwaves.errors.InputError` that names the
 file and the key or shape at fault, so the command line exits 2 without a traceback.
 The :class:`~granwaves.fields.Fields` container itself lives in :mod:`granwaves.fields`
-and is re-exported here.
+(import it from there).
 """
 
 from __future__ import annotations
@@ -16,14 +16,7 @@ from typing import Any
 import numpy as np
 
 from granwaves.errors import InputError
-from granwaves.fields import (  # noqa: F401 - re-exported for the analysis modules
-    FORCE_KEYS,
-    REQUIRED_KEYS,
-    Fields,
-    load_fields,
-    save_fields,
-    validate,
-)
+from granwaves.fields import Fields, load_fields
 from granwaves.integrity import Integrity, require_intact
 from granwaves.rundir import DUMP_FILE, FIELDS_FILE, MANIFEST_FILE, SPEC_FILE
 

@@ -18,8 +18,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from granwaves.analysis.fieldsio import Fields
 from granwaves.errors import InputError
+from granwaves.fields import Fields
+from granwaves.stats import autocorrelation_time
 
 
 @dataclass(frozen=True)
@@ -131,24 +132,6 @@ def density_groups(samples: Sequence[FluxSamples], n_groups: int) -> np.ndarray:
         return (np.arange(counts.min(), counts.max() + 2) - 0.5) / a
     lo, hi = np.percentile(allv, [0.5, 99.5])
     return np.linspace(lo, hi, n_groups + 1)
-
-
-def autocorrelation_time(series: np.ndarray) -> float:
-    """Integrated autocorrelation time (samples) with Sokal's automatic window (c = 5)."""
-    x = np.asarray(series, dtype=float)
-    x = x[np.isfinite(x)]
-    if x.size < 8 or np.var(x) == 0:
-        return 0.5
-    x = x - x.mean()
-    f = np.fft.rfft(x, n=2 * x.size)
-    acf = np.fft.irfft(f * np.conj(f))[: x.size]
-    acf = acf / acf[0]
-    tau = 0.5
-    for m in range(1, x.size):
-        tau += acf[m]
-        if m >= 5 * tau:
-            break
-    return max(0.5, float(tau))
 
 
 @dataclass

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from granwaves.analysis.fieldsio import Fields
+from granwaves.fields import Fields
 from granwaves.stats import AGREE_SIGMA, SIGNIFICANT_SIGMA, z_score
 
 #: a contrast "grows" only if it grows by at least this factor over the record

@@ -14,15 +14,15 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from granwaves.analysis import DEFAULT_SKIP, direction_of
+from granwaves.analysis import NOT_ENOUGH_DATA, direction_of
 from granwaves.analysis.branches import build_branches
-from granwaves.analysis.character import CharacterOptions, characterise
-from granwaves.analysis.fieldsio import Fields, Run
+from granwaves.analysis.character import characterise
+from granwaves.analysis.fieldsio import Run
 from granwaves.analysis.flux import (
     FluxDensityCurve,
     FluxOptions,
@@ -31,6 +31,8 @@ from granwaves.analysis.flux import (
     residence_window,
 )
 from granwaves.analysis.kinetic import chord_slope, compare, judge
+from granwaves.analysis.options import AnalysisOptions
+from granwaves.analysis.outputs import write_outputs
 from granwaves.analysis.regimes import (
     INVALID,
     REGIMES,
@@ -38,24 +40,12 @@ from granwaves.analysis.regimes import (
     stagnant_zones,
 )
 from granwaves.analysis.result import Analysis, FluxDensity, RunAnalysis, WaveTest
-from granwaves.analysis.tracking import TrackingOptions
 from granwaves.analysis.validity import check_validity
-from granwaves.analysis.waves import NotEnoughData, WaveOptions, WaveResult, measure_waves
+from granwaves.analysis.wavecore import NotEnoughData
+from granwaves.analysis.waves import WaveResult, measure_waves
 from granwaves.errors import InputError
+from granwaves.fields import Fields
 from granwaves.stats import autocorrelation_time, block_mean, mean_over_runs
-
-#: steady-state thresholds r of the sensitivity scan (the paper: "0.1 to infinity")
-R_SCAN = (0.5, 1.0, 2.0, math.inf)
-
-
-@dataclass(frozen=True)
-class AnalysisOptions:
-    skip: float = DEFAULT_SKIP
-    waves: WaveOptions = field(default_factory=WaveOptions)
-    flux: FluxOptions = field(default_factory=FluxOptions)
-    character: CharacterOptions = field(default_factory=CharacterOptions)
-    r_scan: tuple[float, ...] = R_SCAN
-    tracking: TrackingOptions = field(default_factory=TrackingOptions)
 
 
 def density_contrast(fields: Fields) -> float:
@@ -163,9 +153,9 @@ def analyze_run(run: Run, opts: AnalysisOptions | None = None) -> RunAnalysis:
         status = reason = res.status
         tests = _wave_tests(fields, res, curve, (flow.mean, flow.err), opts)
     except NotEnoughData as exc:
-        status = f"not enough data: {exc}"
+        status = NOT_ENOUGH_DATA  # one word, in analysis.json and the sweep table alike
         # without the file name: the same run gives the same table row wherever it ran
-        reason = f"not enough data: {str(exc).replace(f'{fields.source}: ', '', 1)}"
+        reason = f"{NOT_ENOUGH_DATA}: {str(exc).replace(f'{fields.source}: ', '', 1)}"
     slope, slope_err = curve.slope_at(fields.mean_density()) if curve else (None, None)
     tracking, patterns = _tracked(fields, res, opts)
     return RunAnalysis(
@@ -386,50 +376,6 @@ def analyze_point(
     return analyze_runs(runs, opts, failed)
 
 
-def write_outputs(analysis: Analysis, out: Path, figures: bool = True) -> dict:
-    """Write analysis.json, flux_density.csv, branches.csv/.md, wave_speeds.csv/.md (and
-    figures) to ``out``; return the JSON written as analysis.json."""
-    from granwaves.analysis import tables
-    from granwaves.rundir import atomic_write_json, atomic_write_text
-
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    drawn: list[str] = []
-    t0 = time.perf_counter()
-    if figures:
-        from granwaves.analysis.figures import plot_flux_density, plot_waves
-
-        p = plot_flux_density(analysis, out / "flux_density.png")
-        drawn += [str(p)] if p else []
-        for r in analysis.runs:
-            name = "waves.png" if len(analysis.runs) == 1 else f"waves_{r.label}.png"
-            p = plot_waves(r, out / name)
-            drawn += [str(p)] if p else []
-        drawn += _draw_tracks(analysis, out)
-    for r in analysis.runs:  # the run's own space-time diagrams (granwaves.plot), when present
-        own = (Path(r.path) / "density.png", Path(r.path) / "velocity.png")
-        drawn += [str(p) for p in own if p.exists()]
-    analysis.timing["figures_s"] = time.perf_counter() - t0
-    analysis.figures = drawn
-    options_id = (analysis.provenance.get("analysis_options") or {}).get("id")
-    rows = [{**r, "analysis_options": options_id} for r in tables.run_rows(analysis)]
-    branch_rows = [{**r, "analysis_options": options_id} for r in tables.branch_rows(analysis)]
-    made_by = f"\n\nAnalysis options: `{options_id}` (analysis.json, `analysis_options`).\n"
-    files = {
-        "flux_density.csv": tables.flux_csv(analysis.flux_density.pooled, options_id),
-        "branches.csv": tables.to_csv(branch_rows),
-        "branches.md": tables.branch_markdown(analysis).rstrip("\n") + made_by,
-        "wave_speeds.csv": tables.to_csv(rows),
-        "wave_speeds.md": tables.run_markdown(rows).rstrip("\n") + made_by,
-    }
-    for name, text in files.items():
-        atomic_write_text(out / name, text)
-    analysis.outputs = [str(out / f) for f in ("analysis.json", *files)]
-    data = analysis.to_json()
-    atomic_write_json(out / "analysis.json", data)  # last: its presence means done
-    return data
-
-
 def analyze_directory(
     run_dir: str | Path, figures: bool = True, opts: AnalysisOptions | None = None
 ) -> dict:
@@ -442,16 +388,3 @@ def analyze_directory(
 
     run = load_run(run_dir)
     return write_outputs(analyze_runs([run], opts), Path(run_dir), figures=figures)
-
-
-def _draw_tracks(analysis: Analysis, out: Path) -> list[str]:
-    """``tracks.png`` (``tracks_<run>.png``): each run's tracks over its density picture."""
-    from granwaves.analysis.tracking_plot import plot_tracks
-
-    drawn = []
-    for r in analysis.runs:
-        if r.tracking is None:
-            continue
-        name = "tracks.png" if len(analysis.runs) == 1 else f"tracks_{r.label}.png"
-        drawn.append(str(plot_tracks(r.fields, r.tracking, out / name, title=r.label)))
-    return drawn

@@ -14,6 +14,8 @@ import json
 import math
 from typing import Any
 
+from granwaves.analysis.options import AnalysisOptions
+
 #: the summary column (and ``analysis.json`` key) naming the options
 OPTIONS_KEY = "analysis_options"
 
@@ -37,8 +39,6 @@ def options_record(opts) -> dict[str, Any]:
 
 def default_options_id() -> str:
     """The id of the default options (``granwaves analyze`` without flags, the sweep's)."""
-    from granwaves.analysis.pipeline import AnalysisOptions
-
     return options_record(AnalysisOptions())["id"]
 
 

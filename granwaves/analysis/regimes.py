@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from granwaves.analysis.fieldsio import Fields
+from granwaves.fields import Fields
 
 STATIC = "static column"
 ACCELERATING = "accelerating"

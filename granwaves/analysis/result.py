@@ -10,14 +10,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
+from granwaves.analysis import tables
 from granwaves.analysis.branches import Branch
-from granwaves.analysis.fieldsio import Fields
+from granwaves.analysis.figures import plot_flux_density, plot_waves
 from granwaves.analysis.flux import FluxDensityCurve
-from granwaves.analysis.kinetic import Comparison
+from granwaves.analysis.kinetic import Comparison, compare
+from granwaves.analysis.outputs import write_outputs
 from granwaves.analysis.validity import Validity
 from granwaves.analysis.waves import WaveResult
+from granwaves.errors import InputError
+from granwaves.fields import Fields
+from granwaves.rundir import jsonable
 from granwaves.stats import BlockEstimate, RunMean
 
 #: format version of analysis.json
@@ -94,8 +100,8 @@ class RunAnalysis:
     regime: dict[str, Any]
     stagnant_zones: dict[str, Any] | None
     density_contrast: float
-    wave_status: str
-    wave_status_reason: str
+    wave_status: str  # "ok", "no significant wave", "aliased" or NOT_ENOUGH_DATA
+    wave_status_reason: str  # the status with its detail (no file name)
     waves: WaveResult | None
     tests: list[WaveTest]
     curve: FluxDensityCurve | None  # the run's own flux-density curve
@@ -125,8 +131,6 @@ class RunAnalysis:
         return strong[0] if strong else None
 
     def speed_vs_slope(self) -> Comparison:
-        from granwaves.analysis.kinetic import compare
-
         d = self.dominant
         return compare(
             d.speed if d else None, d.speed_err if d else None, self.flux_slope, self.flux_slope_err
@@ -299,15 +303,10 @@ class Analysis:
 
     def plot_flux_density(self, ax=None):
         """Per-run flux-density curves with bands and the pooled fit (matplotlib axes)."""
-        from granwaves.analysis.figures import plot_flux_density
-
         return plot_flux_density(self, ax=ax)
 
     def plot_waves(self, ax=None, run: int = 0):
         """Space-time correlation of one run's density with its waves' ridges."""
-        from granwaves.analysis.figures import plot_waves
-        from granwaves.errors import InputError
-
         if isinstance(run, bool) or not isinstance(run, int) or not 0 <= run < len(self.runs):
             raise InputError(f"run must be an index in [0, {len(self.runs)}), got {run!r}")
         return plot_waves(self.runs[run], ax=ax)
@@ -315,21 +314,13 @@ class Analysis:
     def write(self, out, figures: bool = True) -> dict:
         """Write ``analysis.json``, the tables (and figures) to folder ``out``, as
         ``granwaves analyze -o OUT`` does; return the JSON written."""
-        from pathlib import Path
-
-        from granwaves.analysis.pipeline import write_outputs
-
         return write_outputs(self, Path(out), figures)
 
     def summary(self) -> dict[str, Any]:
         """Flat scalars of a single-run analysis (the sweep table's columns)."""
-        from granwaves.analysis.tables import summary
-
-        return summary(self)
+        return tables.summary(self)
 
     def to_json(self) -> dict:
-        from granwaves.rundir import _jsonable
-
         out: dict[str, Any] = {
             "schema": SCHEMA,
             "paper": PAPER,
@@ -354,7 +345,7 @@ class Analysis:
             for key in SINGLE_RUN_KEYS:  # one run: its results at the top level too
                 out[key] = run.get(key)
             out["summary"] = {**self.summary(), **_provenance_columns(self.provenance)}
-        return _jsonable(out)
+        return jsonable(out)
 
 
 #: a single run's results repeated at the top level of analysis.json
@@ -363,6 +354,7 @@ SINGLE_RUN_KEYS = (
     "wave_speed_err",
     "wave_method",
     "wave_status",
+    "wave_status_reason",
     "mean_vy",
     "mean_density",
     "N",

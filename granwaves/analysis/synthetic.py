@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from scipy.special import erf
 
-from granwaves.analysis.fieldsio import Fields
+from granwaves.fields import Fields
 from granwaves.rundir import FIELDS_FILE, MANIFEST_FILE, SPEC_FILE
 
 #: the paper's tube (Fig. fig:mdtube): 15 bins of 1 cm, samples every 100 x 5e-5 s
@@ -206,7 +206,7 @@ def write_run(
     engine: str = "synthetic",
 ) -> Path:
     """A minimal run directory (``fields.npz``, ``manifest.json``, ``spec.toml``)."""
-    from granwaves.analysis.fieldsio import save_fields
+    from granwaves.fields import save_fields
     from granwaves.rundir import atomic_write_json, atomic_write_text
 
     directory = Path(directory)

@@ -32,8 +32,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from granwaves.analysis.fieldsio import Fields
 from granwaves.analysis.synthetic import PAPER_TUBE, Bump, expected_density, parabolic_flux
+from granwaves.fields import Fields
 
 CLASSES = ("kinetic", "advected", "dynamic", "rigid")
 #: the verdict each class must get

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from granwaves.analysis.fieldsio import Fields
 from granwaves.errors import InputError
+from granwaves.fields import Fields
 
 
 class NotEnoughData(InputError):
@@ -101,15 +101,6 @@ def merge_blocks(estimates: list[float], group: int) -> list[float]:
         seg = [e for e in estimates[i : i + group] if np.isfinite(e)]
         out.append(float(np.mean(seg)) if seg else math.nan)
     return out
-
-
-def block_bounds(nt: int, n_blocks: int, min_block: int) -> list[tuple[int, int]]:
-    """Up to ``n_blocks`` equal consecutive blocks of at least ``min_block`` samples."""
-    nb = min(n_blocks, nt // min_block)
-    if nb < 1:
-        return []
-    size = nt // nb
-    return [(i * size, (i + 1) * size) for i in range(nb)]
 
 
 def parabolic_peak(y0: float, y1: float, y2: float) -> tuple[float, float]:

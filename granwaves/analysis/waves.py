@@ -25,27 +25,24 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from granwaves.analysis.fieldsio import Fields
 from granwaves.analysis.spectral import fourier_block_speed, fourier_detect, open_detect
-from granwaves.analysis.wavecore import (  # noqa: F401 (re-exported)
+from granwaves.analysis.wavecore import (
     Candidate,
     NotEnoughData,
     WaveOptions,
-    block_bounds,
     density_fluctuations,
     fan_bands,
     fan_filter,
     merge_blocks,
     pattern_tau,
 )
-from granwaves.analysis.xcorr import (  # noqa: F401 (re-exported)
-    CorrelationMap,
-    correlation_map,
+from granwaves.analysis.xcorr import (
     xcorr_block_speed,
     xcorr_detect,
 )
 from granwaves.errors import InputError
-from granwaves.stats import BLOCK_TAUS, MIN_BLOCKS, block_error, short_record_note
+from granwaves.fields import Fields
+from granwaves.stats import BLOCK_TAUS, MIN_BLOCKS, block_bounds, block_error, short_record_note
 
 
 @dataclass
@@ -297,7 +294,7 @@ def _fourier_blocks(
         k1 = 2 * np.pi / (nb * dy)
         needed = 6.0 * 2 * np.pi / (k1 * max(gap, 1e-9) * dt)  # samples per block
         n_blocks = int(np.clip(nt // max(1, int(needed)), 4, opts.n_blocks))
-    return [x[a:b] for a, b in block_bounds(nt, n_blocks, opts.min_block)]
+    return [x[a:b] for a, b in block_bounds(nt, opts.min_block, n_blocks)]
 
 
 def _same_wave(a: Candidate, b: Candidate) -> bool:
@@ -381,7 +378,7 @@ def measure_waves(
         result.status = "no significant wave"
         result.notes.append("the density does not fluctuate")
         return result
-    bounds = block_bounds(fields.nt, opts.n_blocks, opts.min_block)
+    bounds = block_bounds(fields.nt, opts.min_block, opts.n_blocks)
     blocks = [x[a:b] for a, b in bounds]
     t_block = bounds[0][1] - bounds[0][0]
     lag_b = min(opts.max_lag, t_block // 2)

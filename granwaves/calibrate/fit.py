@@ -29,7 +29,7 @@ from granwaves.calibrate.chi2 import (
 )
 from granwaves.calibrate.observables import evaluate_point, observe
 from granwaves.calibrate.targets import Target
-from granwaves.rundir import _jsonable, atomic_write_json, atomic_write_text
+from granwaves.rundir import atomic_write_json, atomic_write_text, jsonable
 
 CSV_FILE = "calibration.csv"
 BEST_FILE = "best.json"
@@ -199,7 +199,7 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], summary: dict[str, Any]
     atomic_write_json(out / BEST_FILE, summary)
     from granwaves.calibrate.markdown import summary_markdown
 
-    atomic_write_text(out / SUMMARY_FILE, summary_markdown(_jsonable(summary)))
+    atomic_write_text(out / SUMMARY_FILE, summary_markdown(jsonable(summary)))
 
 
 def run_fit(

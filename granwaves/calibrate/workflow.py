@@ -184,12 +184,12 @@ def run_sweeps(
 ) -> None:
     """Run (or resume) every sweep as ``granwaves sweep`` does (granwaves.sweep.batch);
     on SLURM every job array is submitted first, then all are waited for."""
-    from granwaves.sweep.batch import run_sweep
+    from granwaves.sweep.batch import run_points
     from granwaves.sweep.table import write_results
 
     submitted: list[str] = []
     for s in sweeps:
-        run_sweep(
+        run_points(
             s.points,
             s.directory,
             str(s.path),

@@ -18,7 +18,7 @@ import math
 import re
 import sys
 
-from granwaves.analysis import DEFAULT_SKIP
+from granwaves.analysis import DEFAULT_SKIP, NOT_ENOUGH_DATA
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -55,8 +55,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _options(args: argparse.Namespace):
     from granwaves.analysis.character import CharacterOptions
     from granwaves.analysis.flux import FluxOptions
-    from granwaves.analysis.pipeline import AnalysisOptions
-    from granwaves.analysis.waves import WaveOptions
+    from granwaves.analysis.options import AnalysisOptions
+    from granwaves.analysis.wavecore import WaveOptions
     from granwaves.errors import InputError
 
     if not args.r > 0:
@@ -87,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from granwaves.analysis.fieldsio import load_run
-    from granwaves.analysis.pipeline import analyze_runs, write_outputs
+    from granwaves.analysis.outputs import write_outputs
+    from granwaves.analysis.pipeline import analyze_runs
     from granwaves.analysis.tables import run_rows
     from granwaves.errors import InputError
 
@@ -100,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     data = write_outputs(analysis, out, figures=not args.no_figures)
     for notice in analysis.notices:
         sys.stderr.write(f"granwaves analyze: notice: {notice}\n")
-    short = [r for r in analysis.runs if r.wave_status.startswith("not enough")]
+    short = [r for r in analysis.runs if r.wave_status == NOT_ENOUGH_DATA]
     if args.json:
         print(json.dumps(data))
     else:
@@ -114,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
     if short:
         sys.stderr.write(
             "granwaves analyze: "
-            + "; ".join(f"{r.path}: {_reason(r.wave_status)}" for r in short)
+            + "; ".join(f"{r.path}: {_reason(_with_source(r))}" for r in short)
             + "\n"
         )
         return 2
@@ -154,6 +155,12 @@ def _wave_line(w) -> str:
         f"wave {w.direction}: {_pm(w.speed.mean, w.speed.err)} cm/s ({methods}) in "
         f"{w.n_runs}/{w.n_runs_total} runs  verdict={w.verdict}{flag}"
     )
+
+
+def _with_source(r) -> str:
+    """The run's wave-status reason with the file its fields came from put back."""
+    prefix = f"{NOT_ENOUGH_DATA}: "
+    return r.wave_status_reason.replace(prefix, f"{prefix}{r.fields.source}: ", 1)
 
 
 def _reason(status: str) -> str:

@@ -29,8 +29,8 @@ def is_sweep_file(path: str) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
-    from granwaves.bundle import write_single_bundle, write_sweep_bundle
     from granwaves.errors import InputError
+    from granwaves.sweep.bundles import write_single_bundle, write_sweep_bundle
 
     out = Path(args.output)
     if is_sweep_file(args.spec):

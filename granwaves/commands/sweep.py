@@ -86,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--array-limit must be at least 1, got {args.array_limit}")
     if args.wait_timeout is not None and not args.wait_timeout > 0:
         raise InputError(f"--wait-timeout must be positive, got {args.wait_timeout}")
-    from granwaves.sweep.batch import run_sweep
+    from granwaves.sweep.batch import run_points
     from granwaves.sweep.plan import load_plan
     from granwaves.sweep.table import status_counts
 
@@ -100,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
         if args.no_wait:
             sys.stderr.write(f"collect later with: granwaves sweep --collect {out}\n")
 
-    rows = run_sweep(
+    rows = run_points(
         points,
         out,
         str(args.sweep),
@@ -179,12 +179,11 @@ def _task(args: argparse.Namespace) -> int:
 
 def _collect(directory: Path, args: argparse.Namespace) -> int:
     """Results from what runs left: granwaves runs, or plain-lmp runs of a bundle."""
-    from granwaves.bundle import finalize_plain_run
     from granwaves.errors import InputError
     from granwaves.rundir import MANIFEST_FILE, SPEC_FILE
     from granwaves.scenario import load
-    from granwaves.sweep.collect import collect_points
-    from granwaves.sweep.execute import analyze_run
+    from granwaves.sweep.bundles import finalize_bundle_run
+    from granwaves.sweep.collect import collect_points, write_run_analysis
     from granwaves.sweep.plan import read_plan
     from granwaves.sweep.table import status_counts, write_results
 
@@ -202,7 +201,7 @@ def _collect(directory: Path, args: argparse.Namespace) -> int:
                 + "--collect rewrites only the manifests it wrote itself (plain-lmp bundle "
                 "runs); rerun the run, or analyse it with granwaves analyze"
             )
-        if not finalize_plain_run(directory, spec):
+        if not finalize_bundle_run(directory, spec):
             raise InputError(f"{directory}: the run has not finished (log.lammps incomplete)")
         from granwaves.sweep.results import read_json
 
@@ -210,7 +209,7 @@ def _collect(directory: Path, args: argparse.Namespace) -> int:
         if manifest.get("status") != "ok":
             sys.stderr.write(f"granwaves sweep: {directory} failed: {manifest.get('error')}\n")
             return 1
-        analyze_run(directory)
+        write_run_analysis(directory)
         sys.stderr.write(f"granwaves sweep: collected {directory}\n")
         return 0
     keys, points = read_plan(directory)

@@ -72,7 +72,7 @@ def summary(case: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from granwaves.rundir import _jsonable
+    from granwaves.rundir import jsonable
     from granwaves.validate.suite import run_suite
 
     def report(case: dict) -> None:
@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
 
     result = run_suite(quick=args.quick, workdir=args.keep, only=args.cases or None, report=report)
     if args.json:
-        print(json.dumps(_jsonable(result)))
+        print(json.dumps(jsonable(result)))
     else:
         word = "passed" if result["passed"] else "FAILED"
         n_ok = sum(c["passed"] for c in result["cases"])

@@ -32,7 +32,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _options(args: argparse.Namespace):
-    from granwaves.analysis.waves import WaveOptions
+    from granwaves.analysis.wavecore import WaveOptions
     from granwaves.errors import InputError
 
     if args.blocks < 4:
@@ -69,9 +69,9 @@ def _describe(result: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from granwaves.analysis.fieldsio import load_fields
     from granwaves.analysis.waves import measure_waves
-    from granwaves.rundir import _jsonable
+    from granwaves.fields import load_fields
+    from granwaves.rundir import jsonable
     from granwaves.stats import autocorrelation_time
 
     opts = _options(args)
@@ -86,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
         + ("" if fields.has_forces else "; the file has no wall_fy/mass/gravity"),
     }
     if args.json:
-        print(json.dumps(_jsonable(result)))
+        print(json.dumps(jsonable(result)))
     else:
         print(_describe(result))
     return 0

@@ -15,10 +15,11 @@ import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from granwaves.analysis.pipeline import AnalysisOptions, analyze_point
+from granwaves.analysis.options import AnalysisOptions
+from granwaves.analysis.pipeline import analyze_point
 from granwaves.analysis.result import Analysis
 from granwaves.rundir import MANIFEST_FILE
-from granwaves.stats import RunMean, mean_over_runs, z_score
+from granwaves.stats import AGREE_SIGMA, RunMean, mean_over_runs, z_score
 from granwaves.sweep.plan import Point
 
 #: the report's analysis: no r-scan (the fdtube section makes its own)
@@ -71,11 +72,12 @@ def pm(value: float | None, err: float | None, digits: int = 1) -> str:
 
 
 def agree(a: float | None, ea: float | None, b: float, eb: float | None) -> tuple[bool, float]:
-    """|a - b| < 2 sqrt(ea^2 + eb^2); returns (agrees, |z|) (False, nan if untestable)."""
+    """|a - b| < AGREE_SIGMA sqrt(ea^2 + eb^2); returns (agrees, |z|) (False, nan if
+    untestable)."""
     z = z_score(a, ea, b, eb)
     if z is None:
         return False, math.nan
-    return abs(z) < 2.0, abs(z)
+    return abs(z) < AGREE_SIGMA, abs(z)
 
 
 def mean_of_runs(values: list[tuple[float | None, float | None]]) -> RunMean:

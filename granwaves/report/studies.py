@@ -18,7 +18,6 @@ a verdict ("agrees" / "differs" with the reason) and the figures.
 
 from __future__ import annotations
 
-from granwaves.report.common import Context, Section, agree, mean_of_runs, pm  # noqa: F401
 from granwaves.report.contact_law import paper_exact_contact
 from granwaves.report.friction import mu_wp_regimes, question_b, static_friction
 from granwaves.report.hoppers import hopper_sections

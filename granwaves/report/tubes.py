@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import math
 
-from granwaves.analysis.pipeline import AnalysisOptions, analyze_point, pooling_consistency
+from granwaves.analysis.options import AnalysisOptions
+from granwaves.analysis.pipeline import analyze_point, pooling_consistency
 from granwaves.report import paper
 from granwaves.report.common import Context, PointGroup, Section, agree, pm, point_groups
 from granwaves.report.runs import WorkflowRuns, run_workflow

@@ -1,7 +1,7 @@
 """One sweep, start to table: check every point, claim the directory, write the plan, run
 it (local pool or a SLURM job array), keep ``results.csv`` up to date as points finish
 (:class:`~granwaves.sweep.bookkeeping.ResultsTable`). ``granwaves sweep`` and
-:func:`granwaves.sweep` (the API) are both this function."""
+:func:`granwaves.run_sweep` (the API) are both this function."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from granwaves.sweep.ownership import claim_sweep_directory
 from granwaves.sweep.plan import Point, swept_keys, write_plan
 
 
-def run_sweep(
+def run_points(
     points: list[Point],
     out: Path,
     source: str,

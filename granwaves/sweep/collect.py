@@ -19,8 +19,13 @@ import json
 import os
 from pathlib import Path
 
+from granwaves.analysis.pipeline import analyze_directory
+from granwaves.analysis.provenance import default_options_id, recorded_options_id
+from granwaves.errors import InputError
 from granwaves.rundir import MANIFEST_FILE, atomic_write_json
+from granwaves.sweep.bundles import finalize_bundle_run
 from granwaves.sweep.plan import Point
+from granwaves.sweep.results import read_json
 
 #: where a damaged manifest is kept
 DAMAGED_MANIFEST = "manifest.damaged.json"
@@ -58,40 +63,43 @@ def keep_aside(run_dir: Path, point: Point, saw: dict) -> None:
     )
 
 
+def write_run_analysis(run_dir: Path) -> None:
+    """Write the run's ``analysis.json`` and tables (no figures) with the sweep's options,
+    when it can say something (:func:`granwaves.analysis.pipeline.analyze_directory`)."""
+    try:
+        analyze_directory(run_dir, figures=False)
+    except InputError:
+        pass  # e.g. a run too short for a wave speed: the columns stay empty
+
+
 def ensure_analysis(run_dir: Path) -> bool:
     """Analyse a finished run again when its analysis.json is missing or was made with
     other options than the sweep's; True when it did."""
-    from granwaves.analysis.provenance import default_options_id, recorded_options_id
-    from granwaves.sweep.execute import analyze_run
-    from granwaves.sweep.results import read_json
-
     recorded = recorded_options_id(read_json(run_dir / "analysis.json"))
     if recorded == default_options_id():
         return False
-    analyze_run(run_dir)
+    write_run_analysis(run_dir)
     return True
 
 
 def collect_point(run_dir: Path, point: Point) -> str:
     """Collect one point; returns what was done ("finalized", "kept aside", "analysed",
     "as found")."""
-    from granwaves.bundle import finalize_plain_run
     from granwaves.integrity import check_run
     from granwaves.scenario import spec_hash
-    from granwaves.sweep.execute import analyze_run
 
     manifest, problem = _read(run_dir / MANIFEST_FILE)
     if manifest is None and problem == "missing":
-        if run_dir.is_dir() and finalize_plain_run(run_dir, point.spec):
-            analyze_run(run_dir)
+        if run_dir.is_dir() and finalize_bundle_run(run_dir, point.spec):
+            write_run_analysis(run_dir)
             return "finalized"
         return "as found"
     if manifest is None:
         keep_aside(run_dir, point, {"problems": [f"manifest.json {problem}"]})
         return "kept aside"
     if manifest.get("status") != "ok":
-        if "collected" in manifest and finalize_plain_run(run_dir, point.spec):
-            analyze_run(run_dir)  # collect's own manifest of a run that went on since
+        if "collected" in manifest and finalize_bundle_run(run_dir, point.spec):
+            write_run_analysis(run_dir)  # collect's own manifest of a run that went on since
             return "finalized"
         return "as found"
     found = check_run(run_dir, manifest)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from granwaves.errors import InputError, RunFailed
 from granwaves.rundir import MANIFEST_FILE, run_lock
+from granwaves.sweep.collect import ensure_analysis, write_run_analysis
 from granwaves.sweep.plan import Point
 from granwaves.sweep.results import is_finished, summarize_run
 
@@ -38,8 +39,6 @@ def run_point(sweep_dir: Path, point: Point, engine: str = "lammps", plot: bool 
         if not mine:
             return {"run_id": point.run_id, "status": "busy", "skipped": True}
         if is_finished(run_dir, point):
-            from granwaves.sweep.collect import ensure_analysis
-
             reanalysed = ensure_analysis(run_dir)  # one set of analysis options per table
             return {"run_id": point.run_id, **summarize_run(run_dir), "skipped": not reanalysed}
         from granwaves.runner import run_scenario
@@ -48,7 +47,7 @@ def run_point(sweep_dir: Path, point: Point, engine: str = "lammps", plot: bool 
         _RUNNING = True
         try:
             run_scenario(point.spec, run_dir, engine, quiet=True, plot=plot)
-            analyze_run(run_dir)
+            write_run_analysis(run_dir)
         except RunFailed:
             pass  # the manifest says failed, with the reason
         except InputError as exc:
@@ -71,18 +70,6 @@ def record_refused(run_dir: Path, point: Point, engine: str, reason: str) -> Non
         "error": f"refused before the run: {reason}",
     }
     atomic_write_json(run_dir / MANIFEST_FILE, manifest)
-
-
-def analyze_run(run_dir: Path) -> None:
-    """Write ``analysis.json`` with the analysis package, when it can say something."""
-    try:
-        from granwaves.analysis.report import analyze_directory
-    except ImportError:
-        return
-    try:
-        analyze_directory(run_dir, figures=False)
-    except InputError:
-        pass  # e.g. a run too short for a wave speed: the columns stay empty
 
 
 def _stop_worker(signum, frame) -> None:

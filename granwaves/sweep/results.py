@@ -11,7 +11,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from granwaves.rundir import FIELDS_FILE, MANIFEST_FILE, atomic_write_text, run_lock  # noqa: F401
+from granwaves.fields_mean import fields_mean_vy
+from granwaves.rundir import FIELDS_FILE, MANIFEST_FILE
 from granwaves.sweep.plan import Point
 
 RESULTS_FILE = "results.csv"
@@ -41,16 +42,6 @@ def mean_vy(run_dir: Path, manifest: dict | None = None) -> float | None:
     except Exception:
         return None
     return fields_mean_vy(f)
-
-
-def fields_mean_vy(f) -> float | None:
-    """:func:`mean_vy` of a :class:`~granwaves.fields.Fields` in memory."""
-    import numpy as np
-
-    half = f.count[len(f.count) // 2 :]
-    vy = np.nan_to_num(f.vy[len(f.vy) // 2 :])
-    total = half.sum()
-    return float((vy * half).sum() / total) if total else None
 
 
 def analysis_columns(analysis: dict | None) -> dict[str, Any]:
