@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 
 from granwaves import scenario as _scenario
 from granwaves.errors import InputError, RunFailed
-from granwaves.rundir import DUMP_FILE, FIELDS_FILE, MANIFEST_FILE, SPEC_FILE
+from granwaves.rundir import DUMP_FILE, FIELDS_FILE, MANIFEST_FILE, SPEC_FILE, read_manifest
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas
@@ -203,9 +203,7 @@ class Run:
     @property
     def manifest(self) -> dict[str, Any]:
         """``manifest.json`` (status, engine, versions, seed, timings, LAMMPS coefficients)."""
-        from granwaves.analysis.fieldsio import read_manifest
-
-        return read_manifest(self.path) or {}
+        return read_manifest(self.path, strict=True) or {}
 
     @property
     def status(self) -> str:

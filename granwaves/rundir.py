@@ -11,10 +11,13 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
 from typing import Any
+
+from granwaves.errors import InputError
 
 #: the files of a run directory
 SPEC_FILE = "spec.toml"
@@ -68,8 +71,6 @@ def atomic_write_json(path: str | os.PathLike, obj: Any) -> Path:
 
 def jsonable(obj: Any) -> Any:
     """Plain-JSON copy of ``obj``: numpy scalars/arrays to Python, NaN/inf to None."""
-    import math
-
     if isinstance(obj, dict):
         return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -79,6 +80,33 @@ def jsonable(obj: Any) -> Any:
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
     return obj
+
+
+def read_json_object(path: str | os.PathLike) -> tuple[dict[str, Any] | None, str]:
+    """(the JSON object in ``path``, "") or (None, why not: "missing", "unreadable (...)"
+    or "not a JSON object (...)")."""
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return None, "missing"
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        return None, f"unreadable ({type(exc).__name__}: {exc})"
+    if not isinstance(data, dict):
+        return None, f"not a JSON object ({type(data).__name__})"
+    return data, ""
+
+
+def read_manifest(run_dir: str | os.PathLike, strict: bool = False) -> dict[str, Any] | None:
+    """The ``manifest.json`` of a run directory: the one manifest reader.
+
+    None when there is none; a manifest that cannot be used is None too, or with
+    ``strict`` an :class:`~granwaves.errors.InputError` naming the file and the fault.
+    """
+    path = Path(run_dir) / MANIFEST_FILE
+    data, problem = read_json_object(path)
+    if data is None and strict and problem != "missing":
+        raise InputError(f"{path}: {problem}")
+    return data
 
 
 #: files a run (and its analysis) leaves; a new run into the same directory removes them
@@ -117,8 +145,6 @@ def claim_run_directory(directory: str | os.PathLike, spec_hash: str, overwrite:
     whose ``manifest.json`` is of the same scenario (``spec_hash``: a rerun or a resume),
     or anything when ``overwrite`` is true.
     """
-    from granwaves.errors import InputError
-
     directory = Path(directory)
     if directory.exists() and not directory.is_dir():
         raise InputError(f"output {directory} exists and is not a directory")
@@ -127,10 +153,7 @@ def claim_run_directory(directory: str | os.PathLike, spec_hash: str, overwrite:
     visible = [p.name for p in directory.iterdir() if not p.name.startswith(".")]
     if not visible:
         return
-    try:
-        manifest = json.loads((directory / MANIFEST_FILE).read_text())
-    except (OSError, ValueError):
-        manifest = None
+    manifest = read_manifest(directory)
     if isinstance(manifest, dict) and manifest.get("spec_hash") == spec_hash:
         return
     what = "another scenario's run" if isinstance(manifest, dict) else f"{len(visible)} files"
@@ -254,11 +277,8 @@ class RunDir:
 
     # ---- the manifest and its status ------------------------------------------
     def read_manifest(self) -> dict[str, Any]:
-        """The manifest on disk ({} when there is none)."""
-        try:
-            return json.loads(self.manifest_path.read_text())
-        except FileNotFoundError:
-            return {}
+        """The manifest on disk ({} when there is none; InputError when unusable)."""
+        return read_manifest(self.path, strict=True) or {}
 
     @property
     def status(self) -> str | None:

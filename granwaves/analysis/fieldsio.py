@@ -8,7 +8,7 @@ The :class:`~granwaves.fields.Fields` container itself lives in :mod:`granwaves.
 
 from __future__ import annotations
 
-import json
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,7 +18,7 @@ import numpy as np
 from granwaves.errors import InputError
 from granwaves.fields import Fields, load_fields
 from granwaves.integrity import Integrity, require_intact
-from granwaves.rundir import DUMP_FILE, FIELDS_FILE, MANIFEST_FILE, SPEC_FILE
+from granwaves.rundir import DUMP_FILE, FIELDS_FILE, SPEC_FILE, read_manifest
 
 
 def read_spec(run_dir: Path) -> dict[str, Any] | None:
@@ -27,24 +27,9 @@ def read_spec(run_dir: Path) -> dict[str, Any] | None:
     if not path.exists():
         return None
     try:
-        import tomllib
-    except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-        import tomli as tomllib  # type: ignore[no-redef]
-    try:
         return tomllib.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise InputError(f"{path}: unreadable spec.toml: {exc}") from None
-
-
-def read_manifest(run_dir: Path) -> dict[str, Any] | None:
-    """``manifest.json`` of a run directory, or None if absent."""
-    path = run_dir / MANIFEST_FILE
-    if not path.exists():
-        return None
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"{path}: unreadable manifest.json: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -80,7 +65,7 @@ def load_run(run_dir: str | Path, accept_modified: bool = False) -> Run:
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise InputError(f"run directory {run_dir} does not exist or is not a directory")
-    manifest = read_manifest(run_dir)
+    manifest = read_manifest(run_dir, strict=True)
     if manifest is not None and manifest.get("status") not in (None, "ok"):
         raise InputError(
             f"{run_dir}/manifest.json: run status is {manifest.get('status')!r}, not 'ok'; "

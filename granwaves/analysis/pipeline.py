@@ -22,7 +22,8 @@ import numpy as np
 from granwaves.analysis import NOT_ENOUGH_DATA, direction_of
 from granwaves.analysis.branches import build_branches
 from granwaves.analysis.character import characterise
-from granwaves.analysis.fieldsio import Run
+from granwaves.analysis.equilibrium import from_bins, fundamental_diagram
+from granwaves.analysis.fieldsio import Run, load_run
 from granwaves.analysis.flux import (
     FluxDensityCurve,
     FluxOptions,
@@ -30,9 +31,12 @@ from granwaves.analysis.flux import (
     flux_samples,
     residence_window,
 )
+from granwaves.analysis.identity import distinct_runs
 from granwaves.analysis.kinetic import chord_slope, compare, judge
 from granwaves.analysis.options import AnalysisOptions
 from granwaves.analysis.outputs import write_outputs
+from granwaves.analysis.physical_waves import build_waves, dispersion
+from granwaves.analysis.provenance import options_record
 from granwaves.analysis.regimes import (
     INVALID,
     REGIMES,
@@ -40,11 +44,13 @@ from granwaves.analysis.regimes import (
     stagnant_zones,
 )
 from granwaves.analysis.result import Analysis, FluxDensity, RunAnalysis, WaveTest
+from granwaves.analysis.tracking import track_regions
 from granwaves.analysis.validity import check_validity
 from granwaves.analysis.wavecore import NotEnoughData
 from granwaves.analysis.waves import WaveResult, measure_waves
 from granwaves.errors import InputError
 from granwaves.fields import Fields
+from granwaves.rundir import read_manifest
 from granwaves.stats import autocorrelation_time, block_mean, mean_over_runs
 
 
@@ -188,9 +194,6 @@ def analyze_run(run: Run, opts: AnalysisOptions | None = None) -> RunAnalysis:
 def _tracked(fields: Fields, res: WaveResult | None, opts: AnalysisOptions):
     """Dense/dilute regions tracked (:mod:`.tracking`) and the omega(k) patterns
     (:mod:`.physical_waves`) of a run whose waves were measured."""
-    from granwaves.analysis.physical_waves import dispersion
-    from granwaves.analysis.tracking import track_regions
-
     if res is None:
         return None, []
     return track_regions(fields, opts.tracking), dispersion(fields, opts.waves.fourier_snr)
@@ -307,9 +310,6 @@ def analyze_runs(
     fronts are tested on (:mod:`.equilibrium`); default: the homogeneous states of
     these runs if they span three densities, else their steady-state bins.
     """
-    from granwaves.analysis.identity import distinct_runs
-    from granwaves.analysis.provenance import options_record
-
     opts = opts or AnalysisOptions()
     t0 = time.perf_counter()
     distinct = distinct_runs(runs)  # a run listed twice, linked or copied counts once
@@ -347,9 +347,6 @@ def analyze_runs(
 def set_waves(analysis: Analysis, equilibrium=None) -> None:
     """One row per physical wave (:mod:`.physical_waves`), the fronts tested on
     ``equilibrium`` or the J(n) of the analysis' own runs (:func:`analyze_runs`)."""
-    from granwaves.analysis.equilibrium import from_bins, fundamental_diagram
-    from granwaves.analysis.physical_waves import build_waves
-
     t0 = time.perf_counter()
     eq = equilibrium or fundamental_diagram(analysis.runs)
     eq = eq or from_bins(analysis.flux_density.pooled)
@@ -364,11 +361,9 @@ def analyze_point(
     """The runs of one sweep point -> branches, mean flow (between-run error), regime
     fractions and growth rates. Directories of failed runs count as invalid; modified
     files are refused unless ``accept_modified`` (:mod:`granwaves.integrity`)."""
-    from granwaves.analysis.fieldsio import load_run, read_manifest
-
     runs, failed = [], 0
     for d in run_dirs:
-        manifest = read_manifest(Path(d))
+        manifest = read_manifest(Path(d), strict=True)
         if manifest is not None and manifest.get("status") == "failed":
             failed += 1
             continue
@@ -384,7 +379,5 @@ def analyze_directory(
     Bad input raises InputError; a run too short for a wave speed is not an error
     here: analysis.json says "not enough data" and the flux-density part is kept.
     """
-    from granwaves.analysis.fieldsio import load_run
-
     run = load_run(run_dir)
     return write_outputs(analyze_runs([run], opts), Path(run_dir), figures=figures)

@@ -22,7 +22,6 @@ Failed runs are counted (``n_failed``) and excluded.
 
 from __future__ import annotations
 
-import json
 import math
 from collections import Counter
 from pathlib import Path
@@ -31,16 +30,10 @@ from typing import Any
 import numpy as np
 
 from granwaves.calibrate.targets import REGIMES, Target
+from granwaves.rundir import read_json_object, read_manifest
 
 #: the probability content of +- 1 sigma of a Gaussian
 ONE_SIGMA = 0.682689492
-
-
-def _read(path: Path) -> dict | None:
-    try:
-        return json.loads(path.read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
-        return None
 
 
 def t_scale(n: int) -> float:
@@ -183,7 +176,7 @@ def _nothing(n_pending: int) -> dict[str, Any]:
 
 
 def _started(d: str | Path) -> bool:
-    return ((_read(Path(d) / "manifest.json") or {}).get("status")) in ("ok", "failed")
+    return ((read_manifest(d) or {}).get("status")) in ("ok", "failed")
 
 
 def _run_mean(m: Any) -> dict[str, Any]:
@@ -239,8 +232,8 @@ def evaluate_point_from_files(run_dirs: list[str | Path]) -> dict[str, Any]:
     runs, failed = [], []
     for d in run_dirs:
         d = Path(d)
-        manifest = _read(d / "manifest.json") or {}
-        analysis = _read(d / "analysis.json")
+        manifest = read_manifest(d) or {}
+        analysis = read_json_object(d / "analysis.json")[0]
         if manifest.get("status") != "ok" or not analysis or len(analysis.get("runs", [])) != 1:
             failed.append({"run": d.name, "status": manifest.get("status", "pending")})
             continue

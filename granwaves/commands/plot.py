@@ -20,13 +20,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from granwaves.analysis.fieldsio import read_manifest
     from granwaves.integrity import require_intact
     from granwaves.plot import plot_run
+    from granwaves.rundir import read_manifest
 
     directory = Path(args.directory)
     if directory.is_dir():  # the files the pictures show are the run's own
-        require_intact(directory, read_manifest(directory), args.accept_modified)
+        require_intact(directory, read_manifest(directory, strict=True), args.accept_modified)
     for path in plot_run(
         args.directory, d_lower=args.d_lower, d_upper=args.d_upper, v_limit=args.v_limit
     ):

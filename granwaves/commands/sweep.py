@@ -180,7 +180,7 @@ def _task(args: argparse.Namespace) -> int:
 def _collect(directory: Path, args: argparse.Namespace) -> int:
     """Results from what runs left: granwaves runs, or plain-lmp runs of a bundle."""
     from granwaves.errors import InputError
-    from granwaves.rundir import MANIFEST_FILE, SPEC_FILE
+    from granwaves.rundir import MANIFEST_FILE, SPEC_FILE, read_json_object, read_manifest
     from granwaves.scenario import load
     from granwaves.sweep.bundles import finalize_bundle_run
     from granwaves.sweep.collect import collect_points, write_run_analysis
@@ -190,10 +190,8 @@ def _collect(directory: Path, args: argparse.Namespace) -> int:
     if not directory.is_dir():
         raise InputError(f"--collect {directory}: no such directory")
     if not (directory / "sweep_plan.json").is_file() and (directory / SPEC_FILE).is_file():
-        from granwaves.sweep.collect import _read
-
         spec = load(directory / SPEC_FILE)
-        found, problem = _read(directory / MANIFEST_FILE)
+        found, problem = read_json_object(directory / MANIFEST_FILE)
         if problem != "missing" and "collected" not in (found or {}):
             raise InputError(
                 f"{directory}/manifest.json: "
@@ -203,9 +201,7 @@ def _collect(directory: Path, args: argparse.Namespace) -> int:
             )
         if not finalize_bundle_run(directory, spec):
             raise InputError(f"{directory}: the run has not finished (log.lammps incomplete)")
-        from granwaves.sweep.results import read_json
-
-        manifest = read_json(directory / MANIFEST_FILE) or {}
+        manifest = read_manifest(directory) or {}
         if manifest.get("status") != "ok":
             sys.stderr.write(f"granwaves sweep: {directory} failed: {manifest.get('error')}\n")
             return 1

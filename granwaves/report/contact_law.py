@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import json
-
 from granwaves.report.common import Context, Section, agree, pm, point_groups
 from granwaves.report.runs import run_workflow
-from granwaves.rundir import MANIFEST_FILE
+from granwaves.rundir import MANIFEST_FILE, read_manifest
 
 #: radius classes of the paper-exact run: largest normal-force error 3.8 % on the paper's
 #: radii (seed 1; up to 4.1 % over 16 seeds), against 32 % (up to 36 %) for the single
@@ -23,7 +21,7 @@ def paper_exact_contact(ctx: Context) -> list[Section]:
     for g in sorted(point_groups(wf), key=lambda g: g.spec["run"]["radius_classes"]):
         k = g.spec["run"]["radius_classes"]
         errors = [
-            json.loads((wf.run_dir(p) / MANIFEST_FILE).read_text())["contact_classes"]
+            read_manifest(wf.run_dir(p), strict=True)["contact_classes"]
             for p in g.points
             if (wf.run_dir(p) / MANIFEST_FILE).exists()
         ]

@@ -14,7 +14,6 @@ one seed, 1 s of flow; the numpy-engine study (the tangential law) is not in --q
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
@@ -25,7 +24,7 @@ from granwaves.analysis.pipeline import analyze_point
 from granwaves.analysis.regimes import REGIMES
 from granwaves.report.common import REPORT_OPTIONS, Context, Section, pm, seedless
 from granwaves.report.runs import WorkflowRuns, run_points, workflow_file
-from granwaves.rundir import MANIFEST_FILE
+from granwaves.rundir import read_manifest
 from granwaves.sweep.plan import load_plan, swept_keys
 
 STARTS = ("spaced", "settled", "lattice")
@@ -75,8 +74,7 @@ def finished_groups(wf: WorkflowRuns) -> list[tuple[dict, list[Path], int]]:
         pts = sorted(pts, key=lambda p: p.spec["particles"]["seed"])
         dirs = []
         for p in pts:
-            m = wf.run_dir(p) / MANIFEST_FILE
-            status = json.loads(m.read_text()).get("status") if m.exists() else None
+            status = (read_manifest(wf.run_dir(p), strict=True) or {}).get("status")
             if status in ("ok", "failed"):
                 dirs.append(wf.run_dir(p))
         out.append((pts[0].spec, dirs, len(pts)))
@@ -97,7 +95,7 @@ def point_row(spec: dict, dirs: list[Path], planned: int) -> dict | None:
     accel = [r.regime.get("acceleration_over_g") for r in a.runs]
     t0_share = []
     for d in dirs:
-        m = json.loads((d / MANIFEST_FILE).read_text())
+        m = read_manifest(d, strict=True) or {}
         if "settled" in m:
             t0_share.append(m["settled"].get("wall_fraction"))
 
@@ -213,7 +211,7 @@ def janssen_section(ctx: Context) -> list[Section]:
         mu = spec["wall"]["mu"]
         fits = []
         for d in dirs:
-            m = json.loads((d / MANIFEST_FILE).read_text())
+            m = read_manifest(d, strict=True) or {}
             key = (m.get("settled") or {}).get("cache_key")
             csv = cache_root() / str(key) / SETTLED_CSV
             if not key or not csv.exists():

@@ -15,33 +15,18 @@ For every planned point (:func:`collect_point`):
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
 from granwaves.analysis.pipeline import analyze_directory
 from granwaves.analysis.provenance import default_options_id, recorded_options_id
 from granwaves.errors import InputError
-from granwaves.rundir import MANIFEST_FILE, atomic_write_json
+from granwaves.rundir import MANIFEST_FILE, atomic_write_json, read_json_object
 from granwaves.sweep.bundles import finalize_bundle_run
 from granwaves.sweep.plan import Point
-from granwaves.sweep.results import read_json
 
 #: where a damaged manifest is kept
 DAMAGED_MANIFEST = "manifest.damaged.json"
-
-
-def _read(path: Path) -> tuple[dict | None, str]:
-    """(the manifest, "") or (None, why it cannot be used)."""
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        return None, "missing"
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        return None, f"unreadable ({type(exc).__name__}: {exc})"
-    if not isinstance(data, dict):
-        return None, f"not a JSON object ({type(data).__name__})"
-    return data, ""
 
 
 def keep_aside(run_dir: Path, point: Point, saw: dict) -> None:
@@ -75,7 +60,7 @@ def write_run_analysis(run_dir: Path) -> None:
 def ensure_analysis(run_dir: Path) -> bool:
     """Analyse a finished run again when its analysis.json is missing or was made with
     other options than the sweep's; True when it did."""
-    recorded = recorded_options_id(read_json(run_dir / "analysis.json"))
+    recorded = recorded_options_id(read_json_object(run_dir / "analysis.json")[0])
     if recorded == default_options_id():
         return False
     write_run_analysis(run_dir)
@@ -88,7 +73,7 @@ def collect_point(run_dir: Path, point: Point) -> str:
     from granwaves.integrity import check_run
     from granwaves.scenario import spec_hash
 
-    manifest, problem = _read(run_dir / MANIFEST_FILE)
+    manifest, problem = read_json_object(run_dir / MANIFEST_FILE)
     if manifest is None and problem == "missing":
         if run_dir.is_dir() and finalize_bundle_run(run_dir, point.spec):
             write_run_analysis(run_dir)

@@ -12,20 +12,11 @@ from pathlib import Path
 from typing import Any
 
 from granwaves.fields_mean import fields_mean_vy
-from granwaves.rundir import FIELDS_FILE, MANIFEST_FILE
+from granwaves.rundir import FIELDS_FILE, read_json_object, read_manifest
 from granwaves.sweep.plan import Point
 
 RESULTS_FILE = "results.csv"
 BASE_COLUMNS = ("status", "wave_speed", "wave_speed_err", "mean_vy", "wall_s", "steps_per_s")
-
-
-def read_json(path: Path) -> dict | None:
-    """The JSON object in ``path``; None when missing, unreadable or not an object."""
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError):  # ValueError: bad JSON or bytes that are not UTF-8
-        return None
-    return data if isinstance(data, dict) else None
 
 
 def mean_vy(run_dir: Path, manifest: dict | None = None) -> float | None:
@@ -34,7 +25,7 @@ def mean_vy(run_dir: Path, manifest: dict | None = None) -> float | None:
     (run directories written before it was recorded)."""
     from granwaves.fields import Fields
 
-    manifest = manifest if manifest is not None else read_json(run_dir / MANIFEST_FILE) or {}
+    manifest = manifest if manifest is not None else read_manifest(run_dir) or {}
     if "mean_vy" in manifest:
         return manifest["mean_vy"]
     try:
@@ -63,7 +54,7 @@ def analysis_columns(analysis: dict | None) -> dict[str, Any]:
 
 def summarize_run(run_dir: Path) -> dict[str, Any]:
     """The table row of one run directory (without the swept values)."""
-    manifest = read_json(run_dir / MANIFEST_FILE)
+    manifest = read_manifest(run_dir)
     if manifest is None:
         return {"status": "pending"}
     row: dict[str, Any] = {
@@ -75,7 +66,7 @@ def summarize_run(run_dir: Path) -> dict[str, Any]:
         row["error"] = manifest["error"]
     if row["status"] == "ok":
         row["mean_vy"] = mean_vy(run_dir, manifest)
-        extra = analysis_columns(read_json(run_dir / "analysis.json"))
+        extra = analysis_columns(read_json_object(run_dir / "analysis.json")[0])
         row.update(extra)
     return row
 
@@ -86,7 +77,7 @@ def is_finished(run_dir: Path, point: Point) -> bool:
     from granwaves.integrity import check_run
     from granwaves.scenario import spec_hash
 
-    manifest = read_json(run_dir / MANIFEST_FILE)
+    manifest = read_manifest(run_dir)
     return bool(
         manifest
         and manifest.get("status") == "ok"

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from granwaves.errors import InputError, RunFailed
-from granwaves.rundir import atomic_write_text
+from granwaves.rundir import atomic_write_text, read_json_object
 
 SCRIPT_NAME = "array.sbatch"
 
@@ -137,14 +137,12 @@ class ManifestProgress:
                 self.pending[p.run_id] = mtime
 
     def _state(self, run_id: str) -> tuple[str | None, float | None]:
-        from granwaves.sweep.results import read_json
-
         path = self.sweep_dir / "runs" / run_id / "manifest.json"
         try:
             mtime = path.stat().st_mtime_ns
         except OSError:
             return None, None
-        return (read_json(path) or {}).get("status"), mtime
+        return (read_json_object(path)[0] or {}).get("status"), mtime
 
     def poll(self) -> None:
         """Report the points that finished since the last poll."""
