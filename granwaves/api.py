@@ -28,8 +28,23 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from granwaves import scenario as _scenario
+from granwaves.engines import ENGINES
+from granwaves.engines.lammps_engine import check_ranks
 from granwaves.errors import InputError, RunFailed
-from granwaves.rundir import DUMP_FILE, FIELDS_FILE, MANIFEST_FILE, SPEC_FILE, read_manifest
+from granwaves.plot import DEFAULT_V_LIMIT
+from granwaves.plot_axes import draw_density, draw_velocity
+from granwaves.rundir import (
+    DUMP_FILE,
+    FIELDS_FILE,
+    MANIFEST_FILE,
+    SPEC_FILE,
+    atomic_write_text,
+    read_manifest,
+    read_spec,
+    run_lock,
+)
+from granwaves.runner import run_scenario
+from granwaves.sweep.plan import load_plan, read_plan
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas
@@ -213,8 +228,6 @@ class Run:
     @property
     def scenario(self) -> Scenario:
         """The run's resolved scenario (from ``spec.toml``)."""
-        from granwaves.analysis.fieldsio import read_spec
-
         spec = read_spec(self.path)
         if spec is None:
             raise InputError(f"{self.path}: no spec.toml")
@@ -234,6 +247,7 @@ class Run:
         binned from the dump."""
         if self._fields is None:
             self._require_ok()
+            # imported here: the analysis' loader adds 80 ms to `import granwaves.api`
             from granwaves.analysis.fieldsio import load_run
 
             self._fields = load_run(self.path).fields
@@ -242,7 +256,7 @@ class Run:
     def trajectory(self):
         """An MDAnalysis ``Universe`` on ``dump.lammpstrj`` (time in s between samples)."""
         self._require_ok()
-        from granwaves.analysis.fieldsio import read_spec
+        # imported here: MDAnalysis adds 0.6-0.8 s to `import granwaves.api`
         from granwaves.dumpbins import open_dump
 
         spec = read_spec(self.path)
@@ -255,7 +269,6 @@ class Run:
 
     def plot_density(self, ax=None, d_lower: float | None = None, d_upper: float | None = None):
         """Space-time density like Fig. ``fig:mdtube`` on ``ax`` (new figure if None)."""
-        from granwaves.plot_axes import draw_density
 
         ax = _axes(ax)
         draw_density(ax, self.fields, d_lower, d_upper)
@@ -263,8 +276,6 @@ class Run:
 
     def plot_velocity(self, ax=None, v_limit: float | None = None):
         """Space-time v - v_cm like Fig. ``fig:mdtube`` on ``ax`` (new figure if None)."""
-        from granwaves.plot import DEFAULT_V_LIMIT
-        from granwaves.plot_axes import draw_velocity
 
         ax = _axes(ax)
         draw_velocity(ax, self.fields, DEFAULT_V_LIMIT if v_limit is None else v_limit)
@@ -272,6 +283,7 @@ class Run:
 
     def analyze(self, **options: Any) -> Analysis:
         """``granwaves.analyze(self, **options)``."""
+        # imported here: the analysis (scipy, ...) adds 0.24 s to `import granwaves.api`;
         from granwaves.api_analysis import analyze
 
         return analyze(self, **options)
@@ -310,10 +322,6 @@ def run(
     InputError before anything is written; an engine failure writes a ``failed``
     manifest and raises RunFailed. ``granwaves run`` is this call.
     """
-    from granwaves.engines import ENGINES
-    from granwaves.engines.lammps_engine import check_ranks
-    from granwaves.rundir import run_lock
-    from granwaves.runner import run_scenario
 
     if isinstance(ranks, bool) or not isinstance(ranks, int):
         raise InputError(f"ranks must be a positive integer, got {ranks!r}")
@@ -369,8 +377,6 @@ def _plan_file(plan: Mapping[str, Any], directory: Path) -> Path:
     """Write a sweep given as a dict to ``directory/sweep.toml`` (base made absolute)."""
     import tomli_w
 
-    from granwaves.rundir import atomic_write_text
-
     table = copy.deepcopy(dict(plan))
     if "base" in table:
         base = table["base"]
@@ -410,8 +416,8 @@ def run_sweep(
     """
     import pandas as pd
 
+    # imported here: the sweep machinery (and its analysis) adds 0.24 s to `import granwaves.api`
     from granwaves.sweep.batch import run_points
-    from granwaves.sweep.plan import load_plan
 
     out = _path(directory, "the sweep directory")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
@@ -481,8 +487,8 @@ def _run_bar(total: int, progress: bool):
 def collect_sweep(directory: PathLike) -> pandas.DataFrame:
     """Rebuild and return ``directory/results.csv`` from what the runs (or a cluster
     running plain ``lmp`` on a bundle) left; finished runs without an analysis get one."""
+    # imported here: collecting (and its analysis) adds 0.13 s to `import granwaves.api`
     from granwaves.sweep.collect import collect_points
-    from granwaves.sweep.plan import read_plan
     from granwaves.sweep.table import write_table
 
     out = _path(directory, "the sweep directory")

@@ -16,6 +16,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from granwaves.analysis.character import CharacterOptions
+from granwaves.analysis.flux import FluxOptions
+from granwaves.analysis.options import AnalysisOptions
+from granwaves.analysis.pipeline import analyze_point
+from granwaves.analysis.wavecore import WaveOptions
 from granwaves.errors import InputError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -37,10 +42,6 @@ def analysis_options(**options: Any):
     """:class:`~granwaves.analysis.options.AnalysisOptions` from the keyword options
     (``r``, ``force_window``, ``skip``, ``blocks``, ``bootstrap``, ``degree``,
     ``max_bins_per_sample``: the ``granwaves analyze`` flags); InputError names a bad one."""
-    from granwaves.analysis.character import CharacterOptions
-    from granwaves.analysis.flux import FluxOptions
-    from granwaves.analysis.options import AnalysisOptions
-    from granwaves.analysis.wavecore import WaveOptions
 
     unknown = set(options) - set(OPTIONS)
     if unknown:
@@ -101,7 +102,6 @@ def analyze(run_or_runs: Any, *, accept_modified: bool = False, **options: Any) 
     files that differ from the hashes their manifest recorded are refused (InputError
     naming each) unless ``accept_modified``, and the result then records it.
     """
-    from granwaves.analysis.pipeline import analyze_point
 
     opts = analysis_options(**options)
     return analyze_point(_run_dirs(run_or_runs), opts, accept_modified)

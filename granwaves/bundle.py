@@ -16,7 +16,12 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from granwaves import __version__
+from granwaves.deck import contact_mapping
 from granwaves.errors import InputError
+from granwaves.fields import fields_from_chunks
+from granwaves.fields_mean import fields_mean_vy
+from granwaves.integrity import HASHES_KEY, output_hashes
 from granwaves.rundir import (
     BINS_FILE,
     FIELDS_FILE,
@@ -26,6 +31,8 @@ from granwaves.rundir import (
     atomic_write_json,
     atomic_write_text,
 )
+from granwaves.runner import prepare
+from granwaves.scenario import spec_hash, to_toml
 
 JOB_SCRIPT = """#!/bin/bash
 #SBATCH --job-name=granwaves
@@ -85,7 +92,6 @@ class BundleKind:
 
 
 def _lammps_deck(spec: dict) -> tuple[Any, dict]:
-    from granwaves.runner import prepare
 
     prepared = prepare(spec, "lammps")
     return prepared.deck, prepared.spec
@@ -177,9 +183,6 @@ def finalize_lammps_run(run_dir: Path, spec: dict) -> bool:
     A LIGGGHTS bundle run is finalized by :mod:`granwaves.liggghts.bundle`; which of the
     two a run is decides :func:`granwaves.sweep.bundles.finalize_bundle_run`.
     """
-    from granwaves import __version__
-    from granwaves.deck import contact_mapping
-    from granwaves.scenario import spec_hash
 
     log = run_dir / LOG_FILE
     bins = run_dir / BINS_FILE
@@ -226,15 +229,12 @@ def record_collected(
     """The end of collecting a plain-``lmp`` or plain-``liggghts`` run: ``bins.chunk`` ->
     ``fields.npz`` (a damaged file makes the run failed), the spec as run when ``-var``
     changed it (``changed``), and the ``ok`` manifest with steps, samples, wall time."""
-    from granwaves.fields import fields_from_chunks
 
     try:
         fields = fields_from_chunks(run_dir / BINS_FILE, spec)
     except InputError as exc:  # a damaged or cut bins file: the run failed
         return record_failed(run_dir, manifest, str(exc))
     if changed:  # -var on the command line: record what ran, not what was planned
-        from granwaves.scenario import to_toml
-
         atomic_write_text(run_dir / SPEC_FILE, to_toml(spec))
         manifest["command_line_variables"] = changed
     fields.save(run_dir / FIELDS_FILE)
@@ -247,8 +247,6 @@ def record_collected(
         steps_per_s=steps / wall_s if wall_s else None,
         **(extra or {}),
     )
-    from granwaves.fields_mean import fields_mean_vy
-    from granwaves.integrity import HASHES_KEY, output_hashes
 
     manifest.update(mean_vy=fields_mean_vy(fields))
     manifest[HASHES_KEY] = output_hashes(run_dir)  # what the collected manifest vouches for

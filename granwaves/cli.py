@@ -14,6 +14,7 @@ import argparse
 import importlib
 import sys
 
+from granwaves import __version__
 from granwaves.errors import InputError, RunFailed
 
 #: command name -> one-line help; the module is granwaves.commands.<name>
@@ -59,8 +60,6 @@ def main(argv: list[str] | None = None) -> int:
         _top_parser().print_help()
         return 0 if argv else 2
     if argv[0] == "--version":
-        from granwaves import __version__
-
         print(f"granwaves {__version__}")
         return 0
     name, rest = argv[0], argv[1:]

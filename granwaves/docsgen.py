@@ -12,6 +12,9 @@ import argparse
 import importlib
 from typing import Any
 
+from granwaves.cli import COMMANDS, _top_parser
+from granwaves.scenario import SCHEMA
+
 
 def _cell(text: str) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
@@ -31,7 +34,6 @@ def _literal(value: Any) -> str:
 
 def scenario_reference() -> str:
     """Markdown: one table per section, every key with default, unit, allowed values."""
-    from granwaves.scenario import SCHEMA
 
     lines: list[str] = []
     for section, table in SCHEMA.items():
@@ -55,7 +57,6 @@ def scenario_reference() -> str:
 
 def command_parser(name: str) -> argparse.ArgumentParser:
     """The parser of ``granwaves NAME``, built as the command line builds it."""
-    from granwaves.cli import COMMANDS
 
     parser = argparse.ArgumentParser(prog=f"granwaves {name}", description=COMMANDS[name])
     importlib.import_module(f"granwaves.commands.{name}").add_arguments(parser)
@@ -105,7 +106,6 @@ def _parser_section(parser: argparse.ArgumentParser, level: int) -> list[str]:
 
 def cli_reference() -> str:
     """Markdown: the top-level flags, then every command's usage and arguments."""
-    from granwaves.cli import COMMANDS, _top_parser
 
     top = _top_parser()
     lines = ["## `granwaves`", "", "```text", top.format_usage().strip(), "```", ""]

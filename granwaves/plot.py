@@ -21,8 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
+from granwaves.errors import InputError
 from granwaves.fields import Fields
-from granwaves.rundir import FIELDS_FILE, SPEC_FILE
+from granwaves.rundir import FIELDS_FILE, SPEC_FILE, atomic_write_bytes
 
 DEFAULT_D_LOWER = 0.0
 DEFAULT_D_UPPER = 30.0
@@ -222,14 +223,12 @@ def plot_velocity(fields: Fields, path: str | Path, v_limit=DEFAULT_V_LIMIT, tit
 
 
 def _save(png: bytes, path: str | Path) -> None:
-    from granwaves.rundir import atomic_write_bytes
 
     atomic_write_bytes(path, png)
 
 
 def check_bounds(d_lower: float | None, d_upper: float | None, v_limit: float | None) -> None:
     """Finite grey-scale bounds, d_lower < d_upper, v_limit > 0 (InputError naming the flag)."""
-    from granwaves.errors import InputError
 
     for flag, value in (("--d-lower", d_lower), ("--d-upper", d_upper), ("--v-limit", v_limit)):
         if value is not None and not math.isfinite(value):
@@ -253,8 +252,6 @@ def plot_run(directory: str | Path, fields: Fields | None = None, **bounds) -> l
     v_kw = {k: bounds[k] for k in ("v_limit",) if bounds.get(k) is not None}
     lo, hi = density_bounds(fields)
     if not d_kw.get("d_lower", lo) < d_kw.get("d_upper", hi):
-        from granwaves.errors import InputError
-
         raise InputError(
             f"the density bounds are inverted: --d-lower {d_kw.get('d_lower', lo)} is not "
             f"below --d-upper {d_kw.get('d_upper', hi)}"

@@ -3,7 +3,8 @@
 :mod:`granwaves.plot` writes the run directory's ``density.png`` / ``velocity.png``
 without matplotlib (cheap after every run); these draw the same images on an axes
 you give, with the same bounds (:func:`granwaves.plot.density_bounds`) and the same
-v - v_cm (:func:`granwaves.plot.relative_velocity`). Empty bins are grey (masked).
+v - v_cm (:func:`granwaves.plot.relative_velocity`). Empty bins (NaN) are drawn in
+:data:`granwaves.plot.MISSING_RGB`, as in the PNGs: grey would read as v = v_cm.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from granwaves.fields import Fields
-from granwaves.plot import DEFAULT_V_LIMIT, density_bounds, relative_velocity
+from granwaves.plot import DEFAULT_V_LIMIT, MISSING_RGB, density_bounds, relative_velocity
 
 
 def draw_density(ax, fields: Fields, d_lower: float | None = None, d_upper: float | None = None):
@@ -29,10 +30,15 @@ def draw_velocity(ax, fields: Fields, v_limit: float = DEFAULT_V_LIMIT):
     ax.set_title("velocity")
 
 
+def missing_colour() -> tuple[float, float, float]:
+    """:data:`granwaves.plot.MISSING_RGB` as matplotlib's 0..1 RGB."""
+    return tuple(c / 255 for c in MISSING_RGB)
+
+
 def _spacetime(ax, image, fields: Fields, cmap, vmin: float, vmax: float, label: str):
     import matplotlib
 
-    cm = matplotlib.colormaps[cmap].with_extremes(bad="0.5")
+    cm = matplotlib.colormaps[cmap].with_extremes(bad=missing_colour())
     t0, t1 = float(fields.time[0]), float(fields.time[-1])
     im = ax.imshow(
         np.ma.masked_invalid(image),

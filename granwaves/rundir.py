@@ -14,6 +14,7 @@ import json
 import math
 import os
 import tempfile
+import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -107,6 +108,17 @@ def read_manifest(run_dir: str | os.PathLike, strict: bool = False) -> dict[str,
     if data is None and strict and problem != "missing":
         raise InputError(f"{path}: {problem}")
     return data
+
+
+def read_spec(run_dir: str | os.PathLike) -> dict[str, Any] | None:
+    """The resolved scenario ``spec.toml`` of a run directory, or None if absent."""
+    path = Path(run_dir) / SPEC_FILE
+    if not path.exists():
+        return None
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise InputError(f"{path}: unreadable spec.toml: {exc}") from None
 
 
 #: files a run (and its analysis) leaves; a new run into the same directory removes them

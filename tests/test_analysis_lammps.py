@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from granwaves.dumpbins import fields_from_dump
-from granwaves.fields import load_fields, read_spec
+from granwaves.fields import load_fields
+from granwaves.rundir import read_spec
 
 
 def gw(*args) -> subprocess.CompletedProcess:

@@ -71,6 +71,10 @@ def test_plots_draw_on_the_given_axes(api_run):
     assert api_run.plot_density(ax) is ax and ax.images
     assert api_run.plot_velocity(bx, v_limit=30) is bx and bx.images
     assert bx.images[0].get_clim() == (-30, 30)
+    # empty bins in the one colour of the run's own velocity.png (grey would read v = v_cm)
+    from granwaves.plot import MISSING_RGB
+
+    assert bx.images[0].cmap.get_bad()[:3] == pytest.approx([c / 255 for c in MISSING_RGB])
     a = gw.analyze(api_run, blocks=4, bootstrap=50)
     assert a.plot_flux_density(cx) is cx and cx.lines
     assert a.plot_waves(dx) is dx and dx.collections

@@ -20,7 +20,6 @@ import pytest
 from conftest import granwaves
 
 from granwaves import scenario
-from granwaves.analysis.fieldsio import read_spec
 from granwaves.deck import build_deck
 from granwaves.deck.reader import data_box
 from granwaves.dumpbins import fields_from_dump, open_dump
@@ -28,6 +27,7 @@ from granwaves.errors import InputError
 from granwaves.fields import OUTFLOW_FILE, Fields, read_outflow_file
 from granwaves.geometry import Geometry
 from granwaves.packing import make_packing
+from granwaves.rundir import read_spec
 
 STEPS, EVERY = 3000, 100
 DT = 5e-5

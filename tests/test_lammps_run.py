@@ -12,13 +12,13 @@ import pytest
 from conftest import granwaves
 
 from granwaves import scenario
-from granwaves.analysis.fieldsio import read_spec
 from granwaves.deck import build_deck, contact_mapping
 from granwaves.deck.reader import data_box
 from granwaves.dumpbins import fields_from_dump, open_dump
 from granwaves.engines.lammps_engine import new_lammps, split_run
 from granwaves.fields import Fields
 from granwaves.packing import make_packing
+from granwaves.rundir import read_spec
 
 RUN_FILES = (
     "spec.toml",

@@ -18,7 +18,6 @@ import pytest
 from conftest import granwaves
 
 from granwaves import scenario
-from granwaves.analysis.fieldsio import read_spec
 from granwaves.contact import hertz_contact_time
 from granwaves.deck.reader import parse
 from granwaves.dumpbins import fields_from_dump
@@ -27,6 +26,7 @@ from granwaves.engines.numpy_engine import NumpyEngine
 from granwaves.errors import InputError
 from granwaves.fields import Fields, read_chunk_file
 from granwaves.geometry import particle_mass
+from granwaves.rundir import read_spec
 from granwaves.runner import prepare, run_scenario
 
 SPHERE = 'particles.mass="sphere"'

@@ -8,7 +8,6 @@ The :class:`~granwaves.fields.Fields` container itself lives in :mod:`granwaves.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,18 +17,7 @@ import numpy as np
 from granwaves.errors import InputError
 from granwaves.fields import Fields, load_fields
 from granwaves.integrity import Integrity, require_intact
-from granwaves.rundir import DUMP_FILE, FIELDS_FILE, SPEC_FILE, read_manifest
-
-
-def read_spec(run_dir: Path) -> dict[str, Any] | None:
-    """The resolved scenario ``spec.toml`` of a run directory, or None if absent."""
-    path = run_dir / SPEC_FILE
-    if not path.exists():
-        return None
-    try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise InputError(f"{path}: unreadable spec.toml: {exc}") from None
+from granwaves.rundir import DUMP_FILE, FIELDS_FILE, read_manifest, read_spec
 
 
 @dataclass(frozen=True)
@@ -83,6 +71,7 @@ def load_run(run_dir: str | Path, accept_modified: bool = False) -> Run:
                 f"{run_dir}: no fields.npz, and binning dump.lammpstrj needs spec.toml "
                 "(bin height, geometry, dt), which is missing"
             )
+        # imported here, for the runs that have no fields.npz: MDAnalysis adds 0.6 s
         from granwaves.dumpbins import fields_from_dump
 
         fields = fields_from_dump(dump_path, spec)

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from granwaves.analysis.wavecore import density_fluctuations
+from granwaves.analysis.xcorr import correlation_map
 from granwaves.rundir import atomic_write_bytes
 
 
@@ -117,8 +119,6 @@ def plot_flux_density(analysis, path: str | Path | None = None, ax=None):
 
 def draw_correlation(run, ax) -> None:
     """Space-time correlation of the run's density with each wave's ridge."""
-    from granwaves.analysis.wavecore import density_fluctuations
-    from granwaves.analysis.xcorr import correlation_map
 
     fields = run.fields
     x, _ = density_fluctuations(fields)

@@ -23,10 +23,10 @@ import numpy as np
 
 from granwaves.analysis.fieldsio import Run
 from granwaves.integrity import HASHES_KEY, file_digest
+from granwaves.scenario import spec_hash
 
 
 def _spec_hash(run: Run) -> str | None:
-    from granwaves.scenario import spec_hash
 
     if run.spec is not None:
         return spec_hash(run.spec)

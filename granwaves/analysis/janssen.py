@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from granwaves.geometry import particle_mass
+
 
 @dataclass(frozen=True)
 class Profile:
@@ -48,7 +50,6 @@ def janssen_profile(
     mass: str = "disc",
 ) -> Profile:
     """The wall normal stress profile of a settled column (``settled.csv``)."""
-    from granwaves.geometry import particle_mass
 
     data = np.genfromtxt(csv, delimiter=",", names=True)
     y, r, fx = data["y"], data["radius"], data["wall_fx"]

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from granwaves.fields import Fields
-from granwaves.stats import AGREE_SIGMA, SIGNIFICANT_SIGMA, z_score
+from granwaves.stats import AGREE_SIGMA, SIGNIFICANT_SIGMA, block_error, z_score
 
 #: a contrast "grows" only if it grows by at least this factor over the record
 GROWTH_FACTOR = 1.5
@@ -132,7 +132,6 @@ def chord_slope(
 ) -> tuple[float | None, float | None, States | None]:
     """Chord slope between the dilute and dense states (module docstring), its block
     error (None if fewer than 4 blocks of 2 tau) and the states."""
-    from granwaves.stats import block_error
 
     # empty bins count, with n = j = 0: leaving them out would bias the dilute state
     occ = (fields.count == 0) | np.isfinite(fields.vy)

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granwaves.analysis.fieldsio import load_run
 from granwaves.stats import autocorrelation_time, block_mean, consistency_chi2
 
 #: a switch must shift the mean by this many combined errors of the two segments
@@ -200,7 +201,6 @@ def _spearman(x: np.ndarray, y: np.ndarray) -> float:
 
 def analyze_long_run(run_dir: Path, skip: float = 0.1) -> LongRun:
     """One long run: mean flow, tau, change points, area fraction (module docstring)."""
-    from granwaves.analysis.fieldsio import load_run
 
     run = load_run(run_dir)
     f = run.fields.skip_transient(skip)

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from granwaves.fields import Fields
+from granwaves.stats import autocorrelation_time
 
 STATIC = "static column"
 ACCELERATING = "accelerating"
@@ -56,7 +57,6 @@ class RegimeOptions:
 def _acceleration(t: np.ndarray, v: np.ndarray) -> tuple[float, float]:
     """Least-squares slope dv/dt and its error, the residuals' correlation included:
     the OLS error times sqrt(2 tau) (tau of the residuals, in samples)."""
-    from granwaves.stats import autocorrelation_time
 
     coef = np.polyfit(t, v, 1)
     resid = v - np.polyval(coef, t)

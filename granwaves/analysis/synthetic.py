@@ -18,8 +18,14 @@ from pathlib import Path
 import numpy as np
 from scipy.special import erf
 
-from granwaves.fields import Fields
-from granwaves.rundir import FIELDS_FILE, MANIFEST_FILE, SPEC_FILE
+from granwaves.fields import Fields, save_fields
+from granwaves.rundir import (
+    FIELDS_FILE,
+    MANIFEST_FILE,
+    SPEC_FILE,
+    atomic_write_json,
+    atomic_write_text,
+)
 
 #: the paper's tube (Fig. fig:mdtube): 15 bins of 1 cm, samples every 100 x 5e-5 s
 PAPER_TUBE = {"nb": 15, "length": 15.0, "width": 1.0, "dt": 5.0e-3, "nt": 1000}
@@ -206,8 +212,6 @@ def write_run(
     engine: str = "synthetic",
 ) -> Path:
     """A minimal run directory (``fields.npz``, ``manifest.json``, ``spec.toml``)."""
-    from granwaves.fields import save_fields
-    from granwaves.rundir import atomic_write_json, atomic_write_text
 
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)

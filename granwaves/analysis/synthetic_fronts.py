@@ -32,8 +32,11 @@ from collections.abc import Callable
 
 import numpy as np
 
+from granwaves.analysis.equilibrium import fit_equilibrium, judge_population
 from granwaves.analysis.synthetic import PAPER_TUBE, Bump, expected_density, parabolic_flux
+from granwaves.analysis.tracking import populations, track_regions
 from granwaves.fields import Fields
+from granwaves.stats import block_mean
 
 CLASSES = ("kinetic", "advected", "dynamic", "rigid")
 #: the verdict each class must get
@@ -194,8 +197,6 @@ def front_fields(
 
 def equilibrium_of(states: list[Fields]):
     """J(n) of homogeneous fields: per field <n> and <n> v_cm with its block error."""
-    from granwaves.analysis.equilibrium import fit_equilibrium
-    from granwaves.stats import block_mean
 
     pts = []
     for f in states:
@@ -217,9 +218,6 @@ def planted_speed(truth: dict) -> float:
 def classify(fields: Fields, truth: dict, eq) -> str:
     """Verdict of the tracking population nearest the planted speed ("none" if no
     population): the verdict itself never sees the truth."""
-    from granwaves.analysis.equilibrium import judge_population
-    from granwaves.analysis.tracking import populations, track_regions
-    from granwaves.stats import block_mean
 
     pops = populations(track_regions(fields))
     if not pops:

@@ -13,6 +13,7 @@ import numpy as np
 
 from granwaves.errors import InputError
 from granwaves.fields import Fields
+from granwaves.stats import autocorrelation_time
 
 
 class NotEnoughData(InputError):
@@ -73,7 +74,6 @@ def pattern_tau(x: np.ndarray, modes: int = 3) -> float:
     weighted by their power. Clusters that live long keep their amplitude long; the
     phase (the pattern moving) does not enter. The log amplitudes are detrended
     linearly first: a growing (or decaying) contrast is a trend, not a correlation."""
-    from granwaves.stats import autocorrelation_time
 
     if x.shape[1] < 2:
         return 0.5

@@ -25,6 +25,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from granwaves.analysis import direction_of
 from granwaves.analysis.spectral import fourier_block_speed, fourier_detect, open_detect
 from granwaves.analysis.wavecore import (
     Candidate,
@@ -65,7 +66,6 @@ class Wave:
     def direction(self) -> str:
         # the reported speed's sign (the block mean), not the full-record fit's: a slow
         # wave's two can differ in sign, and "up" must mean speed > 0 everywhere
-        from granwaves.analysis import direction_of
 
         return direction_of(self.speed if self.speed is not None else self.full_record_speed)
 

@@ -8,8 +8,15 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from granwaves.errors import InputError
+
 if TYPE_CHECKING:
     from granwaves.calibrate.calibration import Calibration
+
+# The imports of the command's work are inside its functions (measured start-up cost):
+# granwaves.cli imports this module to build the parser, so `granwaves calibrate --help`
+# takes 18 ms here, and would wait 1325 ms more with them at the top
+# (min of 7 timed imports, 2 cores).
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -47,7 +54,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from granwaves.calibrate.calibration import calibrate
-    from granwaves.errors import InputError
 
     if args.jobs < 1:
         raise InputError(f"-j must be at least 1, got {args.jobs}")

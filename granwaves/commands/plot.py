@@ -4,6 +4,11 @@ from __future__ import annotations
 
 import argparse
 
+# The imports of the command's work are inside its functions (measured start-up cost):
+# granwaves.cli imports this module to build the parser, so `granwaves plot --help`
+# takes 9 ms here, and would wait 143 ms more with them at the top
+# (min of 7 timed imports, 2 cores).
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("directory", help="run directory holding fields.npz")

@@ -7,6 +7,13 @@ import os
 import sys
 from pathlib import Path
 
+from granwaves.errors import InputError
+
+# The imports of the command's work are inside its functions (measured start-up cost):
+# granwaves.cli imports this module to build the parser, so `granwaves report --help`
+# takes 13 ms here, and would wait 1553 ms more with them at the top
+# (min of 7 timed imports, 2 cores).
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", default="report", help="report folder (default: report/)")
@@ -31,7 +38,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from granwaves.errors import InputError
     from granwaves.report.build import make_report
     from granwaves.report.studies import STUDIES
 

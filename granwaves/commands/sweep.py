@@ -7,6 +7,13 @@ import os
 import sys
 from pathlib import Path
 
+from granwaves.errors import InputError
+
+# The imports of the command's work are inside its functions (measured start-up cost):
+# granwaves.cli imports this module to build the parser, so `granwaves sweep --help`
+# takes 18 ms here, and would wait 288 ms more with them at the top
+# (min of 7 timed imports, 2 cores).
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("sweep", nargs="?", help="sweep file (TOML): base, [set], [grid], [[points]]")
@@ -72,7 +79,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from granwaves.errors import InputError
 
     if args.task:
         return _task(args)
@@ -165,7 +171,6 @@ def _summary(out: Path, table, counts: dict[str, int]) -> int:
 
 def _task(args: argparse.Namespace) -> int:
     """One SLURM array task: run point ``--index`` of the plan in ``--task DIR``."""
-    from granwaves.errors import InputError
     from granwaves.sweep.execute import run_point
     from granwaves.sweep.plan import read_plan
 
@@ -179,7 +184,6 @@ def _task(args: argparse.Namespace) -> int:
 
 def _collect(directory: Path, args: argparse.Namespace) -> int:
     """Results from what runs left: granwaves runs, or plain-lmp runs of a bundle."""
-    from granwaves.errors import InputError
     from granwaves.rundir import MANIFEST_FILE, SPEC_FILE, read_json_object, read_manifest
     from granwaves.scenario import load
     from granwaves.sweep.bundles import finalize_bundle_run

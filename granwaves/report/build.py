@@ -12,14 +12,15 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from granwaves import __version__
+from granwaves.engines.lammps_engine import new_lammps
 from granwaves.report.common import Context, Section
 from granwaves.report.markdown import render
+from granwaves.report.merge import merged_sections, section_json
 from granwaves.report.studies import STUDIES
 from granwaves.rundir import atomic_write_json, atomic_write_text
 
 
 def _lammps_version() -> str:
-    from granwaves.engines.lammps_engine import new_lammps
 
     lmp = new_lammps()
     try:
@@ -51,7 +52,6 @@ def make_report(
                 )
             )
             (out / "errors.log").open("a").write(traceback.format_exc() + "\n")
-    from granwaves.report.merge import merged_sections, section_json
 
     order = [s.__name__ for s in STUDIES]
     if only:  # into an existing report: only the named studies' sections are replaced

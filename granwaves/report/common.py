@@ -15,6 +15,7 @@ import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from granwaves.analysis.figures import _save
 from granwaves.analysis.options import AnalysisOptions
 from granwaves.analysis.pipeline import analyze_point
 from granwaves.analysis.result import Analysis
@@ -43,7 +44,6 @@ class Context:
 
     def save_figure(self, fig, name: str) -> str:
         """Save a matplotlib figure as OUT/figures/NAME; its path relative to OUT."""
-        from granwaves.analysis.figures import _save
 
         dest = self.out / "figures" / name
         dest.parent.mkdir(parents=True, exist_ok=True)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from granwaves.analysis.figures import _pyplot
 from granwaves.report.common import Context, pm
 
 
@@ -39,7 +40,6 @@ def homogeneous_figure(ctx: Context, eq, bins_curve) -> list[str]:
     """``figures/fdtube_homogeneous.png`` (relative path in a list; [] without J(n))."""
     if eq is None:
         return []
-    from granwaves.analysis.figures import _pyplot
 
     plt = _pyplot()
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(9, 3.6))

@@ -12,14 +12,15 @@ import math
 
 import numpy as np
 
+from granwaves.analysis.fieldsio import load_run
+from granwaves.analysis.figures import _pyplot
+from granwaves.analysis.longrun import long_points
 from granwaves.report.common import Context, Section, pm
 from granwaves.report.runs import run_workflow
 from granwaves.rundir import MANIFEST_FILE
 
 
 def _figure(ctx: Context, points, dirs) -> list[str]:
-    from granwaves.analysis.fieldsio import load_run
-    from granwaves.analysis.figures import _pyplot
 
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(points) + 1, figsize=(4 * (len(points) + 1), 3.4))
@@ -53,7 +54,6 @@ def _figure(ctx: Context, points, dirs) -> list[str]:
 
 
 def long_states(ctx: Context) -> list[Section]:
-    from granwaves.analysis.longrun import long_points
 
     wf = run_workflow("long_states", ctx.out, ctx.jobs, ctx.quick)
     dirs = {}

@@ -20,12 +20,16 @@ from pathlib import Path
 import numpy as np
 
 from granwaves.analysis.binomial import fraction_with_interval
+from granwaves.analysis.janssen import criterion, derived, fit_janssen, janssen_profile
 from granwaves.analysis.pipeline import analyze_point
 from granwaves.analysis.regimes import REGIMES
 from granwaves.report.common import REPORT_OPTIONS, Context, Section, pm, seedless
 from granwaves.report.runs import WorkflowRuns, run_points, workflow_file
 from granwaves.rundir import read_manifest
+from granwaves.settle import SETTLED_CSV, cache_root
+from granwaves.sweep.execute import run_local
 from granwaves.sweep.plan import load_plan, swept_keys
+from granwaves.sweep.table import write_table
 
 STARTS = ("spaced", "settled", "lattice")
 #: the paper's regimes (section "Waves with static friction"): mu_wp <= 0.6 regime 2
@@ -47,8 +51,6 @@ def _collect_only() -> bool:
 
 def workflow(name: str, ctx: Context, engine: str = "lammps", quick_filter=None) -> WorkflowRuns:
     """Run (or, collecting, read) ``workflows/<name>.toml`` for the report."""
-    from granwaves.sweep.execute import run_local
-    from granwaves.sweep.table import write_table
 
     source = workflow_file(name)
     points = load_plan(source)
@@ -202,8 +204,6 @@ def tangential_law(ctx: Context) -> list[Section]:
 
 def janssen_section(ctx: Context) -> list[Section]:
     """Janssen fits of the settled columns of the map (mu_wp >= 1.0), per seed."""
-    from granwaves.analysis.janssen import criterion, derived, fit_janssen, janssen_profile
-    from granwaves.settle import SETTLED_CSV, cache_root
 
     wf = workflow("regime_map_settled", ctx, quick_filter=_quick_mu)
     rows = []

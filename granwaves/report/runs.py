@@ -15,7 +15,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from granwaves.sweep.execute import run_local
 from granwaves.sweep.plan import Point, load_plan, point_id, swept_keys, write_plan
+from granwaves.sweep.table import write_table
+from granwaves.templates import shipped_dir
 
 #: --quick: at most this much simulated flow per run (200 samples at the paper's 5 ms) ...
 QUICK_SECONDS = 1.0
@@ -46,7 +49,6 @@ class WorkflowRuns:
 
 
 def workflow_file(name: str) -> Path:
-    from granwaves.templates import shipped_dir
 
     return shipped_dir("workflows") / f"{name}.toml"
 
@@ -81,8 +83,6 @@ def thin(points: list[Point]) -> list[Point]:
 def run_points(
     name: str, source: Path, points: list[Point], out_root: Path, jobs: int, quick: bool
 ) -> WorkflowRuns:
-    from granwaves.sweep.execute import run_local
-    from granwaves.sweep.table import write_table
 
     if quick:
         points = [shorten(p, QUICK_SECONDS) for p in thin(points)]

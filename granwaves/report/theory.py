@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from granwaves.report import paper
 from granwaves.report.common import Context, Section
+from granwaves.theory.continuum import ContinuumSetup, run_and_measure
+from granwaves.theory.figures import plot_space_time
 
 
 def fig_dvsk(ctx: Context) -> list[Section]:
-    from granwaves.theory.continuum import ContinuumSetup, run_and_measure
-    from granwaves.theory.figures import plot_space_time
 
     rows, figs, ok = [], [], True
     for (mu, nu), want in paper.FIG_DVSK.items():

@@ -5,17 +5,27 @@ from __future__ import annotations
 
 import math
 
+from granwaves.analysis.equilibrium import fundamental_diagram
+from granwaves.analysis.figures import plot_curves
 from granwaves.analysis.options import AnalysisOptions
-from granwaves.analysis.pipeline import analyze_point, pooling_consistency
+from granwaves.analysis.pipeline import analyze_point, pooling_consistency, set_waves
 from granwaves.report import paper
-from granwaves.report.common import Context, PointGroup, Section, agree, pm, point_groups
+from granwaves.report.common import (
+    Context,
+    PointGroup,
+    Section,
+    agree,
+    mean_of_runs,
+    pm,
+    point_groups,
+)
+from granwaves.report.fdtube_states import homogeneous_figure, homogeneous_rows
 from granwaves.report.runs import WorkflowRuns, run_workflow
+from granwaves.report.wave_rows import shown_waves, wave_row, wave_sentence, wave_text
 from granwaves.rundir import MANIFEST_FILE
 
 
 def tube_sections(ctx: Context) -> list[Section]:
-    from granwaves.analysis.equilibrium import fundamental_diagram
-    from granwaves.analysis.pipeline import set_waves
 
     wf = run_workflow("table_vdense", ctx.out, ctx.jobs, ctx.quick)
     groups = sorted(point_groups(wf), key=lambda g: g.spec["particles"]["count"])
@@ -69,7 +79,6 @@ def _fig_mdtube(ctx: Context, wf: WorkflowRuns, groups: list[PointGroup]) -> Sec
 
 
 def _table_vdense(wf: WorkflowRuns, groups: list[PointGroup]) -> Section:
-    from granwaves.report.wave_rows import shown_waves, wave_row, wave_sentence, wave_text
 
     rows, matched, sentences = [], {}, []
     for g in groups:
@@ -113,8 +122,6 @@ def _table_vdense(wf: WorkflowRuns, groups: list[PointGroup]) -> Section:
 
 
 def _fig_fdtube(ctx: Context, wf: WorkflowRuns, groups: list[PointGroup], eq=None) -> Section:
-    from granwaves.analysis.figures import plot_curves
-    from granwaves.report.fdtube_states import homogeneous_figure, homogeneous_rows
 
     dirs = [wf.run_dir(p) for g in groups for p in g.points]
     dirs = [d for d in dirs if (d / MANIFEST_FILE).exists()]
@@ -137,7 +144,6 @@ def _fig_fdtube(ctx: Context, wf: WorkflowRuns, groups: list[PointGroup], eq=Non
     signs = []
     for g, label in zip(groups, labels, strict=True):
         own = [(r.flux_slope, r.flux_slope_err) for r in g.analysis.valid_runs]
-        from granwaves.report.common import mean_of_runs
 
         s = mean_of_runs(own)
         c = g.analysis.flux_density.pooled

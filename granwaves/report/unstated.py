@@ -22,10 +22,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from granwaves.analysis.validity import impact_speed
 from granwaves.calibrate.calibration import Calibration, calibrate
 from granwaves.calibrate.markdown import point_text
+from granwaves.calibrate.walls import wall_contact
+from granwaves.contact import damped_contact
+from granwaves.fields import Fields
 from granwaves.report.common import Context, Section, pm
 from granwaves.report.runs import run_workflow, workflow_file
+from granwaves.rundir import FIELDS_FILE, MANIFEST_FILE, atomic_write_text
+from granwaves.timestep import mean_particle_mass
 
 TARGETS = "paper_targets"
 #: name -> the sweep files of one calibration (workflows/<file>.toml)
@@ -232,8 +238,6 @@ def offer_workflow(f: Found, at: dict[str, Any], out: Path) -> Path:
 
     import tomli_w
 
-    from granwaves.rundir import atomic_write_text
-
     source = Path(f.result.summary["sweeps"][0])
     plan = tomllib.loads(source.read_text())
     plan["base"] = str((source.parent / plan["base"]).resolve())
@@ -297,12 +301,6 @@ def conventions_section(found: dict[str, Found], out: Path | None = None) -> Sec
 
 
 def _wall_rows(ctx: Context) -> tuple[list[dict[str, Any]], Any]:
-    from granwaves.analysis.validity import impact_speed
-    from granwaves.calibrate.walls import wall_contact
-    from granwaves.contact import damped_contact
-    from granwaves.fields import Fields
-    from granwaves.rundir import FIELDS_FILE, MANIFEST_FILE
-    from granwaves.timestep import mean_particle_mass
 
     wf = run_workflow(WALLS, ctx.out, ctx.jobs, ctx.quick)
     rows = []

@@ -9,7 +9,10 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from granwaves.engines import get_engine
+from granwaves.sweep import slurm
 from granwaves.sweep.bookkeeping import ResultsTable
+from granwaves.sweep.execute import run_local
 from granwaves.sweep.ownership import claim_sweep_directory
 from granwaves.sweep.plan import Point, swept_keys, write_plan
 
@@ -42,7 +45,6 @@ def run_points(
     ``wait_timeout_s``: give up waiting after that long). On an interrupt the table is
     written as the run directories are, then re-raised.
     """
-    from granwaves.engines import get_engine
 
     checker = get_engine(engine)
     for p in points:
@@ -62,8 +64,6 @@ def run_points(
             on_row(row)
 
     if executor == "slurm":
-        from granwaves.sweep import slurm
-
         slurm.check_reachable()
         progress = slurm.ManifestProgress(out, points, done) if wait else None  # before tasks
         job = slurm.submit(out.resolve(), len(points), engine, list(sbatch_args), array_limit)
@@ -80,8 +80,6 @@ def run_points(
             table.refresh_unfinished()
             table.write()
     else:
-        from granwaves.sweep.execute import run_local
-
         try:
             run_local(out, points, min(jobs, len(points)), engine, plots, done)
         except KeyboardInterrupt:

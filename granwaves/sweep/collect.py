@@ -21,7 +21,9 @@ from pathlib import Path
 from granwaves.analysis.pipeline import analyze_directory
 from granwaves.analysis.provenance import default_options_id, recorded_options_id
 from granwaves.errors import InputError
+from granwaves.integrity import check_run
 from granwaves.rundir import MANIFEST_FILE, atomic_write_json, read_json_object
+from granwaves.scenario import spec_hash
 from granwaves.sweep.bundles import finalize_bundle_run
 from granwaves.sweep.plan import Point
 
@@ -32,7 +34,6 @@ DAMAGED_MANIFEST = "manifest.damaged.json"
 def keep_aside(run_dir: Path, point: Point, saw: dict) -> None:
     """Move the damaged manifest to :data:`DAMAGED_MANIFEST`; record ``saw`` in a
     ``failed`` manifest of this point (the original is never rewritten)."""
-    from granwaves.scenario import spec_hash
 
     os.replace(run_dir / MANIFEST_FILE, run_dir / DAMAGED_MANIFEST)
     atomic_write_json(
@@ -70,8 +71,6 @@ def ensure_analysis(run_dir: Path) -> bool:
 def collect_point(run_dir: Path, point: Point) -> str:
     """Collect one point; returns what was done ("finalized", "kept aside", "analysed",
     "as found")."""
-    from granwaves.integrity import check_run
-    from granwaves.scenario import spec_hash
 
     manifest, problem = read_json_object(run_dir / MANIFEST_FILE)
     if manifest is None and problem == "missing":

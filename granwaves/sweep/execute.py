@@ -14,7 +14,9 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from granwaves.errors import InputError, RunFailed
-from granwaves.rundir import MANIFEST_FILE, run_lock
+from granwaves.rundir import MANIFEST_FILE, atomic_write_json, run_lock
+from granwaves.runner import run_scenario
+from granwaves.scenario import spec_hash
 from granwaves.sweep.collect import ensure_analysis, write_run_analysis
 from granwaves.sweep.plan import Point
 from granwaves.sweep.results import is_finished, summarize_run
@@ -41,7 +43,6 @@ def run_point(sweep_dir: Path, point: Point, engine: str = "lammps", plot: bool 
         if is_finished(run_dir, point):
             reanalysed = ensure_analysis(run_dir)  # one set of analysis options per table
             return {"run_id": point.run_id, **summarize_run(run_dir), "skipped": not reanalysed}
-        from granwaves.runner import run_scenario
 
         global _RUNNING
         _RUNNING = True
@@ -59,8 +60,6 @@ def run_point(sweep_dir: Path, point: Point, engine: str = "lammps", plot: bool 
 
 def record_refused(run_dir: Path, point: Point, engine: str, reason: str) -> None:
     """A ``failed`` manifest for a point refused before its run started."""
-    from granwaves.rundir import atomic_write_json
-    from granwaves.scenario import spec_hash
 
     manifest = {
         "status": "failed",

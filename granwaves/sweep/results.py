@@ -11,8 +11,11 @@ import json
 from pathlib import Path
 from typing import Any
 
+from granwaves.fields import Fields
 from granwaves.fields_mean import fields_mean_vy
+from granwaves.integrity import check_run
 from granwaves.rundir import FIELDS_FILE, read_json_object, read_manifest
+from granwaves.scenario import spec_hash
 from granwaves.sweep.plan import Point
 
 RESULTS_FILE = "results.csv"
@@ -23,7 +26,6 @@ def mean_vy(run_dir: Path, manifest: dict | None = None) -> float | None:
     """Count-weighted mean vertical velocity over the second half of the samples (cm/s):
     the manifest's ``mean_vy`` (recorded at the run's end), else from ``fields.npz``
     (run directories written before it was recorded)."""
-    from granwaves.fields import Fields
 
     manifest = manifest if manifest is not None else read_manifest(run_dir) or {}
     if "mean_vy" in manifest:
@@ -74,8 +76,6 @@ def summarize_run(run_dir: Path) -> dict[str, Any]:
 def is_finished(run_dir: Path, point: Point) -> bool:
     """True when the run directory holds a successful, undamaged run of exactly this
     scenario (the files its manifest vouches for unchanged, :mod:`granwaves.integrity`)."""
-    from granwaves.integrity import check_run
-    from granwaves.scenario import spec_hash
 
     manifest = read_manifest(run_dir)
     return bool(

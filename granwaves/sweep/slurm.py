@@ -16,6 +16,7 @@ from pathlib import Path
 
 from granwaves.errors import InputError, RunFailed
 from granwaves.rundir import atomic_write_text, read_json_object
+from granwaves.sweep.results import is_finished
 
 SCRIPT_NAME = "array.sbatch"
 
@@ -123,7 +124,6 @@ class ManifestProgress:
     already finished and intact is reported at once, as its task will skip it)."""
 
     def __init__(self, sweep_dir: Path, points, on_done) -> None:
-        from granwaves.sweep.results import is_finished
 
         self.sweep_dir, self.on_done = Path(sweep_dir), on_done
         self.pending: dict[str, float | None] = {}  # run id -> manifest mtime at submission
