@@ -19,6 +19,8 @@ ROOT = Path(__file__).resolve().parents[1]
 #: known departures, each in a module of issue 22 items 1-4 (turn on after merging)
 PENDING_UPWARD = {("granwaves.engines", "granwaves.liggghts.engine")}
 PENDING_SIZE = {"granwaves.scenario", "granwaves.fields"}
+#: layers once PENDING_UPWARD is gone (the issue's aim: 10)
+LAYERS_NOW = 14
 
 
 @pytest.fixture(scope="module")
@@ -62,8 +64,21 @@ def test_no_upward_imports(graph_module, graph):
     assert set(graph_module.upward(graph)) <= PENDING_UPWARD
 
 
-def test_at_most_ten_layers(graph_module, graph):
+def test_layers(graph_module, graph):
+    """The longest chain of imports between top-level modules and subpackages.
+
+    With the pending upward import the engines, liggghts, bundle, runner and settle form
+    one cycle that counts as one layer (10); without it the chain is honest: 14 today,
+    commands > report > calibrate > validate > liggghts > bundle > runner > settle >
+    engines > deck > packing > scenario > timestep > contact. The issue's aim is 10; the
+    lower half of that chain is being rewritten (items 1-4): lower LAYERS_NOW as it falls.
+    """
     assert graph_module.layer_count(graph_module.rooms(graph)) <= 10
+    edges = {
+        m: targets - {b for a, b in PENDING_UPWARD if a == m} for m, targets in graph.edges.items()
+    }
+    merged = graph_module.Graph(graph.files, edges)
+    assert graph_module.layer_count(graph_module.rooms(merged)) <= LAYERS_NOW
 
 
 def test_no_module_over_500_lines(graph_module, graph):
