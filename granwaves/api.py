@@ -28,19 +28,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from granwaves import scenario as _scenario
+from granwaves.analysis.fieldsio import Run as RunBase
 from granwaves.engines import ENGINES
 from granwaves.engines.lammps_engine import check_ranks
-from granwaves.errors import InputError, RunFailed
-from granwaves.plot import DEFAULT_V_LIMIT
-from granwaves.plot_axes import draw_density, draw_velocity
+from granwaves.errors import InputError
 from granwaves.rundir import (
-    DUMP_FILE,
     FIELDS_FILE,
     MANIFEST_FILE,
     SPEC_FILE,
     atomic_write_text,
-    read_manifest,
-    read_spec,
     run_lock,
 )
 from granwaves.runner import run_scenario
@@ -50,7 +46,6 @@ if TYPE_CHECKING:  # pragma: no cover
     import pandas
 
     from granwaves.analysis.result import Analysis
-    from granwaves.fields import Fields
 
 PathLike = str | os.PathLike
 
@@ -199,106 +194,35 @@ def _as_scenario(value: Any) -> Scenario:
     raise InputError(f"scenario must be a granwaves.Scenario or a path, got {value!r}")
 
 
-class Run:
-    """A run directory: manifest, status, fields, trajectory and space-time pictures.
+class Run(RunBase):
+    """A run directory (:class:`granwaves.analysis.fieldsio.Run`: manifest, status,
+    spec, fields, trajectory, space-time pictures) with its scenario and its analysis.
 
     Made by :func:`run` or :func:`open_run`. The files are the run-directory contract
     (``manifest.json``, ``spec.toml``, ``fields.npz``, ``dump.lammpstrj``, ...);
     fields are read once, on first use.
     """
 
-    def __init__(self, path: Path) -> None:
-        self.path = path
-        self._fields: Fields | None = None
-
-    def __fspath__(self) -> str:
-        """A run is a path-like run directory (``Path(run)``, ``gw.analyze(run)``)."""
-        return os.fspath(self.path)
-
     @property
     def manifest(self) -> dict[str, Any]:
-        """``manifest.json`` (status, engine, versions, seed, timings, LAMMPS coefficients)."""
-        return read_manifest(self.path, strict=True) or {}
-
-    @property
-    def status(self) -> str:
-        """``ok``, ``failed`` or ``running`` (the manifest's), or ``unknown`` without one."""
-        return str(self.manifest.get("status", "unknown"))
+        """``manifest.json`` (status, engine, versions, seed, timings, LAMMPS
+        coefficients); {} without one."""
+        return super().manifest or {}
 
     @property
     def scenario(self) -> Scenario:
         """The run's resolved scenario (from ``spec.toml``)."""
-        spec = read_spec(self.path)
+        spec = self.spec
         if spec is None:
             raise InputError(f"{self.path}: no spec.toml")
         return Scenario(spec, source=self.path / SPEC_FILE)
 
-    def _require_ok(self) -> None:
-        manifest = self.manifest
-        if manifest.get("status") == "failed":
-            raise RunFailed(f"{self.path}: the run failed: {manifest.get('error', '')}")
-        if manifest.get("status") == "running":
-            raise InputError(f"{self.path}: the run has not finished (status 'running')")
-
-    @property
-    def fields(self) -> Fields:
-        """The space-time fields (:class:`granwaves.fields.Fields`: ``time``, ``edges``,
-        ``count``, ``vy``, ``density``, ``wall_fy``, ...), from ``fields.npz`` or else
-        binned from the dump."""
-        if self._fields is None:
-            self._require_ok()
-            # imported here: the analysis' loader adds 80 ms to `import granwaves.api`
-            from granwaves.analysis.fieldsio import load_run
-
-            self._fields = load_run(self.path).fields
-        return self._fields
-
-    def trajectory(self):
-        """An MDAnalysis ``Universe`` on ``dump.lammpstrj`` (time in s between samples)."""
-        self._require_ok()
-        # imported here: MDAnalysis adds 0.6-0.8 s to `import granwaves.api`
-        from granwaves.dumpbins import open_dump
-
-        spec = read_spec(self.path)
-        if spec is None:
-            raise InputError(f"{self.path}: no spec.toml (the dump's sampling interval)")
-        dump = self.path / DUMP_FILE
-        if not dump.is_file():
-            raise InputError(f"{self.path}: no dump.lammpstrj (run.dump = false?)")
-        return open_dump(dump, dt=spec["run"]["dt"] * spec["run"]["sample_every"])
-
-    def plot_density(self, ax=None, d_lower: float | None = None, d_upper: float | None = None):
-        """Space-time density like Fig. ``fig:mdtube`` on ``ax`` (new figure if None)."""
-
-        ax = _axes(ax)
-        draw_density(ax, self.fields, d_lower, d_upper)
-        return ax
-
-    def plot_velocity(self, ax=None, v_limit: float | None = None):
-        """Space-time v - v_cm like Fig. ``fig:mdtube`` on ``ax`` (new figure if None)."""
-
-        ax = _axes(ax)
-        draw_velocity(ax, self.fields, DEFAULT_V_LIMIT if v_limit is None else v_limit)
-        return ax
-
     def analyze(self, **options: Any) -> Analysis:
         """``granwaves.analyze(self, **options)``."""
-        # imported here: the analysis (scipy, ...) adds 0.24 s to `import granwaves.api`;
+        # imported here: the analysis (scipy, ...) adds 0.24 s to `import granwaves.api`
         from granwaves.api_analysis import analyze
 
         return analyze(self, **options)
-
-    def __repr__(self) -> str:
-        return f"Run({str(self.path)!r}, status={self.status!r})"
-
-
-def _axes(ax):
-    """``ax``, or the axes of a new figure."""
-    if ax is not None:
-        return ax
-    import matplotlib.pyplot as plt
-
-    return plt.figure(figsize=(4.0, 6.0)).add_subplot()
 
 
 def run(

@@ -30,6 +30,15 @@ def draw_velocity(ax, fields: Fields, v_limit: float = DEFAULT_V_LIMIT):
     ax.set_title("velocity")
 
 
+def new_axes(ax=None):
+    """``ax``, or the axes of a new figure (4 x 6 inches)."""
+    if ax is not None:
+        return ax
+    import matplotlib.pyplot as plt  # only when a figure is drawn: pyplot takes 0.4 s
+
+    return plt.figure(figsize=(4.0, 6.0)).add_subplot()
+
+
 def missing_colour() -> tuple[float, float, float]:
     """:data:`granwaves.plot.MISSING_RGB` as matplotlib's 0..1 RGB."""
     return tuple(c / 255 for c in MISSING_RGB)

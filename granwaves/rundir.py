@@ -228,7 +228,9 @@ def run_lock(run_dir: Path):
 
 
 class RunDir:
-    """One run directory: every file's path, the manifest and its status transitions.
+    """One run directory being written (the runner's): every file's path, the manifest
+    and its status transitions. A run directory read is
+    :class:`granwaves.analysis.fieldsio.Run`.
 
     ``start(manifest)`` writes the manifest with status ``running``; ``finish(**facts)``
     (status ``ok``) or ``fail(reason, **facts)`` (status ``failed``, ``error`` = reason)

@@ -94,6 +94,19 @@ def test_analysis_to_json_and_write(api_run, tmp_path):
     assert written["runs"][0]["wave_speed"] == data["runs"][0]["wave_speed"]
 
 
+def test_one_run_type(api_run):
+    """The API's Run is the analysis' Run (issue 22): what gw.run returns, load_run
+    returns and gw.analyze takes are one class, a path-like run directory."""
+    from granwaves.analysis.fieldsio import Run, load_run
+
+    loaded = load_run(api_run.path)
+    assert isinstance(api_run, Run) and type(loaded) is Run
+    assert Path(api_run) == api_run.path == loaded.path
+    assert loaded.fields_origin == "fields.npz" and loaded.spec == api_run.scenario.spec
+    assert np.array_equal(loaded.fields.count, api_run.fields.count)
+    assert gw.analyze(loaded, bootstrap=50).to_json()["runs"][0]["run"] == str(api_run.path)
+
+
 def test_open_run_reads_what_the_cli_wrote(short_tube_run):
     r = gw.open_run(short_tube_run)
     assert r.status == "ok" and r.scenario["run.steps"] == 4000

@@ -1,4 +1,4 @@
-"""Run directories for the analysis: fields (``granwaves.fields``), spec and manifest.
+"""Run directories read: :class:`Run` (manifest, spec, fields, trajectory, pictures).
 
 Every problem with a file is an :class:`~granwaves.errors.InputError` that names the
 file and the key or shape at fault, so the command line exits 2 without a traceback.
@@ -8,28 +8,91 @@ The :class:`~granwaves.fields.Fields` container itself lives in :mod:`granwaves.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from granwaves.errors import InputError
+from granwaves.errors import InputError, RunFailed
 from granwaves.fields import Fields, load_fields
 from granwaves.integrity import Integrity, require_intact
+from granwaves.plot import DEFAULT_V_LIMIT
+from granwaves.plot_axes import draw_density, draw_velocity, new_axes
 from granwaves.rundir import DUMP_FILE, FIELDS_FILE, read_manifest, read_spec
 
+#: a value not read from the run directory yet (read on first use)
+_UNREAD: Any = object()
 
-@dataclass(frozen=True)
+
 class Run:
-    """A run directory: its fields, the resolved spec and the manifest (if present)."""
+    """A run directory, the one Run type of the analysis and the API (``gw.run``,
+    ``gw.open_run`` return it; ``granwaves.api.Run`` adds ``scenario`` and ``analyze``).
 
-    path: Path
-    fields: Fields
-    spec: dict[str, Any] | None
-    manifest: dict[str, Any] | None
-    fields_origin: str  # "fields.npz" or "dump.lammpstrj"
-    integrity: Integrity | None = None  # the manifest's hashes against the files
+    Its manifest, resolved spec and fields are read on first use, unless given (as
+    :func:`load_run` does, having checked them): ``fields`` from ``fields.npz``, else
+    binned from ``dump.lammpstrj``; ``fields_origin`` says which, ``integrity`` how the
+    files compare with the hashes the manifest recorded. A run is path-like
+    (``os.fspath(run)``), so every function taking a run directory takes a Run.
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        fields: Fields | None = None,
+        spec: dict[str, Any] | None = _UNREAD,
+        manifest: dict[str, Any] | None = _UNREAD,
+        fields_origin: str | None = None,  # "fields.npz" or "dump.lammpstrj"
+        integrity: Integrity | None = None,  # the manifest's hashes against the files
+    ) -> None:
+        self.path = Path(path)
+        self._fields = fields
+        self._spec = spec
+        self._manifest = manifest
+        self.fields_origin = fields_origin
+        self.integrity = integrity
+
+    def __fspath__(self) -> str:
+        return os.fspath(self.path)
+
+    def __repr__(self) -> str:
+        return f"Run({str(self.path)!r}, status={self.status!r})"
+
+    @property
+    def name(self) -> str:
+        return self.path.name
+
+    @property
+    def manifest(self) -> dict[str, Any] | None:
+        """``manifest.json`` (status, engine, versions, seed, timings, LAMMPS
+        coefficients), None without one; read afresh unless given."""
+        if self._manifest is _UNREAD:
+            return read_manifest(self.path, strict=True)
+        return self._manifest
+
+    @property
+    def status(self) -> str:
+        """``ok``, ``failed`` or ``running`` (the manifest's), or ``unknown`` without one."""
+        return str((self.manifest or {}).get("status", "unknown"))
+
+    @property
+    def spec(self) -> dict[str, Any] | None:
+        """The resolved scenario (``spec.toml``), None without one."""
+        if self._spec is _UNREAD:
+            self._spec = read_spec(self.path)
+        return self._spec
+
+    @property
+    def fields(self) -> Fields:
+        """The space-time fields (:class:`granwaves.fields.Fields`: ``time``, ``edges``,
+        ``count``, ``vy``, ``density``, ``wall_fy``, ...), read once: a failed run raises
+        RunFailed, an unfinished or modified one InputError."""
+        if self._fields is None:
+            self._require_finished()
+            loaded = load_run(self.path)
+            self._fields, self.fields_origin = loaded.fields, loaded.fields_origin
+            self.integrity = loaded.integrity
+        return self._fields
 
     @property
     def particle_count(self) -> float:
@@ -39,9 +102,38 @@ class Run:
         except (TypeError, KeyError):
             return float(np.mean(self.fields.count.sum(axis=1)))
 
-    @property
-    def name(self) -> str:
-        return self.path.name
+    def _require_finished(self) -> None:
+        manifest = self.manifest or {}
+        if manifest.get("status") == "failed":
+            raise RunFailed(f"{self.path}: the run failed: {manifest.get('error', '')}")
+        if manifest.get("status") == "running":
+            raise InputError(f"{self.path}: the run has not finished (status 'running')")
+
+    def trajectory(self):
+        """An MDAnalysis ``Universe`` on ``dump.lammpstrj`` (time in s between samples)."""
+        self._require_finished()
+        spec = self.spec
+        if spec is None:
+            raise InputError(f"{self.path}: no spec.toml (the dump's sampling interval)")
+        dump = self.path / DUMP_FILE
+        if not dump.is_file():
+            raise InputError(f"{self.path}: no dump.lammpstrj (run.dump = false?)")
+        # imported here: MDAnalysis adds 0.6-0.8 s to importing this module
+        from granwaves.dumpbins import open_dump
+
+        return open_dump(dump, dt=spec["run"]["dt"] * spec["run"]["sample_every"])
+
+    def plot_density(self, ax=None, d_lower: float | None = None, d_upper: float | None = None):
+        """Space-time density like Fig. ``fig:mdtube`` on ``ax`` (new figure if None)."""
+        ax = new_axes(ax)
+        draw_density(ax, self.fields, d_lower, d_upper)
+        return ax
+
+    def plot_velocity(self, ax=None, v_limit: float | None = None):
+        """Space-time v - v_cm like Fig. ``fig:mdtube`` on ``ax`` (new figure if None)."""
+        ax = new_axes(ax)
+        draw_velocity(ax, self.fields, DEFAULT_V_LIMIT if v_limit is None else v_limit)
+        return ax
 
 
 def load_run(run_dir: str | Path, accept_modified: bool = False) -> Run:
