@@ -137,7 +137,7 @@ RUN_OUTPUTS = (
     "settle.log",  # granwaves.settle.SETTLE_LOG
     "density.png",  # granwaves.plot
     "velocity.png",
-    # the analysis of the run (granwaves.analysis.outputs.write_outputs)
+    # the analysis of the run (granwaves.analysis.result.write_outputs)
     "analysis.json",
     "flux_density.csv",
     "flux_density.png",

@@ -27,8 +27,7 @@ Modules (matplotlib is imported only by figures; dumps are binned by granwaves.d
 * :mod:`.longrun`    long-lived states: mean flow across seeds, change points
 * :mod:`.pipeline`   runs -> :class:`.result.Analysis` (``analyze_runs``, ``analyze_point``)
 * :mod:`.options`    :class:`~.options.AnalysisOptions`, the options of one analysis
-* :mod:`.outputs`    ``analysis.json``, the tables and figures of an analysis (``write_outputs``)
-* :mod:`.result`     the typed result and its one ``to_json``
+* :mod:`.result`     the typed result, its one ``to_json`` and its files (``write_outputs``)
 * :mod:`.tables`     ``branches.csv``, ``wave_speeds.csv``, ``flux_density.csv``, sweep columns
 * statistics shared with the report and validate: :mod:`granwaves.stats`
 """

@@ -34,7 +34,6 @@ from granwaves.analysis.flux import (
 from granwaves.analysis.identity import distinct_runs
 from granwaves.analysis.kinetic import chord_slope, compare, judge
 from granwaves.analysis.options import AnalysisOptions
-from granwaves.analysis.outputs import write_outputs
 from granwaves.analysis.physical_waves import build_waves, dispersion
 from granwaves.analysis.provenance import options_record
 from granwaves.analysis.regimes import (
@@ -43,7 +42,7 @@ from granwaves.analysis.regimes import (
     flow_regime,
     stagnant_zones,
 )
-from granwaves.analysis.result import Analysis, FluxDensity, RunAnalysis, WaveTest
+from granwaves.analysis.result import Analysis, FluxDensity, RunAnalysis, WaveTest, write_outputs
 from granwaves.analysis.tracking import track_regions
 from granwaves.analysis.validity import check_validity
 from granwaves.analysis.wavecore import NotEnoughData

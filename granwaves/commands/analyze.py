@@ -92,8 +92,8 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from granwaves.analysis.fieldsio import load_run
-    from granwaves.analysis.outputs import write_outputs
     from granwaves.analysis.pipeline import analyze_runs
+    from granwaves.analysis.result import write_outputs
     from granwaves.analysis.tables import run_rows
 
     if len(args.directories) > 1 and not args.output:
