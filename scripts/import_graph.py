@@ -10,7 +10,8 @@ over single modules), the modules over 500 lines and the lazy (in-function) impo
 
 An import is an edge from the importing module to the module it names
 (``from granwaves.analysis import pipeline`` names ``granwaves.analysis.pipeline``);
-imports under ``if TYPE_CHECKING:`` are not edges (they never run). A package's
+imports under ``if TYPE_CHECKING:`` are not edges (they never run), but their cycles are
+counted apart (a reader follows them all the same). A package's
 ``__init__`` is the module of the package's own name. Lazy imports are those inside a
 function body; each should carry a comment saying which start-up cost it saves.
 
@@ -92,6 +93,7 @@ class Graph:
 
     files: dict[str, Path]
     edges: dict[str, set[str]] = field(default_factory=dict)
+    typing_edges: dict[str, set[str]] = field(default_factory=dict)  # under TYPE_CHECKING
     lazy: list[tuple[str, str, int]] = field(default_factory=list)
     n_imports: int = 0
 
@@ -158,6 +160,7 @@ def build(root: Path) -> Graph:
     graph = Graph(discover(root))
     for module, path in graph.files.items():
         graph.edges[module] = set()
+        graph.typing_edges[module] = set()
         tree = ast.parse(path.read_text(), filename=str(path))
         _walk(tree.body, module, graph, in_function=False)
     return graph
@@ -166,6 +169,9 @@ def build(root: Path) -> Graph:
 def _walk(body: list[ast.stmt], module: str, graph: Graph, in_function: bool) -> None:
     for node in body:
         if isinstance(node, ast.If) and _is_type_checking(node):
+            for child in node.body:
+                if isinstance(child, ast.Import | ast.ImportFrom):
+                    graph.typing_edges[module].update(_targets(child, module, graph.files))
             _walk(node.orelse, module, graph, in_function)
             continue
         if isinstance(node, ast.Import | ast.ImportFrom):
@@ -218,6 +224,12 @@ def cycles(graph: Graph) -> list[list[str]]:
         if node not in index:
             visit(node)
     return found
+
+
+def with_typing(graph: Graph) -> Graph:
+    """The graph with the imports under ``if TYPE_CHECKING:`` as edges too."""
+    edges = {m: graph.edges[m] | graph.typing_edges.get(m, set()) for m in graph.edges}
+    return Graph(graph.files, edges)
 
 
 def upward(graph: Graph) -> list[tuple[str, str]]:
@@ -278,6 +290,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"internal imports: {n_edges} module pairs ({graph.n_imports} import statements)")
     print(f"cycles:           {len(found_cycles)}")
     for members in found_cycles:
+        print("   ", " <-> ".join(members))
+    typing_cycles = cycles(with_typing(graph))
+    print(f"cycles counting the imports under TYPE_CHECKING: {len(typing_cycles)}")
+    for members in typing_cycles:
         print("   ", " <-> ".join(members))
     print(f"upward imports:   {len(found_upward)}")
     for a, b in found_upward:

@@ -51,6 +51,7 @@ def test_the_script_sees_imports_cycles_and_upward_edges(graph_module, tmp_path)
     g = graph_module.build(pkg)
     assert g.edges["granwaves.stats"] == {"granwaves.api"}
     assert g.edges["granwaves.sweep.plan"] == set()  # TYPE_CHECKING imports never run
+    assert g.typing_edges["granwaves.sweep.plan"] == {"granwaves.api"}
     assert graph_module.cycles(g) == [["granwaves.api", "granwaves.stats"]]
     assert graph_module.upward(g) == [("granwaves.stats", "granwaves.api")]
     assert [(m, t) for m, t, _ in g.lazy] == [("granwaves.api", "granwaves.stats")]
@@ -58,6 +59,7 @@ def test_the_script_sees_imports_cycles_and_upward_edges(graph_module, tmp_path)
 
 def test_no_import_cycles(graph_module, graph):
     assert graph_module.cycles(graph) == []
+    assert graph_module.cycles(graph_module.with_typing(graph)) == []
 
 
 def test_no_upward_imports(graph_module, graph):
