@@ -14,7 +14,6 @@ from typing import Any
 
 from granwaves.calibrate import figures, fit, workflow
 from granwaves.calibrate.targets import load_targets
-from granwaves.engines import get_engine
 
 
 @dataclass
@@ -52,6 +51,7 @@ def calibrate(
     does not vary a parameter, a scenario the engine cannot run) is an InputError before
     any run starts. ``announce``: called with one line per fact worth telling a user.
     """
+    from granwaves.engines import get_engine
 
     say = announce or (lambda line: None)
     out = Path(out)

@@ -27,7 +27,6 @@ from granwaves.calibrate.chi2 import (
     scale_factor,
     target_chi2,
 )
-from granwaves.calibrate.markdown import summary_markdown
 from granwaves.calibrate.observables import evaluate_point, observe
 from granwaves.calibrate.targets import Target
 from granwaves.rundir import atomic_write_json, atomic_write_text, jsonable
@@ -198,6 +197,7 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], summary: dict[str, Any]
     pd.DataFrame(rows).to_csv(buf, index=False)
     atomic_write_text(out / CSV_FILE, buf.getvalue())
     atomic_write_json(out / BEST_FILE, summary)
+    from granwaves.calibrate.markdown import summary_markdown
 
     atomic_write_text(out / SUMMARY_FILE, summary_markdown(jsonable(summary)))
 

@@ -29,7 +29,6 @@ from typing import Any
 
 import numpy as np
 
-from granwaves.analysis.pipeline import analyze_point
 from granwaves.calibrate.targets import REGIMES, Target
 from granwaves.rundir import read_json_object, read_manifest
 
@@ -151,6 +150,7 @@ def evaluate_point(run_dirs: list[str | Path]) -> dict[str, Any]:
     :func:`granwaves.analysis.pipeline.analyze_point` (wave branches across runs,
     between-run errors, validity, regimes), the same as ``granwaves analyze DIR...``.
     """
+    from granwaves.analysis.pipeline import analyze_point
 
     started = [Path(d) for d in run_dirs if _started(d)]
     if not started:

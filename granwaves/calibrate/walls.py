@@ -29,11 +29,11 @@ import numpy as np
 
 from granwaves import scenario
 from granwaves.geometry import particle_mass
-from granwaves.validate.dumps import read_dump
 
 
 def wall_contact(run_dir: str | Path, skip: float = 0.1) -> dict[str, Any]:
     """Fraction of discs touching a wall, their speed, the drag law and the force balance."""
+    from granwaves.validate.dumps import read_dump
 
     run_dir = Path(run_dir)
     spec = scenario.load(run_dir / "spec.toml")

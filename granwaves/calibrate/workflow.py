@@ -17,13 +17,9 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from granwaves import scenario
 from granwaves.calibrate.targets import Target
 from granwaves.errors import InputError
-from granwaves.sweep import slurm
-from granwaves.sweep.batch import run_points
 from granwaves.sweep.plan import Point, load_plan, point_id, swept_keys
-from granwaves.sweep.table import write_results
 
 SEED_KEY = "particles.seed"
 #: --quick: runs shortened by this factor (durations and sample counts), <= 3 values
@@ -73,6 +69,7 @@ def infer_parameters(
     where_keys = {k for t in targets for k in t.point}
     if declared:
         params = list(dict.fromkeys(declared))
+        from granwaves import scenario
 
         for k in params:
             section, _, name = k.partition(".")
@@ -187,6 +184,8 @@ def run_sweeps(
 ) -> None:
     """Run (or resume) every sweep as ``granwaves sweep`` does (granwaves.sweep.batch);
     on SLURM every job array is submitted first, then all are waited for."""
+    from granwaves.sweep.batch import run_points
+    from granwaves.sweep.table import write_results
 
     submitted: list[str] = []
     for s in sweeps:
@@ -202,6 +201,8 @@ def run_sweeps(
             on_submit=submitted.append,
         )
     if submitted:
+        from granwaves.sweep import slurm
+
         for job in submitted:
             slurm.wait(job)
         for s in sweeps:
