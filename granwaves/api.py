@@ -28,15 +28,25 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from granwaves import scenario as _scenario
-from granwaves.errors import InputError, RunFailed
+from granwaves.analysis.fieldsio import Run as RunBase
+from granwaves.engines import ENGINES
+from granwaves.engines.lammps_engine import check_ranks
+from granwaves.errors import InputError
 from granwaves.model import ScenarioModel
-from granwaves.rundir import DUMP_FILE, FIELDS_FILE, MANIFEST_FILE, SPEC_FILE
+from granwaves.rundir import (
+    FIELDS_FILE,
+    MANIFEST_FILE,
+    SPEC_FILE,
+    atomic_write_text,
+    run_lock,
+)
+from granwaves.runner import run_scenario
+from granwaves.sweep.plan import load_plan, read_plan
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas
 
     from granwaves.analysis.result import Analysis
-    from granwaves.fields import Fields
 
 PathLike = str | os.PathLike
 
@@ -193,108 +203,35 @@ def _as_scenario(value: Any) -> Scenario:
     raise InputError(f"scenario must be a granwaves.Scenario or a path, got {value!r}")
 
 
-class Run:
-    """A run directory: manifest, status, fields, trajectory and space-time pictures.
+class Run(RunBase):
+    """A run directory (:class:`granwaves.analysis.fieldsio.Run`: manifest, status,
+    spec, fields, trajectory, space-time pictures) with its scenario and its analysis.
 
     Made by :func:`run` or :func:`open_run`. The files are the run-directory contract
     (``manifest.json``, ``spec.toml``, ``fields.npz``, ``dump.lammpstrj``, ...);
     fields are read once, on first use.
     """
 
-    def __init__(self, path: Path) -> None:
-        self.path = path
-        self._fields: Fields | None = None
-
     @property
     def manifest(self) -> dict[str, Any]:
-        """``manifest.json`` (status, engine, versions, seed, timings, LAMMPS coefficients)."""
-        from granwaves.analysis.fieldsio import read_manifest
-
-        return read_manifest(self.path) or {}
-
-    @property
-    def status(self) -> str:
-        """``ok``, ``failed`` or ``running`` (the manifest's), or ``unknown`` without one."""
-        return str(self.manifest.get("status", "unknown"))
+        """``manifest.json`` (status, engine, versions, seed, timings, LAMMPS
+        coefficients); {} without one."""
+        return super().manifest or {}
 
     @property
     def scenario(self) -> Scenario:
         """The run's resolved scenario (from ``spec.toml``)."""
-        from granwaves.analysis.fieldsio import read_spec
-
-        spec = read_spec(self.path)
+        spec = self.spec
         if spec is None:
             raise InputError(f"{self.path}: no spec.toml")
         return Scenario(spec, source=self.path / SPEC_FILE)
 
-    def _require_ok(self) -> None:
-        manifest = self.manifest
-        if manifest.get("status") == "failed":
-            raise RunFailed(f"{self.path}: the run failed: {manifest.get('error', '')}")
-        if manifest.get("status") == "running":
-            raise InputError(f"{self.path}: the run has not finished (status 'running')")
-
-    @property
-    def fields(self) -> Fields:
-        """The space-time fields (:class:`granwaves.fields.Fields`: ``time``, ``edges``,
-        ``count``, ``vy``, ``density``, ``wall_fy``, ...), from ``fields.npz`` or else
-        binned from the dump."""
-        if self._fields is None:
-            self._require_ok()
-            from granwaves.analysis.fieldsio import load_run
-
-            self._fields = load_run(self.path).fields
-        return self._fields
-
-    def trajectory(self):
-        """An MDAnalysis ``Universe`` on ``dump.lammpstrj`` (time in s between samples)."""
-        self._require_ok()
-        from granwaves.analysis.fieldsio import read_spec
-        from granwaves.dumpbins import open_dump
-
-        spec = read_spec(self.path)
-        if spec is None:
-            raise InputError(f"{self.path}: no spec.toml (the dump's sampling interval)")
-        dump = self.path / DUMP_FILE
-        if not dump.is_file():
-            raise InputError(f"{self.path}: no dump.lammpstrj (run.dump = false?)")
-        run = ScenarioModel.from_spec(spec).run
-        return open_dump(dump, dt=run.dt * run.sample_every)
-
-    def plot_density(self, ax=None, d_lower: float | None = None, d_upper: float | None = None):
-        """Space-time density like Fig. ``fig:mdtube`` on ``ax`` (new figure if None)."""
-        from granwaves.plot_axes import draw_density
-
-        ax = _axes(ax)
-        draw_density(ax, self.fields, d_lower, d_upper)
-        return ax
-
-    def plot_velocity(self, ax=None, v_limit: float | None = None):
-        """Space-time v - v_cm like Fig. ``fig:mdtube`` on ``ax`` (new figure if None)."""
-        from granwaves.plot import DEFAULT_V_LIMIT
-        from granwaves.plot_axes import draw_velocity
-
-        ax = _axes(ax)
-        draw_velocity(ax, self.fields, DEFAULT_V_LIMIT if v_limit is None else v_limit)
-        return ax
-
     def analyze(self, **options: Any) -> Analysis:
         """``granwaves.analyze(self, **options)``."""
+        # imported here: the analysis (scipy, ...) adds 0.24 s to `import granwaves.api`
         from granwaves.api_analysis import analyze
 
         return analyze(self, **options)
-
-    def __repr__(self) -> str:
-        return f"Run({str(self.path)!r}, status={self.status!r})"
-
-
-def _axes(ax):
-    """``ax``, or the axes of a new figure."""
-    if ax is not None:
-        return ax
-    import matplotlib.pyplot as plt
-
-    return plt.figure(figsize=(4.0, 6.0)).add_subplot()
 
 
 def run(
@@ -318,10 +255,6 @@ def run(
     InputError before anything is written; an engine failure writes a ``failed``
     manifest and raises RunFailed. ``granwaves run`` is this call.
     """
-    from granwaves.engines import ENGINES
-    from granwaves.engines.lammps_engine import check_ranks
-    from granwaves.rundir import run_lock
-    from granwaves.runner import run_scenario
 
     if isinstance(ranks, bool) or not isinstance(ranks, int):
         raise InputError(f"ranks must be a positive integer, got {ranks!r}")
@@ -377,8 +310,6 @@ def _plan_file(plan: Mapping[str, Any], directory: Path) -> Path:
     """Write a sweep given as a dict to ``directory/sweep.toml`` (base made absolute)."""
     import tomli_w
 
-    from granwaves.rundir import atomic_write_text
-
     table = copy.deepcopy(dict(plan))
     if "base" in table:
         base = table["base"]
@@ -392,7 +323,7 @@ def _plan_file(plan: Mapping[str, Any], directory: Path) -> Path:
     return atomic_write_text(directory / "sweep.toml", text)
 
 
-def sweep(
+def run_sweep(
     plan_or_path: Mapping[str, Any] | PathLike,
     directory: PathLike,
     jobs: int = 1,
@@ -418,8 +349,8 @@ def sweep(
     """
     import pandas as pd
 
-    from granwaves.sweep.batch import run_sweep
-    from granwaves.sweep.plan import load_plan
+    # imported here: the sweep machinery (and its analysis) adds 0.24 s to `import granwaves.api`
+    from granwaves.sweep.batch import run_points
 
     out = _path(directory, "the sweep directory")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
@@ -442,7 +373,7 @@ def sweep(
         source = _path(plan_or_path, "the sweep file")
     try:
         points = load_plan(source)
-        rows = run_sweep(
+        rows = run_points(
             points,
             out,
             str(source),
@@ -489,8 +420,8 @@ def _run_bar(total: int, progress: bool):
 def collect_sweep(directory: PathLike) -> pandas.DataFrame:
     """Rebuild and return ``directory/results.csv`` from what the runs (or a cluster
     running plain ``lmp`` on a bundle) left; finished runs without an analysis get one."""
+    # imported here: collecting (and its analysis) adds 0.13 s to `import granwaves.api`
     from granwaves.sweep.collect import collect_points
-    from granwaves.sweep.plan import read_plan
     from granwaves.sweep.table import write_table
 
     out = _path(directory, "the sweep directory")

@@ -16,6 +16,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from granwaves.analysis.character import CharacterOptions
+from granwaves.analysis.flux import FluxOptions
+from granwaves.analysis.options import AnalysisOptions
+from granwaves.analysis.pipeline import analyze_point
+from granwaves.analysis.wavecore import WaveOptions
 from granwaves.errors import InputError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -34,13 +39,9 @@ OPTIONS: dict[str, tuple[Any, Any, str]] = {
 
 
 def analysis_options(**options: Any):
-    """:class:`~granwaves.analysis.pipeline.AnalysisOptions` from the keyword options
+    """:class:`~granwaves.analysis.options.AnalysisOptions` from the keyword options
     (``r``, ``force_window``, ``skip``, ``blocks``, ``bootstrap``, ``degree``,
     ``max_bins_per_sample``: the ``granwaves analyze`` flags); InputError names a bad one."""
-    from granwaves.analysis.character import CharacterOptions
-    from granwaves.analysis.flux import FluxOptions
-    from granwaves.analysis.pipeline import AnalysisOptions
-    from granwaves.analysis.waves import WaveOptions
 
     unknown = set(options) - set(OPTIONS)
     if unknown:
@@ -71,16 +72,14 @@ def analysis_options(**options: Any):
 
 
 def _run_dirs(run_or_runs: Any) -> list[Path]:
-    from granwaves.api import Run
-
+    """The run directories given: a :class:`~granwaves.api.Run` is a path-like run
+    directory (``os.fspath(run)``), like a ``str`` or ``Path``."""
     items = run_or_runs
-    if isinstance(run_or_runs, (Run, str, os.PathLike)) or not isinstance(items, Sequence):
+    if isinstance(run_or_runs, (str, os.PathLike)) or not isinstance(items, Sequence):
         items = [run_or_runs]
     dirs = []
     for item in items:
-        if isinstance(item, Run):
-            dirs.append(item.path)
-        elif isinstance(item, (str, os.PathLike)):
+        if isinstance(item, (str, os.PathLike)):
             dirs.append(Path(item))
         else:
             raise InputError(f"analyze needs a granwaves.Run or a run directory, got {item!r}")
@@ -103,7 +102,6 @@ def analyze(run_or_runs: Any, *, accept_modified: bool = False, **options: Any) 
     files that differ from the hashes their manifest recorded are refused (InputError
     naming each) unless ``accept_modified``, and the result then records it.
     """
-    from granwaves.analysis.pipeline import analyze_point
 
     opts = analysis_options(**options)
     return analyze_point(_run_dirs(run_or_runs), opts, accept_modified)

@@ -11,10 +11,14 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import json
+import math
 import os
 import tempfile
+import tomllib
 from pathlib import Path
 from typing import Any
+
+from granwaves.errors import InputError
 
 #: the files of a run directory
 SPEC_FILE = "spec.toml"
@@ -26,8 +30,6 @@ DUMP_FILE = "dump.lammpstrj"
 OUTFLOW_FILE = "outflow.dat"
 FIELDS_FILE = "fields.npz"
 MANIFEST_FILE = "manifest.json"
-DENSITY_PNG = "density.png"
-VELOCITY_PNG = "velocity.png"
 
 #: manifest statuses: written ``running`` first, then ``ok`` or ``failed``
 RUNNING, OK, FAILED = "running", "ok", "failed"
@@ -65,22 +67,58 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
 
 def atomic_write_json(path: str | os.PathLike, obj: Any) -> Path:
     """Write ``obj`` as indented JSON to ``path`` atomically (NaN written as null)."""
-    return atomic_write_text(path, json.dumps(_jsonable(obj), indent=2, sort_keys=False) + "\n")
+    return atomic_write_text(path, json.dumps(jsonable(obj), indent=2, sort_keys=False) + "\n")
 
 
-def _jsonable(obj: Any) -> Any:
+def jsonable(obj: Any) -> Any:
     """Plain-JSON copy of ``obj``: numpy scalars/arrays to Python, NaN/inf to None."""
-    import math
-
     if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
+        return [jsonable(v) for v in obj]
     if hasattr(obj, "tolist") and not isinstance(obj, (str, bytes)):
-        return _jsonable(obj.tolist())
+        return jsonable(obj.tolist())
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
     return obj
+
+
+def read_json_object(path: str | os.PathLike) -> tuple[dict[str, Any] | None, str]:
+    """(the JSON object in ``path``, "") or (None, why not: "missing", "unreadable (...)"
+    or "not a JSON object (...)")."""
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return None, "missing"
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        return None, f"unreadable ({type(exc).__name__}: {exc})"
+    if not isinstance(data, dict):
+        return None, f"not a JSON object ({type(data).__name__})"
+    return data, ""
+
+
+def read_manifest(run_dir: str | os.PathLike, strict: bool = False) -> dict[str, Any] | None:
+    """The ``manifest.json`` of a run directory: the one manifest reader.
+
+    None when there is none; a manifest that cannot be used is None too, or with
+    ``strict`` an :class:`~granwaves.errors.InputError` naming the file and the fault.
+    """
+    path = Path(run_dir) / MANIFEST_FILE
+    data, problem = read_json_object(path)
+    if data is None and strict and problem != "missing":
+        raise InputError(f"{path}: {problem}")
+    return data
+
+
+def read_spec(run_dir: str | os.PathLike) -> dict[str, Any] | None:
+    """The resolved scenario ``spec.toml`` of a run directory, or None if absent."""
+    path = Path(run_dir) / SPEC_FILE
+    if not path.exists():
+        return None
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise InputError(f"{path}: unreadable spec.toml: {exc}") from None
 
 
 #: files a run (and its analysis) leaves; a new run into the same directory removes them
@@ -97,14 +135,18 @@ RUN_OUTPUTS = (
     FIELDS_FILE,
     "overlaps.dat",  # granwaves.overlaps.OVERLAP_FILE
     "settle.log",  # granwaves.settle.SETTLE_LOG
-    "density.png",
+    "density.png",  # granwaves.plot
     "velocity.png",
+    # the analysis of the run (granwaves.analysis.result.write_outputs)
     "analysis.json",
     "flux_density.csv",
     "flux_density.png",
+    "branches.csv",
+    "branches.md",
     "wave_speeds.csv",
     "wave_speeds.md",
     "waves.png",
+    "tracks.png",
 )
 
 
@@ -115,8 +157,6 @@ def claim_run_directory(directory: str | os.PathLike, spec_hash: str, overwrite:
     whose ``manifest.json`` is of the same scenario (``spec_hash``: a rerun or a resume),
     or anything when ``overwrite`` is true.
     """
-    from granwaves.errors import InputError
-
     directory = Path(directory)
     if directory.exists() and not directory.is_dir():
         raise InputError(f"output {directory} exists and is not a directory")
@@ -125,10 +165,7 @@ def claim_run_directory(directory: str | os.PathLike, spec_hash: str, overwrite:
     visible = [p.name for p in directory.iterdir() if not p.name.startswith(".")]
     if not visible:
         return
-    try:
-        manifest = json.loads((directory / MANIFEST_FILE).read_text())
-    except (OSError, ValueError):
-        manifest = None
+    manifest = read_manifest(directory)
     if isinstance(manifest, dict) and manifest.get("spec_hash") == spec_hash:
         return
     what = "another scenario's run" if isinstance(manifest, dict) else f"{len(visible)} files"
@@ -191,7 +228,9 @@ def run_lock(run_dir: Path):
 
 
 class RunDir:
-    """One run directory: every file's path, the manifest and its status transitions.
+    """One run directory being written (the runner's): every file's path, the manifest
+    and its status transitions. A run directory read is
+    :class:`granwaves.analysis.fieldsio.Run`.
 
     ``start(manifest)`` writes the manifest with status ``running``; ``finish(**facts)``
     (status ``ok``) or ``fail(reason, **facts)`` (status ``failed``, ``error`` = reason)
@@ -252,11 +291,8 @@ class RunDir:
 
     # ---- the manifest and its status ------------------------------------------
     def read_manifest(self) -> dict[str, Any]:
-        """The manifest on disk ({} when there is none)."""
-        try:
-            return json.loads(self.manifest_path.read_text())
-        except FileNotFoundError:
-            return {}
+        """The manifest on disk ({} when there is none; InputError when unusable)."""
+        return read_manifest(self.path, strict=True) or {}
 
     @property
     def status(self) -> str | None:

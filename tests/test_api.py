@@ -71,6 +71,10 @@ def test_plots_draw_on_the_given_axes(api_run):
     assert api_run.plot_density(ax) is ax and ax.images
     assert api_run.plot_velocity(bx, v_limit=30) is bx and bx.images
     assert bx.images[0].get_clim() == (-30, 30)
+    # empty bins in the one colour of the run's own velocity.png (grey would read v = v_cm)
+    from granwaves.plot import MISSING_RGB
+
+    assert bx.images[0].cmap.get_bad()[:3] == pytest.approx([c / 255 for c in MISSING_RGB])
     a = gw.analyze(api_run, blocks=4, bootstrap=50)
     assert a.plot_flux_density(cx) is cx and cx.lines
     assert a.plot_waves(dx) is dx and dx.collections
@@ -88,6 +92,19 @@ def test_analysis_to_json_and_write(api_run, tmp_path):
     written = a.write(tmp_path / "out", figures=False)
     assert (tmp_path / "out" / "analysis.json").is_file()
     assert written["runs"][0]["wave_speed"] == data["runs"][0]["wave_speed"]
+
+
+def test_one_run_type(api_run):
+    """The API's Run is the analysis' Run (issue 22): what gw.run returns, load_run
+    returns and gw.analyze takes are one class, a path-like run directory."""
+    from granwaves.analysis.fieldsio import Run, load_run
+
+    loaded = load_run(api_run.path)
+    assert isinstance(api_run, Run) and type(loaded) is Run
+    assert Path(api_run) == api_run.path == loaded.path
+    assert loaded.fields_origin == "fields.npz" and loaded.spec == api_run.scenario.spec
+    assert np.array_equal(loaded.fields.count, api_run.fields.count)
+    assert gw.analyze(loaded, bootstrap=50).to_json()["runs"][0]["run"] == str(api_run.path)
 
 
 def test_open_run_reads_what_the_cli_wrote(short_tube_run):
@@ -161,8 +178,8 @@ def test_with_overrides_resolves_dt_from_contact_again():
         (lambda: gw.open_run("/no/such/run"), "/no/such/run"),
         (lambda: gw.analyze("/no/such/run"), "/no/such/run"),
         (lambda: gw.analyze([]), "at least one run"),
-        (lambda: gw.sweep(TUBE, "/tmp/x", jobs=0), "jobs"),
-        (lambda: gw.sweep(TUBE, "/tmp/x", executor="pbs"), "executor"),
+        (lambda: gw.run_sweep(TUBE, "/tmp/x", jobs=0), "jobs"),
+        (lambda: gw.run_sweep(TUBE, "/tmp/x", executor="pbs"), "executor"),
     ],
 )
 def test_bad_input_is_an_input_error_naming_it(call, named):
@@ -204,10 +221,10 @@ def test_sweep_from_a_dict_and_from_its_file(tmp_path):
         "set": {"run.steps": 2000, "run.dump": False},
         "grid": {"particles.seed": [1, 2]},
     }
-    table = gw.sweep(plan, tmp_path / "sw")
+    table = gw.run_sweep(plan, tmp_path / "sw")
     assert list(table["status"]) == ["ok", "ok"]
     assert list(table["particles.seed"]) == [1, 2]
-    again = gw.sweep(tmp_path / "sw" / "sweep.toml", tmp_path / "sw")  # resumes: no rerun
+    again = gw.run_sweep(tmp_path / "sw" / "sweep.toml", tmp_path / "sw")  # resumes: no rerun
     assert list(again["run_id"]) == list(table["run_id"])
     assert list(again["wall_s"]) == list(table["wall_s"])
     assert gw.collect_sweep(tmp_path / "sw")["run_id"].tolist() == table["run_id"].tolist()

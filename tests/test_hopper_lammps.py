@@ -20,7 +20,6 @@ import pytest
 from conftest import granwaves
 
 from granwaves import scenario
-from granwaves.analysis.fieldsio import read_spec
 from granwaves.binsfile import read_outflow_file
 from granwaves.deck import build_deck
 from granwaves.deck.reader import data_box
@@ -29,7 +28,7 @@ from granwaves.errors import InputError
 from granwaves.fields import Fields
 from granwaves.model import ScenarioModel
 from granwaves.packing import make_packing
-from granwaves.rundir import OUTFLOW_FILE
+from granwaves.rundir import OUTFLOW_FILE, read_spec
 
 STEPS, EVERY = 3000, 100
 DT = 5e-5

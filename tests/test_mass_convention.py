@@ -18,7 +18,6 @@ import pytest
 from conftest import granwaves
 
 from granwaves import scenario
-from granwaves.analysis.fieldsio import read_spec
 from granwaves.binsfile import read_chunk_file
 from granwaves.contact import hertz_contact_time
 from granwaves.deck.reader import parse
@@ -29,6 +28,7 @@ from granwaves.errors import InputError
 from granwaves.fields import Fields
 from granwaves.geometry import particle_mass
 from granwaves.model import ScenarioModel
+from granwaves.rundir import read_spec
 from granwaves.runner import prepare, run_scenario
 from granwaves.timestep import contact_times
 

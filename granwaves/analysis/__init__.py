@@ -26,13 +26,17 @@ Modules (matplotlib is imported only by figures; dumps are binned by granwaves.d
 * :mod:`.synthetic_fronts`  Lighthill-Whitham, advected, dynamic and rigid test classes
 * :mod:`.longrun`    long-lived states: mean flow across seeds, change points
 * :mod:`.pipeline`   runs -> :class:`.result.Analysis` (``analyze_runs``, ``analyze_point``)
-* :mod:`.result`     the typed result and its one ``to_json``
+* :mod:`.options`    :class:`~.options.AnalysisOptions`, the options of one analysis
+* :mod:`.result`     the typed result, its one ``to_json`` and its files (``write_outputs``)
 * :mod:`.tables`     ``branches.csv``, ``wave_speeds.csv``, ``flux_density.csv``, sweep columns
 * statistics shared with the report and validate: :mod:`granwaves.stats`
 """
 
 #: fraction of the record dropped as transient, by ``analyze`` and ``waves`` alike
 DEFAULT_SKIP = 0.1
+
+#: the wave status of a run too short for a wave speed (``wave_status_reason`` says why)
+NOT_ENOUGH_DATA = "not enough data"
 
 
 def direction_of(speed: float) -> str:

@@ -9,15 +9,22 @@ used by the figures and tables; ``to_json`` writes only numbers and text.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
+from granwaves.analysis import tables
 from granwaves.analysis.branches import Branch
-from granwaves.analysis.fieldsio import Fields
+from granwaves.analysis.figures import plot_flux_density, plot_waves
 from granwaves.analysis.flux import FluxDensityCurve
-from granwaves.analysis.kinetic import Comparison
+from granwaves.analysis.kinetic import Comparison, compare
+from granwaves.analysis.tracking_plot import plot_tracks
 from granwaves.analysis.validity import Validity
 from granwaves.analysis.waves import WaveResult
+from granwaves.errors import InputError
+from granwaves.fields import Fields
+from granwaves.rundir import atomic_write_json, atomic_write_text, jsonable
 from granwaves.stats import BlockEstimate, RunMean
 
 #: format version of analysis.json
@@ -94,8 +101,8 @@ class RunAnalysis:
     regime: dict[str, Any]
     stagnant_zones: dict[str, Any] | None
     density_contrast: float
-    wave_status: str
-    wave_status_reason: str
+    wave_status: str  # "ok", "no significant wave", "aliased" or NOT_ENOUGH_DATA
+    wave_status_reason: str  # the status with its detail (no file name)
     waves: WaveResult | None
     tests: list[WaveTest]
     curve: FluxDensityCurve | None  # the run's own flux-density curve
@@ -128,8 +135,6 @@ class RunAnalysis:
         return strong[0] if strong else None
 
     def speed_vs_slope(self) -> Comparison:
-        from granwaves.analysis.kinetic import compare
-
         d = self.dominant
         return compare(
             d.speed if d else None, d.speed_err if d else None, self.flux_slope, self.flux_slope_err
@@ -308,15 +313,10 @@ class Analysis:
 
     def plot_flux_density(self, ax=None):
         """Per-run flux-density curves with bands and the pooled fit (matplotlib axes)."""
-        from granwaves.analysis.figures import plot_flux_density
-
         return plot_flux_density(self, ax=ax)
 
     def plot_waves(self, ax=None, run: int = 0):
         """Space-time correlation of one run's density with its waves' ridges."""
-        from granwaves.analysis.figures import plot_waves
-        from granwaves.errors import InputError
-
         if isinstance(run, bool) or not isinstance(run, int) or not 0 <= run < len(self.runs):
             raise InputError(f"run must be an index in [0, {len(self.runs)}), got {run!r}")
         return plot_waves(self.runs[run], ax=ax)
@@ -324,21 +324,13 @@ class Analysis:
     def write(self, out, figures: bool = True) -> dict:
         """Write ``analysis.json``, the tables (and figures) to folder ``out``, as
         ``granwaves analyze -o OUT`` does; return the JSON written."""
-        from pathlib import Path
-
-        from granwaves.analysis.pipeline import write_outputs
-
         return write_outputs(self, Path(out), figures)
 
     def summary(self) -> dict[str, Any]:
         """Flat scalars of a single-run analysis (the sweep table's columns)."""
-        from granwaves.analysis.tables import summary
-
-        return summary(self)
+        return tables.summary(self)
 
     def to_json(self) -> dict:
-        from granwaves.rundir import _jsonable
-
         out: dict[str, Any] = {
             "schema": SCHEMA,
             "paper": PAPER,
@@ -364,7 +356,7 @@ class Analysis:
             for key in SINGLE_RUN_KEYS:  # one run: its results at the top level too
                 out[key] = run.get(key)
             out["summary"] = {**self.summary(), **_provenance_columns(self.provenance)}
-        return _jsonable(out)
+        return jsonable(out)
 
 
 #: a single run's results repeated at the top level of analysis.json
@@ -373,6 +365,7 @@ SINGLE_RUN_KEYS = (
     "wave_speed_err",
     "wave_method",
     "wave_status",
+    "wave_status_reason",
     "mean_vy",
     "mean_density",
     "N",
@@ -401,3 +394,56 @@ def _provenance_columns(provenance: dict[str, Any]) -> dict[str, Any]:
 
 def finite(v: float | None) -> bool:
     return v is not None and math.isfinite(v)
+
+
+def write_outputs(analysis: Analysis, out: Path, figures: bool = True) -> dict:
+    """Write analysis.json, flux_density.csv, branches.csv/.md, wave_speeds.csv/.md (and
+    figures) to ``out``; return the JSON written as analysis.json."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    drawn: list[str] = []
+    t0 = time.perf_counter()
+    if figures:
+        p = plot_flux_density(analysis, out / "flux_density.png")
+        drawn += [str(p)] if p else []
+        for r in analysis.runs:
+            name = "waves.png" if len(analysis.runs) == 1 else f"waves_{r.label}.png"
+            p = plot_waves(r, out / name)
+            drawn += [str(p)] if p else []
+        drawn += _draw_tracks(analysis, out)
+    for r in analysis.runs:  # the run's own space-time diagrams (granwaves.plot), when present
+        own = (Path(r.path) / "density.png", Path(r.path) / "velocity.png")
+        drawn += [str(p) for p in own if p.exists()]
+    analysis.timing["figures_s"] = time.perf_counter() - t0
+    analysis.figures = drawn
+    options_id = (analysis.provenance.get("analysis_options") or {}).get("id")
+    rows = [{**r, "analysis_options": options_id} for r in tables.run_rows(analysis)]
+    branch_rows = [{**r, "analysis_options": options_id} for r in tables.branch_rows(analysis)]
+    made_by = f"\n\nAnalysis options: `{options_id}` (analysis.json, `analysis_options`).\n"
+    files = {
+        "flux_density.csv": tables.flux_csv(analysis.flux_density.pooled, options_id),
+        "branches.csv": tables.to_csv(branch_rows),
+        "branches.md": tables.branch_markdown(analysis).rstrip("\n") + made_by,
+        "wave_speeds.csv": tables.to_csv(rows),
+        "wave_speeds.md": tables.run_markdown(rows).rstrip("\n") + made_by,
+    }
+    for name, text in files.items():
+        atomic_write_text(out / name, text)
+    analysis.outputs = [str(out / f) for f in ("analysis.json", *files)]
+    data = analysis.to_json()
+    atomic_write_json(out / "analysis.json", data)  # last: its presence means done
+    return data
+
+
+def _draw_tracks(analysis: Analysis, out: Path) -> list[str]:
+    """``tracks.png`` (``tracks_<run>.png``): each run's tracks over its density picture."""
+    drawn = []
+    for r in analysis.runs:
+        if r.tracking is None:
+            continue
+        name = "tracks.png" if len(analysis.runs) == 1 else f"tracks_{r.label}.png"
+        parts = {d: (c.fields, c.tracking) for d, c in r.components.items()}
+        drawn.append(
+            str(plot_tracks(r.fields, r.tracking, out / name, title=r.label, components=parts))
+        )
+    return drawn

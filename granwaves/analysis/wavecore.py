@@ -11,8 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from granwaves.analysis.fieldsio import Fields
 from granwaves.errors import InputError
+from granwaves.fields import Fields
+from granwaves.stats import autocorrelation_time
 
 
 class NotEnoughData(InputError):
@@ -73,7 +74,6 @@ def pattern_tau(x: np.ndarray, modes: int = 3) -> float:
     weighted by their power. Clusters that live long keep their amplitude long; the
     phase (the pattern moving) does not enter. The log amplitudes are detrended
     linearly first: a growing (or decaying) contrast is a trend, not a correlation."""
-    from granwaves.stats import autocorrelation_time
 
     if x.shape[1] < 2:
         return 0.5
@@ -101,15 +101,6 @@ def merge_blocks(estimates: list[float], group: int) -> list[float]:
         seg = [e for e in estimates[i : i + group] if np.isfinite(e)]
         out.append(float(np.mean(seg)) if seg else math.nan)
     return out
-
-
-def block_bounds(nt: int, n_blocks: int, min_block: int) -> list[tuple[int, int]]:
-    """Up to ``n_blocks`` equal consecutive blocks of at least ``min_block`` samples."""
-    nb = min(n_blocks, nt // min_block)
-    if nb < 1:
-        return []
-    size = nt // nb
-    return [(i * size, (i + 1) * size) for i in range(nb)]
 
 
 def parabolic_peak(y0: float, y1: float, y2: float) -> tuple[float, float]:

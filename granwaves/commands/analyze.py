@@ -18,7 +18,13 @@ import math
 import re
 import sys
 
-from granwaves.analysis import DEFAULT_SKIP
+from granwaves.analysis import DEFAULT_SKIP, NOT_ENOUGH_DATA
+from granwaves.errors import InputError
+
+# The imports of the command's work are inside its functions (measured start-up cost):
+# granwaves.cli imports this module to build the parser, so `granwaves analyze --help`
+# takes 19 ms here, and would wait 287 ms more with them at the top
+# (min of 7 timed imports, 2 cores).
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -55,9 +61,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _options(args: argparse.Namespace):
     from granwaves.analysis.character import CharacterOptions
     from granwaves.analysis.flux import FluxOptions
-    from granwaves.analysis.pipeline import AnalysisOptions
-    from granwaves.analysis.waves import WaveOptions
-    from granwaves.errors import InputError
+    from granwaves.analysis.options import AnalysisOptions
+    from granwaves.analysis.wavecore import WaveOptions
 
     if not args.r > 0:
         raise InputError(f"-r must be positive (inf keeps every bin), got {args.r}")
@@ -87,9 +92,9 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from granwaves.analysis.fieldsio import load_run
-    from granwaves.analysis.pipeline import analyze_runs, write_outputs
+    from granwaves.analysis.pipeline import analyze_runs
+    from granwaves.analysis.result import write_outputs
     from granwaves.analysis.tables import run_rows
-    from granwaves.errors import InputError
 
     if len(args.directories) > 1 and not args.output:
         raise InputError("several run directories are analysed together: give -o OUT")
@@ -100,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
     data = write_outputs(analysis, out, figures=not args.no_figures)
     for notice in analysis.notices:
         sys.stderr.write(f"granwaves analyze: notice: {notice}\n")
-    short = [r for r in analysis.runs if r.wave_status.startswith("not enough")]
+    short = [r for r in analysis.runs if r.wave_status == NOT_ENOUGH_DATA]
     if args.json:
         print(json.dumps(data))
     else:
@@ -114,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
     if short:
         sys.stderr.write(
             "granwaves analyze: "
-            + "; ".join(f"{r.path}: {_reason(r.wave_status)}" for r in short)
+            + "; ".join(f"{r.path}: {_reason(_with_source(r))}" for r in short)
             + "\n"
         )
         return 2
@@ -154,6 +159,12 @@ def _wave_line(w) -> str:
         f"wave {w.direction}: {_pm(w.speed.mean, w.speed.err)} cm/s ({methods}) in "
         f"{w.n_runs}/{w.n_runs_total} runs  verdict={w.verdict}{flag}"
     )
+
+
+def _with_source(r) -> str:
+    """The run's wave-status reason with the file its fields came from put back."""
+    prefix = f"{NOT_ENOUGH_DATA}: "
+    return r.wave_status_reason.replace(prefix, f"{prefix}{r.fields.source}: ", 1)
 
 
 def _reason(status: str) -> str:

@@ -7,6 +7,13 @@ import os
 import sys
 from pathlib import Path
 
+from granwaves.errors import InputError
+
+# The imports of the command's work are inside its functions (measured start-up cost):
+# granwaves.cli imports this module to build the parser, so `granwaves sweep --help`
+# takes 18 ms here, and would wait 288 ms more with them at the top
+# (min of 7 timed imports, 2 cores).
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("sweep", nargs="?", help="sweep file (TOML): base, [set], [grid], [[points]]")
@@ -72,7 +79,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from granwaves.errors import InputError
 
     if args.task:
         return _task(args)
@@ -86,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--array-limit must be at least 1, got {args.array_limit}")
     if args.wait_timeout is not None and not args.wait_timeout > 0:
         raise InputError(f"--wait-timeout must be positive, got {args.wait_timeout}")
-    from granwaves.sweep.batch import run_sweep
+    from granwaves.sweep.batch import run_points
     from granwaves.sweep.plan import load_plan
     from granwaves.sweep.table import status_counts
 
@@ -100,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
         if args.no_wait:
             sys.stderr.write(f"collect later with: granwaves sweep --collect {out}\n")
 
-    rows = run_sweep(
+    rows = run_points(
         points,
         out,
         str(args.sweep),
@@ -165,7 +171,6 @@ def _summary(out: Path, table, counts: dict[str, int]) -> int:
 
 def _task(args: argparse.Namespace) -> int:
     """One SLURM array task: run point ``--index`` of the plan in ``--task DIR``."""
-    from granwaves.errors import InputError
     from granwaves.sweep.execute import run_point
     from granwaves.sweep.plan import read_plan
 
@@ -179,22 +184,18 @@ def _task(args: argparse.Namespace) -> int:
 
 def _collect(directory: Path, args: argparse.Namespace) -> int:
     """Results from what runs left: granwaves runs, or plain-lmp runs of a bundle."""
-    from granwaves.bundle import finalize_plain_run
-    from granwaves.errors import InputError
-    from granwaves.rundir import MANIFEST_FILE, SPEC_FILE
+    from granwaves.rundir import MANIFEST_FILE, SPEC_FILE, read_json_object, read_manifest
     from granwaves.scenario import load
-    from granwaves.sweep.collect import collect_points
-    from granwaves.sweep.execute import analyze_run
+    from granwaves.sweep.bundles import finalize_bundle_run
+    from granwaves.sweep.collect import collect_points, write_run_analysis
     from granwaves.sweep.plan import read_plan
     from granwaves.sweep.table import status_counts, write_results
 
     if not directory.is_dir():
         raise InputError(f"--collect {directory}: no such directory")
     if not (directory / "sweep_plan.json").is_file() and (directory / SPEC_FILE).is_file():
-        from granwaves.sweep.collect import _read
-
         spec = load(directory / SPEC_FILE)
-        found, problem = _read(directory / MANIFEST_FILE)
+        found, problem = read_json_object(directory / MANIFEST_FILE)
         if problem != "missing" and "collected" not in (found or {}):
             raise InputError(
                 f"{directory}/manifest.json: "
@@ -202,15 +203,13 @@ def _collect(directory: Path, args: argparse.Namespace) -> int:
                 + "--collect rewrites only the manifests it wrote itself (plain-lmp bundle "
                 "runs); rerun the run, or analyse it with granwaves analyze"
             )
-        if not finalize_plain_run(directory, spec):
+        if not finalize_bundle_run(directory, spec):
             raise InputError(f"{directory}: the run has not finished (log.lammps incomplete)")
-        from granwaves.sweep.results import read_json
-
-        manifest = read_json(directory / MANIFEST_FILE) or {}
+        manifest = read_manifest(directory) or {}
         if manifest.get("status") != "ok":
             sys.stderr.write(f"granwaves sweep: {directory} failed: {manifest.get('error')}\n")
             return 1
-        analyze_run(directory)
+        write_run_analysis(directory)
         sys.stderr.write(f"granwaves sweep: collected {directory}\n")
         return 0
     keys, points = read_plan(directory)

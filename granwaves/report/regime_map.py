@@ -14,20 +14,23 @@ one seed, 1 s of flow; the numpy-engine study (the tangential law) is not in --q
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
 import numpy as np
 
 from granwaves.analysis.binomial import fraction_with_interval
+from granwaves.analysis.janssen import criterion, derived, fit_janssen, janssen_profile
 from granwaves.analysis.pipeline import analyze_point
 from granwaves.analysis.regimes import REGIMES
 from granwaves.model import ScenarioModel
 from granwaves.report.common import REPORT_OPTIONS, Context, Section, pm, seedless
 from granwaves.report.runs import WorkflowRuns, run_points, workflow_file
-from granwaves.rundir import MANIFEST_FILE
+from granwaves.rundir import read_manifest
+from granwaves.settle import SETTLED_CSV, cache_root
+from granwaves.sweep.execute import run_local
 from granwaves.sweep.plan import load_plan, swept_keys
+from granwaves.sweep.table import write_table
 
 STARTS = ("spaced", "settled", "lattice")
 #: the paper's regimes (section "Waves with static friction"): mu_wp <= 0.6 regime 2
@@ -49,8 +52,6 @@ def _collect_only() -> bool:
 
 def workflow(name: str, ctx: Context, engine: str = "lammps", quick_filter=None) -> WorkflowRuns:
     """Run (or, collecting, read) ``workflows/<name>.toml`` for the report."""
-    from granwaves.sweep.execute import run_local
-    from granwaves.sweep.table import write_table
 
     source = workflow_file(name)
     points = load_plan(source)
@@ -76,8 +77,7 @@ def finished_groups(wf: WorkflowRuns) -> list[tuple[ScenarioModel, list[Path], i
         pts = sorted(pts, key=lambda p: p.scenario.particles.seed)
         dirs = []
         for p in pts:
-            m = wf.run_dir(p) / MANIFEST_FILE
-            status = json.loads(m.read_text()).get("status") if m.exists() else None
+            status = (read_manifest(wf.run_dir(p), strict=True) or {}).get("status")
             if status in ("ok", "failed"):
                 dirs.append(wf.run_dir(p))
         out.append((pts[0].scenario, dirs, len(pts)))
@@ -98,7 +98,7 @@ def point_row(scenario: ScenarioModel, dirs: list[Path], planned: int) -> dict |
     accel = [r.regime.get("acceleration_over_g") for r in a.runs]
     t0_share = []
     for d in dirs:
-        m = json.loads((d / MANIFEST_FILE).read_text())
+        m = read_manifest(d, strict=True) or {}
         if "settled" in m:
             t0_share.append(m["settled"].get("wall_fraction"))
 
@@ -205,8 +205,6 @@ def tangential_law(ctx: Context) -> list[Section]:
 
 def janssen_section(ctx: Context) -> list[Section]:
     """Janssen fits of the settled columns of the map (mu_wp >= 1.0), per seed."""
-    from granwaves.analysis.janssen import criterion, derived, fit_janssen, janssen_profile
-    from granwaves.settle import SETTLED_CSV, cache_root
 
     wf = workflow("regime_map_settled", ctx, quick_filter=_quick_mu)
     rows = []
@@ -214,7 +212,7 @@ def janssen_section(ctx: Context) -> list[Section]:
         mu, width, gravity = model.wall.mu, model.geometry.width, model.run.gravity
         fits = []
         for d in dirs:
-            m = json.loads((d / MANIFEST_FILE).read_text())
+            m = read_manifest(d, strict=True) or {}
             key = (m.get("settled") or {}).get("cache_key")
             csv = cache_root() / str(key) / SETTLED_CSV
             if not key or not csv.exists():

@@ -1,7 +1,7 @@
 """One sweep, start to table: check every point, claim the directory, write the plan, run
 it (local pool or a SLURM job array), keep ``results.csv`` up to date as points finish
 (:class:`~granwaves.sweep.bookkeeping.ResultsTable`). ``granwaves sweep`` and
-:func:`granwaves.sweep` (the API) are both this function."""
+:func:`granwaves.run_sweep` (the API) are both this function."""
 
 from __future__ import annotations
 
@@ -9,12 +9,15 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from granwaves.engines import get_engine
+from granwaves.sweep import slurm
 from granwaves.sweep.bookkeeping import ResultsTable
+from granwaves.sweep.execute import run_local
 from granwaves.sweep.ownership import claim_sweep_directory
 from granwaves.sweep.plan import Point, swept_keys, write_plan
 
 
-def run_sweep(
+def run_points(
     points: list[Point],
     out: Path,
     source: str,
@@ -42,7 +45,6 @@ def run_sweep(
     ``wait_timeout_s``: give up waiting after that long). On an interrupt the table is
     written as the run directories are, then re-raised.
     """
-    from granwaves.engines import get_engine
 
     checker = get_engine(engine)
     for p in points:
@@ -62,8 +64,6 @@ def run_sweep(
             on_row(row)
 
     if executor == "slurm":
-        from granwaves.sweep import slurm
-
         slurm.check_reachable()
         progress = slurm.ManifestProgress(out, points, done) if wait else None  # before tasks
         job = slurm.submit(out.resolve(), len(points), engine, list(sbatch_args), array_limit)
@@ -80,8 +80,6 @@ def run_sweep(
             table.refresh_unfinished()
             table.write()
     else:
-        from granwaves.sweep.execute import run_local
-
         try:
             run_local(out, points, min(jobs, len(points)), engine, plots, done)
         except KeyboardInterrupt:

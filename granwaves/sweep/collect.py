@@ -15,34 +15,25 @@ For every planned point (:func:`collect_point`):
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
-from granwaves.rundir import MANIFEST_FILE, atomic_write_json
+from granwaves.analysis.pipeline import analyze_directory
+from granwaves.analysis.provenance import default_options_id, recorded_options_id
+from granwaves.errors import InputError
+from granwaves.integrity import check_run
+from granwaves.rundir import MANIFEST_FILE, atomic_write_json, read_json_object
+from granwaves.scenario import spec_hash
+from granwaves.sweep.bundles import finalize_bundle_run
 from granwaves.sweep.plan import Point
 
 #: where a damaged manifest is kept
 DAMAGED_MANIFEST = "manifest.damaged.json"
 
 
-def _read(path: Path) -> tuple[dict | None, str]:
-    """(the manifest, "") or (None, why it cannot be used)."""
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        return None, "missing"
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        return None, f"unreadable ({type(exc).__name__}: {exc})"
-    if not isinstance(data, dict):
-        return None, f"not a JSON object ({type(data).__name__})"
-    return data, ""
-
-
 def keep_aside(run_dir: Path, point: Point, saw: dict) -> None:
     """Move the damaged manifest to :data:`DAMAGED_MANIFEST`; record ``saw`` in a
     ``failed`` manifest of this point (the original is never rewritten)."""
-    from granwaves.scenario import spec_hash
 
     os.replace(run_dir / MANIFEST_FILE, run_dir / DAMAGED_MANIFEST)
     atomic_write_json(
@@ -58,40 +49,41 @@ def keep_aside(run_dir: Path, point: Point, saw: dict) -> None:
     )
 
 
+def write_run_analysis(run_dir: Path) -> None:
+    """Write the run's ``analysis.json`` and tables (no figures) with the sweep's options,
+    when it can say something (:func:`granwaves.analysis.pipeline.analyze_directory`)."""
+    try:
+        analyze_directory(run_dir, figures=False)
+    except InputError:
+        pass  # e.g. a run too short for a wave speed: the columns stay empty
+
+
 def ensure_analysis(run_dir: Path) -> bool:
     """Analyse a finished run again when its analysis.json is missing or was made with
     other options than the sweep's; True when it did."""
-    from granwaves.analysis.provenance import default_options_id, recorded_options_id
-    from granwaves.sweep.execute import analyze_run
-    from granwaves.sweep.results import read_json
-
-    recorded = recorded_options_id(read_json(run_dir / "analysis.json"))
+    recorded = recorded_options_id(read_json_object(run_dir / "analysis.json")[0])
     if recorded == default_options_id():
         return False
-    analyze_run(run_dir)
+    write_run_analysis(run_dir)
     return True
 
 
 def collect_point(run_dir: Path, point: Point) -> str:
     """Collect one point; returns what was done ("finalized", "kept aside", "analysed",
     "as found")."""
-    from granwaves.bundle import finalize_plain_run
-    from granwaves.integrity import check_run
-    from granwaves.scenario import spec_hash
-    from granwaves.sweep.execute import analyze_run
 
-    manifest, problem = _read(run_dir / MANIFEST_FILE)
+    manifest, problem = read_json_object(run_dir / MANIFEST_FILE)
     if manifest is None and problem == "missing":
-        if run_dir.is_dir() and finalize_plain_run(run_dir, point.spec):
-            analyze_run(run_dir)
+        if run_dir.is_dir() and finalize_bundle_run(run_dir, point.spec):
+            write_run_analysis(run_dir)
             return "finalized"
         return "as found"
     if manifest is None:
         keep_aside(run_dir, point, {"problems": [f"manifest.json {problem}"]})
         return "kept aside"
     if manifest.get("status") != "ok":
-        if "collected" in manifest and finalize_plain_run(run_dir, point.spec):
-            analyze_run(run_dir)  # collect's own manifest of a run that went on since
+        if "collected" in manifest and finalize_bundle_run(run_dir, point.spec):
+            write_run_analysis(run_dir)  # collect's own manifest of a run that went on since
             return "finalized"
         return "as found"
     found = check_run(run_dir, manifest)

@@ -11,29 +11,23 @@ import json
 from pathlib import Path
 from typing import Any
 
-from granwaves.rundir import FIELDS_FILE, MANIFEST_FILE, atomic_write_text, run_lock  # noqa: F401
+from granwaves.fields import Fields
+from granwaves.fields_mean import fields_mean_vy
+from granwaves.integrity import check_run
+from granwaves.rundir import FIELDS_FILE, read_json_object, read_manifest
+from granwaves.scenario import spec_hash
 from granwaves.sweep.plan import Point
 
 RESULTS_FILE = "results.csv"
 BASE_COLUMNS = ("status", "wave_speed", "wave_speed_err", "mean_vy", "wall_s", "steps_per_s")
 
 
-def read_json(path: Path) -> dict | None:
-    """The JSON object in ``path``; None when missing, unreadable or not an object."""
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError):  # ValueError: bad JSON or bytes that are not UTF-8
-        return None
-    return data if isinstance(data, dict) else None
-
-
 def mean_vy(run_dir: Path, manifest: dict | None = None) -> float | None:
     """Count-weighted mean vertical velocity over the second half of the samples (cm/s):
     the manifest's ``mean_vy`` (recorded at the run's end), else from ``fields.npz``
     (run directories written before it was recorded)."""
-    from granwaves.fields import Fields
 
-    manifest = manifest if manifest is not None else read_json(run_dir / MANIFEST_FILE) or {}
+    manifest = manifest if manifest is not None else read_manifest(run_dir) or {}
     if "mean_vy" in manifest:
         return manifest["mean_vy"]
     try:
@@ -41,16 +35,6 @@ def mean_vy(run_dir: Path, manifest: dict | None = None) -> float | None:
     except Exception:
         return None
     return fields_mean_vy(f)
-
-
-def fields_mean_vy(f) -> float | None:
-    """:func:`mean_vy` of a :class:`~granwaves.fields.Fields` in memory."""
-    import numpy as np
-
-    half = f.count[len(f.count) // 2 :]
-    vy = np.nan_to_num(f.vy[len(f.vy) // 2 :])
-    total = half.sum()
-    return float((vy * half).sum() / total) if total else None
 
 
 def analysis_columns(analysis: dict | None) -> dict[str, Any]:
@@ -72,7 +56,7 @@ def analysis_columns(analysis: dict | None) -> dict[str, Any]:
 
 def summarize_run(run_dir: Path) -> dict[str, Any]:
     """The table row of one run directory (without the swept values)."""
-    manifest = read_json(run_dir / MANIFEST_FILE)
+    manifest = read_manifest(run_dir)
     if manifest is None:
         return {"status": "pending"}
     row: dict[str, Any] = {
@@ -84,7 +68,7 @@ def summarize_run(run_dir: Path) -> dict[str, Any]:
         row["error"] = manifest["error"]
     if row["status"] == "ok":
         row["mean_vy"] = mean_vy(run_dir, manifest)
-        extra = analysis_columns(read_json(run_dir / "analysis.json"))
+        extra = analysis_columns(read_json_object(run_dir / "analysis.json")[0])
         row.update(extra)
     return row
 
@@ -92,10 +76,8 @@ def summarize_run(run_dir: Path) -> dict[str, Any]:
 def is_finished(run_dir: Path, point: Point) -> bool:
     """True when the run directory holds a successful, undamaged run of exactly this
     scenario (the files its manifest vouches for unchanged, :mod:`granwaves.integrity`)."""
-    from granwaves.integrity import check_run
-    from granwaves.scenario import spec_hash
 
-    manifest = read_json(run_dir / MANIFEST_FILE)
+    manifest = read_manifest(run_dir)
     return bool(
         manifest
         and manifest.get("status") == "ok"
