@@ -43,10 +43,11 @@ def best(fn, repeats: int) -> float:
 
 
 def main() -> int:
+    from granwaves.analysis import DEFAULT_SKIP
     from granwaves.analysis.components import track_components
     from granwaves.analysis.fieldsio import load_run
     from granwaves.analysis.physical_waves import build_waves, dispersion
-    from granwaves.analysis.pipeline import DEFAULT_SKIP, analyze_runs
+    from granwaves.analysis.pipeline import analyze_runs
     from granwaves.analysis.tracking import track_regions
     from granwaves.analysis.tracking_plot import plot_tracks
 
