@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: known departures, each in a module of issue 22 items 1-4 (turn on after merging)
 PENDING_UPWARD = {("granwaves.engines", "granwaves.liggghts.engine")}
-PENDING_SIZE = {"granwaves.scenario", "granwaves.fields"}
+PENDING_SIZE: set[str] = set()  # scenario.py and fields.py were split (items 1-2)
 #: layers once PENDING_UPWARD is gone (the issue's aim: 10)
 LAYERS_NOW = 14
 
