@@ -38,18 +38,18 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from granwaves.normal_law import DampedContact, normal_law
+
 #: "Effectively infinite" Coulomb coefficient for the mu = 0 viscous-shear mapping.
 NO_CAP_MU = 1.0e30
-
-#: int_0^1 (1 - u**2.5)**-0.5 du = (2/5) B(2/5, 1/2): Hertz half-period integral.
-_HERTZ_HALF_INTEGRAL = 0.4 * math.gamma(0.4) * math.gamma(0.5) / math.gamma(0.9)
 
 
 @dataclass(frozen=True)
 class ContactLaw:
     """One side of the paper's contact law (particle-particle or particle-wall): the
     ``[contact]`` or ``[wall]`` table. ``tangential``: "lammps" (linear_history, what the
-    deck says) or "paper" (eq. eq:fshear's total-displacement law: the numpy engine only)."""
+    deck says) or "paper" (eq. eq:fshear's total-displacement law: the numpy engine only).
+    ``normal``: the normal submodel (contact.normal: :data:`granwaves.normal_law.NORMAL_LAWS`)."""
 
     kn: float
     kt: float
@@ -57,6 +57,7 @@ class ContactLaw:
     gamma_t: float
     mu: float
     tangential: str = "lammps"
+    normal: str = "hertz"
 
 
 @dataclass(frozen=True)
@@ -64,7 +65,8 @@ class LammpsContact:
     """Coefficients of ``pair_style granular`` / ``fix wall/gran granular``.
 
     ``tangential`` is ``"linear_nohistory"`` (mu = 0) or ``"linear_history"``.
-    ``r_ref`` is the effective radius at which ``k_N * sqrt(r_ref) == kn``.
+    ``r_ref`` is the effective radius at which the mapped force is the paper's
+    (``k_N * sqrt(r_ref) == kn`` for Hertz); ``normal`` the normal law's name.
     """
 
     k_N: float
@@ -74,10 +76,12 @@ class LammpsContact:
     x_gammat: float
     mu: float
     r_ref: float
+    normal: str = "hertz"
 
     def lammps_args(self) -> str:
         """The model words after ``granular`` (pair_coeff or fix wall/gran)."""
-        normal = f"hertz {self.k_N:.17g} {self.eta_n0:.17g} damping mass_velocity"
+        word = normal_law(self.normal).lammps_word
+        normal = f"{word} {self.k_N:.17g} {self.eta_n0:.17g} damping mass_velocity"
         if self.tangential == "linear_nohistory":
             tang = f"tangential linear_nohistory {self.x_gammat:.17g} {self.mu:.17g}"
         else:
@@ -105,10 +109,14 @@ def map_to_lammps(law: ContactLaw, r_ref: float) -> LammpsContact:
         x_gammat = 0.0
     else:
         x_gammat = law.gamma_t / law.gamma_n
-    k_N = law.kn / math.sqrt(r_ref)
+    k_N = normal_law(law.normal).k_N(law.kn, r_ref)
     if law.mu == 0:
-        return LammpsContact(k_N, law.gamma_n, "linear_nohistory", 0.0, x_gammat, NO_CAP_MU, r_ref)
-    return LammpsContact(k_N, law.gamma_n, "linear_history", law.kt, x_gammat, law.mu, r_ref)
+        return LammpsContact(
+            k_N, law.gamma_n, "linear_nohistory", 0.0, x_gammat, NO_CAP_MU, r_ref, law.normal
+        )
+    return LammpsContact(
+        k_N, law.gamma_n, "linear_history", law.kt, x_gammat, law.mu, r_ref, law.normal
+    )
 
 
 def hertz_force_error(r_eff: float, r_ref: float) -> float:
@@ -120,87 +128,40 @@ def hertz_force_error(r_eff: float, r_ref: float) -> float:
 
 
 def hertz_contact_time(kn: float, m_eff: float, v_impact: float) -> float:
-    """Duration of an undamped Hertz contact ``m_eff d'' = -kn d**1.5`` at impact speed v.
-
-    Energy conservation gives the largest overlap ``d_max = (5 m v**2 / (4 kn))**0.4``
-    and ``t_c = 2 (d_max / v) * int_0^1 (1 - u**2.5)**-0.5 du`` (= 2.9432 d_max / v).
-    """
-    if kn <= 0 or m_eff <= 0 or v_impact <= 0:
-        raise ValueError("kn, m_eff and v_impact must be positive")
-    d_max = (5.0 * m_eff * v_impact**2 / (4.0 * kn)) ** 0.4
-    return 2.0 * _HERTZ_HALF_INTEGRAL * d_max / v_impact
+    """Duration of an undamped Hertz contact (:meth:`granwaves.normal_law.Hertz.contact_time`)."""
+    return normal_law("hertz").contact_time(kn, m_eff, v_impact)
 
 
 def hertz_max_overlap(kn: float, m_eff: float, v_impact: float) -> float:
     """Largest overlap of an undamped Hertz contact at impact speed ``v_impact``."""
-    return (5.0 * m_eff * v_impact**2 / (4.0 * kn)) ** 0.4
-
-
-@dataclass(frozen=True)
-class DampedContact:
-    """One head-on contact of the paper's normal law (eq. ``eq:fnormal``), from first touch.
-
-    ``t_peak``: time to the deepest overlap; ``duration``: until the overlap returns to
-    0 (inf if it never does: with strong damping the damping force turns attractive
-    near the end and the discs stay stuck); ``restitution``: -v_out / v_in (0 if stuck).
-    """
-
-    t_peak: float
-    duration: float
-    restitution: float
+    return normal_law("hertz").max_overlap(kn, m_eff, v_impact)
 
 
 def hertz_collision_ode(
     stiff: float, gamma: float, v_impact: float, horizon: float, rtol: float, atol: float
 ):
-    """The normal collision ODE of eq. ``eq:fnormal``, the one place it is written:
-    ``d'' = -stiff d**1.5 - gamma d'`` (``stiff = kn / m_eff``, or ``k_N sqrt(R_eff) /
-    m_eff`` as LAMMPS maps it) from first touch (d = 0, d' = v_impact), integrated with
-    scipy's DOP853 up to ``horizon``. Returns the solution; its events are the
-    separation (d back to 0, terminal) and the deepest overlap (d' = 0)."""
-    from scipy.integrate import solve_ivp
-
-    def rhs(_t, y):
-        return [y[1], -stiff * max(y[0], 0.0) ** 1.5 - gamma * y[1]]
-
-    def separated(_t, y):
-        return y[0]
-
-    def deepest(_t, y):
-        return y[1]
-
-    separated.terminal, separated.direction, deepest.direction = True, -1.0, -1.0
-    return solve_ivp(
-        rhs,
-        (0.0, horizon),
-        [0.0, v_impact],
-        method="DOP853",
-        rtol=rtol,
-        atol=atol,
-        events=(separated, deepest),
-    )
+    """The Hertz collision ODE (:meth:`granwaves.normal_law.NormalLaw.collision_ode`)."""
+    return normal_law("hertz").collision_ode(stiff, gamma, v_impact, horizon, rtol, atol)
 
 
-def damped_contact(kn: float, gamma_n: float, m_eff: float, v_impact: float) -> DampedContact:
-    """Integrate ``m_eff d'' = -kn d**1.5 - gamma_n m_eff d'`` (DOP853, rtol 1e-10)."""
-    if min(kn, m_eff, v_impact) <= 0 or gamma_n < 0:
-        raise ValueError("kn, m_eff, v_impact must be positive and gamma_n >= 0")
-    undamped = hertz_contact_time(kn, m_eff, v_impact)
-    sol = hertz_collision_ode(kn / m_eff, gamma_n, v_impact, 50.0 * undamped, 1e-10, 1e-14)
-    t_peak = float(sol.t_events[1][0])
-    if len(sol.t_events[0]):
-        return DampedContact(t_peak, float(sol.t_events[0][0]), -sol.y_events[0][0][1] / v_impact)
-    return DampedContact(t_peak, math.inf, 0.0)
+def damped_contact(
+    kn: float, gamma_n: float, m_eff: float, v_impact: float, normal: str = "hertz"
+) -> DampedContact:
+    """One head-on contact ``m_eff d'' = -F_e(d) - gamma_n m_eff d'`` of the normal law
+    ``normal`` (:meth:`granwaves.normal_law.NormalLaw.collision`)."""
+    return normal_law(normal).collision(kn, gamma_n, m_eff, v_impact)
 
 
-def contact_timescale(kn: float, gamma_n: float, m_eff: float, v_impact: float) -> float:
+def contact_timescale(
+    kn: float, gamma_n: float, m_eff: float, v_impact: float, normal: str = "hertz"
+) -> float:
     """The time a step must resolve: min(2 t_peak, 1 / (2 gamma_n)).
 
-    2 t_peak is the damped Hertz contact's elastic time scale; 1 / (2 gamma_n) caps it
+    2 t_peak is the damped contact's elastic time scale; 1 / (2 gamma_n) caps it
     where damping is strong (explicit integration of the damping force needs
     gamma_n dt << 1: the paper kept gamma_n dt ~ 0.03, 5e-5 at 500 and 1e-5 at 3e3).
     """
-    t = 2.0 * damped_contact(kn, gamma_n, m_eff, v_impact).t_peak
+    t = 2.0 * damped_contact(kn, gamma_n, m_eff, v_impact, normal).t_peak
     return min(t, 0.5 / gamma_n) if gamma_n > 0 else t
 
 
@@ -306,14 +267,15 @@ def effective_radius(r_i: float, r_j: float) -> float:
     return r_i * r_j / (r_i + r_j)
 
 
-def class_pair_k_N(kn: float, r_a: float, r_b: float) -> float:
-    """``kn / sqrt(R_ref(a, b))``: the operations of the deck's ``kN_a_b`` in their order."""
-    return kn / math.sqrt(r_a * r_b / (r_a + r_b))
+def class_pair_k_N(kn: float, r_a: float, r_b: float, normal: str = "hertz") -> float:
+    """``kn / sqrt(R_ref(a, b))`` (Hertz): the operations of the deck's ``kN_a_b`` in their
+    order."""
+    return normal_law(normal).k_N(kn, r_a * r_b / (r_a + r_b))
 
 
-def class_wall_k_N(kn: float, r_c: float) -> float:
-    """``wall_kn / sqrt(r_c)``: the deck's ``kN_wall_c`` (R_eff = r_i at a wall)."""
-    return kn / math.sqrt(r_c)
+def class_wall_k_N(kn: float, r_c: float, normal: str = "hertz") -> float:
+    """``wall_kn / sqrt(r_c)`` (Hertz): the deck's ``kN_wall_c`` (R_eff = r_i at a wall)."""
+    return normal_law(normal).k_N(kn, r_c)
 
 
 @dataclass(frozen=True)
@@ -329,7 +291,7 @@ class ClassErrors:
     wall: float
 
 
-def class_force_errors(classes: RadiusClasses) -> ClassErrors:
+def class_force_errors(classes: RadiusClasses, normal: str = "hertz") -> ClassErrors:
     """The largest relative elastic-force error the classes leave.
 
     Between discs of classes a and b, LAMMPS gives ``kn delta**1.5 sqrt(R_eff / R_ref(a, b))``.
@@ -337,6 +299,7 @@ def class_force_errors(classes: RadiusClasses) -> ClassErrors:
     in ``[lower_b, upper_b]`` the error is largest at ``(lower_a, lower_b)`` or
     ``(upper_a, upper_b)``; at a wall (``R_eff = r_i``) at ``lower_c`` or ``upper_c``.
     """
+    err = normal_law(normal).force_error
     k = classes.k
     lo, hi, ref = classes.lower, classes.upper, classes.r_ref
     filled = [n > 0 for n in classes.counts]
@@ -345,29 +308,32 @@ def class_force_errors(classes: RadiusClasses) -> ClassErrors:
     for a in range(k):
         if not filled[a]:
             continue
-        wall[a] = max(abs(hertz_force_error(lo[a], ref[a])), abs(hertz_force_error(hi[a], ref[a])))
+        wall[a] = max(abs(err(lo[a], ref[a])), abs(err(hi[a], ref[a])))
         for b in range(k):
             if not filled[b]:
                 continue
             r_ref = effective_radius(ref[a], ref[b])
             pair[a, b] = max(
-                abs(hertz_force_error(effective_radius(lo[a], lo[b]), r_ref)),
-                abs(hertz_force_error(effective_radius(hi[a], hi[b]), r_ref)),
+                abs(err(effective_radius(lo[a], lo[b]), r_ref)),
+                abs(err(effective_radius(hi[a], hi[b]), r_ref)),
             )
     return ClassErrors(pair, wall, float(np.nanmax(pair)), float(np.nanmax(wall)))
 
 
-def mean_mapping_errors(r_min: float, r_max: float, r_mean: float) -> tuple[float, float]:
+def mean_mapping_errors(
+    r_min: float, r_max: float, r_mean: float, normal: str = "hertz"
+) -> tuple[float, float]:
     """(pair, wall) largest error of the single mapping at the mean radius (K = 0).
 
     Pairs: ``R_ref = r_mean / 2`` against ``R_eff`` in ``[r_min / 2, r_max / 2]``; walls:
     ``r_mean`` against ``[r_min, r_max]``.
     """
+    err = normal_law(normal).force_error
     pair = max(
-        abs(hertz_force_error(effective_radius(r_min, r_min), r_mean / 2.0)),
-        abs(hertz_force_error(effective_radius(r_max, r_max), r_mean / 2.0)),
+        abs(err(effective_radius(r_min, r_min), r_mean / 2.0)),
+        abs(err(effective_radius(r_max, r_max), r_mean / 2.0)),
     )
-    wall = max(abs(hertz_force_error(r_min, r_mean)), abs(hertz_force_error(r_max, r_mean)))
+    wall = max(abs(err(r_min, r_mean)), abs(err(r_max, r_mean)))
     return pair, wall
 
 
@@ -384,6 +350,7 @@ def contact_classes_summary(
     r_mean: float,
     kn: float | None = None,
     wall_kn: float | None = None,
+    normal: str = "hertz",
 ) -> dict:
     """The manifest's ``contact_classes``: K, bounds, reference radii and largest errors.
 
@@ -394,7 +361,7 @@ def contact_classes_summary(
     """
     radii = np.asarray(radii, dtype=float)
     r_min, r_max = float(radii.min()), float(radii.max())
-    mean_pair, mean_wall = mean_mapping_errors(r_min, r_max, r_mean)
+    mean_pair, mean_wall = mean_mapping_errors(r_min, r_max, r_mean, normal)
     out: dict = {
         "K": int(k),
         "radius_range": [r_min, r_max],
@@ -408,7 +375,7 @@ def contact_classes_summary(
         out.update(largest_pair_error=mean_pair, largest_wall_error=mean_wall)
         return out
     classes = radius_classes(radii, k)
-    err = class_force_errors(classes)
+    err = class_force_errors(classes, normal)
     out.update(
         scheme="geometric bins over [r_min, r_max]; r_c = ((sqrt(lo) + sqrt(hi)) / 2)**2",
         bin_edges=list(classes.edges),
@@ -421,7 +388,7 @@ def contact_classes_summary(
     )
     if kn is not None:
         ref = classes.r_ref
-        out["pair_k_N"] = [[class_pair_k_N(kn, ra, rb) for rb in ref] for ra in ref]
+        out["pair_k_N"] = [[class_pair_k_N(kn, ra, rb, normal) for rb in ref] for ra in ref]
     if wall_kn is not None:
-        out["wall_k_N"] = [class_wall_k_N(wall_kn, r) for r in classes.r_ref]
+        out["wall_k_N"] = [class_wall_k_N(wall_kn, r, normal) for r in classes.r_ref]
     return out

@@ -44,6 +44,8 @@ from pathlib import Path
 
 import numpy as np
 
+from granwaves.normal_law import normal_law
+
 #: the LAMMPS record (lammps_templates/flow.lmp): step, pair ov_w, wall force extremes,
 #: sampled pair force
 OVERLAP_FILE = "overlaps.dat"
@@ -114,35 +116,37 @@ def read_overlap_file(path: Path) -> tuple[float, float, float, float] | None:
     return w_max, fmin, fmax, sampled
 
 
-def pair_overlap_ratio(w_max: float) -> float:
-    """The root x in [0, 0.6] of ``x^1.5 (1 - x) = w_max`` (lammps_templates/flow.lmp's
-    ``ov_w``: for every contact of a disc, x = delta / (r_i + r_min) satisfies
-    ``x^1.5 (1 - x) <= ov_w_i``); inf when ``w_max`` exceeds the peak 0.6^1.5 0.4."""
+def pair_overlap_ratio(w_max: float, exponent: float = 1.5) -> float:
+    """The root x in [0, e / (e + 1)] of ``x^e (1 - x) = w_max``, e the normal law's
+    exponent (lammps_templates/flow.lmp's ``ov_w``: for every contact of a disc,
+    x = delta / (r_i + r_min) satisfies ``x^e (1 - x) <= ov_w_i``); inf when ``w_max``
+    exceeds the peak (Hertz: 0.6^1.5 0.4)."""
     w = max(0.0, float(w_max))
     if w == 0.0:
         return 0.0
-    lo, hi = 0.0, 0.6
-    if hi**1.5 * (1 - hi) < w:
+    e = exponent
+    lo, hi = 0.0, e / (e + 1.0)
+    if hi**e * (1 - hi) < w:
         return math.inf
     for _ in range(200):
         mid = 0.5 * (lo + hi)
-        if mid**1.5 * (1 - mid) < w:
+        if mid**e * (1 - mid) < w:
             lo = mid
         else:
             hi = mid
     return hi
 
 
-def pair_overlap_bound(w_max: float, r_min: float, r_max: float) -> float:
+def pair_overlap_bound(w_max: float, r_min: float, r_max: float, exponent: float = 1.5) -> float:
     """Upper bound on the largest pair overlap (cm): x (r_max + r_min), x from
     :func:`pair_overlap_ratio` (each disc's own bound is x (r_i + r_min))."""
-    return pair_overlap_ratio(w_max) * (r_max + r_min)
+    return pair_overlap_ratio(w_max, exponent) * (r_max + r_min)
 
 
-def wall_overlap_bound(force_max: float, c_soft: float) -> float:
-    """Upper bound on the largest wall overlap (cm): ``c_soft delta^1.5 = F_max``."""
+def wall_overlap_bound(force_max: float, c_soft: float, exponent: float = 1.5) -> float:
+    """Upper bound on the largest wall overlap (cm): ``c_soft delta^e = F_max``."""
     f = max(0.0, float(force_max))
-    return (f / c_soft) ** (2.0 / 3.0) if f > 0 else 0.0
+    return (f / c_soft) ** (1.0 / exponent) if f > 0 else 0.0
 
 
 def lammps_record(directory: Path, model) -> dict | None:
@@ -158,16 +162,18 @@ def lammps_record(directory: Path, model) -> dict | None:
         if c.wall_k_N is None
         else np.asarray(c.wall_k_N)[types - 1]
     )
-    c_wall = float(np.min(wall_k * np.sqrt(p.radius)))
-    pair = pair_overlap_bound(w_max, float(p.radius.min()), float(p.radius.max()))
-    wall = wall_overlap_bound(max(fmax, -fmin), c_wall)
+    law = normal_law(model.laws[0].normal)
+    c_wall = float(np.min(law.elastic(wall_k, p.radius, 1.0)))  # F_e = c delta^e at a wall
+    e = law.exponent
+    pair = pair_overlap_bound(w_max, float(p.radius.min()), float(p.radius.max()), e)
+    wall = wall_overlap_bound(max(fmax, -fmin), c_wall, e)
     k = model.run.overlap_every
     method = METHOD_BOUND if k == 1 else METHOD_BOUND_EVERY.format(k=k)
     out = record(pair, wall, model.r_mean, method)
     out["every_steps"] = k
     if f_sampled is not None:
-        kn = model.laws[0].kn  # the paper's kn: F = kn delta^1.5 for the mean pair
-        out["pair_sampled"] = (f_sampled / kn) ** (2.0 / 3.0) / (2.0 * model.r_mean)
+        kn = model.laws[0].kn  # the paper's kn: F = kn delta^e for the mean pair
+        out["pair_sampled"] = (f_sampled / kn) ** (1.0 / e) / (2.0 * model.r_mean)
         out["pair_sampled_method"] = METHOD_SAMPLED
     return out
 

@@ -320,6 +320,7 @@ def to_toml(spec: dict[str, dict[str, Any]]) -> str:
 HASH_NEUTRAL_DEFAULTS = {
     ("contact", "tangential"): "lammps",
     ("wall", "tangential"): "lammps",
+    ("contact", "normal"): "hertz",  # issue 22
     ("run", "overlap_every"): 0,
 }
 

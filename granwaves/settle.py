@@ -43,6 +43,7 @@ import numpy as np
 from granwaves.errors import InputError, RunFailed
 from granwaves.geometry import Geometry
 from granwaves.model import ScenarioModel
+from granwaves.normal_law import normal_law
 
 #: the settling ends when the kinetic energy per disc is below this x m g d (mean disc)
 KE_FRACTION = 1e-4
@@ -188,6 +189,7 @@ def _settle_lammps(deck, work: Path):
     fx, fy = model.walls.force_columns
     values = {
         "wall_fx": fx,
+        "normal": normal_law(model.contacts.wall.normal).lammps_word,
         "floor_k_N": repr(float(model.contacts.wall.k_N)),
         "mgd": repr(_mgd(deck)),
         "ke_fraction": repr(KE_FRACTION),

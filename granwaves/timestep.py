@@ -52,9 +52,10 @@ def derived_timestep(model: ScenarioModel) -> dict[str, Any] | None:
         return None
     mass = p.mean_mass
     v = model.impact_speed
+    c, w = model.contact, model.wall
     t_c = min(
-        contact_timescale(model.contact.kn, model.contact.gamma_n, mass / 2.0, v),
-        contact_timescale(model.wall.kn, model.wall.gamma_n, mass, v),
+        contact_timescale(c.kn, c.gamma_n, mass / 2.0, v, c.normal),
+        contact_timescale(w.kn, w.gamma_n, mass, v, w.normal),
     )
     dt = t_c / n
     scale = run.dt / dt
@@ -68,14 +69,16 @@ def derived_timestep(model: ScenarioModel) -> dict[str, Any] | None:
 
 
 def contact_times(model: ScenarioModel) -> dict[str, float]:
-    """Undamped Hertz contact times (s) of a mean particle with another, and with a wall."""
-    from granwaves.contact import hertz_contact_time
+    """Undamped contact times (s) of a mean particle with another, and with a wall, of the
+    normal law (contact.normal: :meth:`granwaves.normal_law.NormalLaw.contact_time`)."""
+    from granwaves.normal_law import normal_law
 
     mass = model.particles.mean_mass
     v = model.impact_speed
+    c, w = model.contact, model.wall
     return {
-        "contact": hertz_contact_time(model.contact.kn, mass / 2.0, v),
-        "wall": hertz_contact_time(model.wall.kn, mass, v),
+        "contact": normal_law(c.normal).contact_time(c.kn, mass / 2.0, v),
+        "wall": normal_law(w.normal).contact_time(w.kn, mass, v),
     }
 
 
@@ -89,7 +92,8 @@ def check_timestep(model: ScenarioModel) -> None:
     if dt > limit:
         kn = getattr(model, side).kn
         raise InputError(
-            f"run.dt={dt:g} is too large: the Hertz contact time of a mean particle "
+            f"run.dt={dt:g} is too large: the {model.contact.normal} contact time of a mean "
+            "particle "
             f"(particles.mass={model.particles.mass!r}, {side}.kn={kn:g}, "
             f"impact speed {model.impact_speed:.4g} cm/s "
             f"= free fall over geometry.length) is {t_c:.3g} s, and dt must not exceed "

@@ -110,11 +110,12 @@ def impact_speed(fields: Fields) -> float:
     return float(max(0.0, np.percentile(a, IMPACT_PERCENTILE)))
 
 
-def hertz_overlap(kn: float, m_eff: float, v: float) -> float:
-    """Undamped Hertz overlap at impact speed v (granwaves.contact.hertz_max_overlap)."""
-    from granwaves.contact import hertz_max_overlap
+def hertz_overlap(kn: float, m_eff: float, v: float, normal: str = "hertz") -> float:
+    """Undamped overlap at impact speed v of the normal law (Hertz by default:
+    granwaves.normal_law.NormalLaw.max_overlap)."""
+    from granwaves.normal_law import normal_law
 
-    return hertz_max_overlap(kn, m_eff, v) if v > 0 else 0.0
+    return normal_law(normal).max_overlap(kn, m_eff, v) if v > 0 else 0.0
 
 
 def recorded_validity(record: dict) -> Validity:
@@ -175,7 +176,7 @@ def check_validity(
     container = 0.0 if fallback else container_speed(fields, scenario)
     v = max(impact_speed(fields), container)
     m_eff = 0.5 * rho * math.pi * r * r
-    delta = hertz_overlap(kn, m_eff, v)
+    delta = hertz_overlap(kn, m_eff, v, scenario.contact.normal)
     frac = delta / (2.0 * r)
     if frac > MAX_OVERLAP_FRACTION:
         reason = (

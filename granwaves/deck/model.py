@@ -303,12 +303,12 @@ def as_evaluated(c: LammpsContact) -> LammpsContact:
     return replace(c, k_N=lammps_equal(c.k_N), x_gammat=lammps_equal(c.x_gammat))
 
 
-def _class_contacts(classes: RadiusClasses, kn: float, wall_kn: float):
+def _class_contacts(classes: RadiusClasses, kn: float, wall_kn: float, normal: str):
     """Per type pair and per class wall k_N: the deck's formulas of the classes' reference
     radii (index variables, exact), evaluated as LAMMPS does, read back with %.15g."""
     r = [lammps_number(x) for x in classes.r_ref]
-    pair = tuple(tuple(lammps_equal(class_pair_k_N(kn, ra, rb)) for rb in r) for ra in r)
-    wall = tuple(lammps_equal(class_wall_k_N(wall_kn, rc)) for rc in r)
+    pair = tuple(tuple(lammps_equal(class_pair_k_N(kn, ra, rb, normal)) for rb in r) for ra in r)
+    wall = tuple(lammps_equal(class_wall_k_N(wall_kn, rc, normal)) for rc in r)
     return pair, wall
 
 
@@ -323,11 +323,11 @@ def build_model(scenario: ScenarioModel, packing: Packing) -> DeckModel:
             "use at most one class per disc"
         )
     classes = radius_classes(packing.radius, k) if k >= 1 else None
-    summary = contact_classes_summary(packing.radius, k, r_mean, c.kn, w.kn)
+    summary = contact_classes_summary(packing.radius, k, r_mean, c.kn, w.kn, c.normal)
     pair, wall = contact_mapping(scenario)
     contacts = Contacts(as_evaluated(pair), as_evaluated(wall), pair, wall)
     if classes is not None:
-        pk, wk = _class_contacts(classes, lammps_number(c.kn), lammps_number(w.kn))
+        pk, wk = _class_contacts(classes, lammps_number(c.kn), lammps_number(w.kn), c.normal)
         contacts = replace(contacts, pair_k_N=pk, wall_k_N=wk)
     tube = geom.plane_walls  # a periodic tube: xplane walls, the box's bins
     parking = None if geom.periodic else Parking.layout(geom, packing)

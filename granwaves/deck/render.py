@@ -26,6 +26,7 @@ from granwaves import templates
 from granwaves.contact import LammpsContact, RadiusClasses
 from granwaves.deck.model import DUMP_FORMAT, SORT_EVERY, DeckModel, build_model, dump_layout
 from granwaves.model import ScenarioModel
+from granwaves.normal_law import NormalLaw, normal_law
 from granwaves.packing import Packing
 from granwaves.rundir import DATA_FILE, DECK_FILE, atomic_write_text
 
@@ -108,11 +109,15 @@ def contact_classes(model: DeckModel) -> list[ContactClass]:
     ]
 
 
-def contact_model(k_N: str, eta_n0: str, tangential: str) -> str:
+def contact_model(law: NormalLaw, k_N: str, eta_n0: str, tangential: str) -> str:
     """The contact model words of contact.lmp ``[model]``: named once, used everywhere."""
-    return templates.section(
-        "contact.lmp", "model", {"k_N": k_N, "eta_n0": eta_n0, "tangential": tangential}
-    )
+    values = {"normal": law.lammps_word, "k_N": k_N, "eta_n0": eta_n0, "tangential": tangential}
+    return templates.section("contact.lmp", "model", values)
+
+
+def deck_law(model: DeckModel) -> NormalLaw:
+    """The normal law of the deck (contact.normal: discs and walls alike)."""
+    return normal_law(model.laws[0].normal)
 
 
 def _pct(x: float) -> str:
@@ -126,12 +131,17 @@ def contact_block(model: DeckModel, classes: list[ContactClass]) -> str:
         "pair_error": _pct(summary["largest_pair_error"]),
         "wall_error": _pct(summary["largest_wall_error"]),
     }
+    law = deck_law(model)
     pair_model = {"eta_n0": "${gamma_n}", "tangential": "${tang_pp}"}
     rc = model.classes
     if rc is None:
         mapping = templates.section("contact.lmp", "mapping_mean", errors)
-        per_class = [templates.section("contact.lmp", "mean")]
-        k_N = contact_model("${kN_pp}", **pair_model)
+        k_N_mean = {
+            "kN_pp": law.k_N_formula("${kn}", "${r_ref_pp}"),
+            "kN_wall": law.k_N_formula("${wall_kn}", "${r_ref_wall}"),
+        }
+        per_class = [templates.section("contact.lmp", "mean", k_N_mean)]
+        k_N = contact_model(law, "${kN_pp}", **pair_model)
         pairs = [templates.section("contact.lmp", "pair_coeff", {"a": "*", "b": "*", "model": k_N})]
     else:
         mean = summary["mean_mapping"]
@@ -155,6 +165,7 @@ def contact_block(model: DeckModel, classes: list[ContactClass]) -> str:
                     "count": rc.counts[c],
                     "lower": f"{rc.lower[c]:.6g}",
                     "upper": f"{rc.upper[c]:.6g}",
+                    "kN_wall": law.k_N_formula("${wall_kn}", f"${{r_class_{c + 1}}}"),
                 },
             )
             for c in range(rc.k)
@@ -162,19 +173,29 @@ def contact_block(model: DeckModel, classes: list[ContactClass]) -> str:
         pairs = []
         for a in range(1, rc.k + 1):
             for b in range(a, rc.k + 1):
-                pairs.append(templates.section("contact.lmp", "pair_k_N", {"a": a, "b": b}))
-                k_N = contact_model(f"${{kN_{a}_{b}}}", **pair_model)
+                ra, rb = f"${{r_class_{a}}}", f"${{r_class_{b}}}"
+                r_ab = law.k_N_formula("${kn}", f"{ra}*{rb}/({ra}+{rb})")
+                pairs.append(
+                    templates.section("contact.lmp", "pair_k_N", {"a": a, "b": b, "kN": r_ab})
+                )
+                k_N = contact_model(law, f"${{kN_{a}_{b}}}", **pair_model)
                 values = {"a": a, "b": b, "model": k_N}
                 pairs.append(templates.section("contact.lmp", "pair_coeff", values))
     return templates.section(
         "contact.lmp",
         "contact",
-        {"mapping": mapping, "classes": "\n".join(per_class), "pair_coeffs": "\n".join(pairs)},
+        {
+            "normal_law": templates.section("contact.lmp", f"normal_{law.name}"),
+            "mapping": mapping,
+            "classes": "\n".join(per_class),
+            "pair_coeffs": "\n".join(pairs),
+        },
     )
 
 
-def _wall_model(cls: ContactClass) -> str:
-    return contact_model(f"${{{cls.wall_k_N}}}", "${wall_gamma_n}", "${tang_wall}")
+def _wall_model(model: DeckModel, cls: ContactClass) -> str:
+    law = deck_law(model)
+    return contact_model(law, f"${{{cls.wall_k_N}}}", "${wall_gamma_n}", "${tang_wall}")
 
 
 def _sum(classes: list[ContactClass], column: int, fixes: tuple[str, ...]) -> str:
@@ -193,7 +214,7 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
         return templates.section(recipe, name, values)
 
     fixes = "\n".join(
-        part("fix", {"fix": f"walls{c.suffix}", "group": c.group, "model": _wall_model(c)})
+        part("fix", {"fix": f"walls{c.suffix}", "group": c.group, "model": _wall_model(model, c)})
         for c in classes
     )
     fx, fy = model.walls.force_columns
@@ -236,7 +257,7 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
     )
     lid = ("walls", "lid_left", "lid_right")
     lid_fixes = "\n".join(
-        part("lid_fix", {"suffix": c.suffix, "group": c.group, "model": _wall_model(c)})
+        part("lid_fix", {"suffix": c.suffix, "group": c.group, "model": _wall_model(model, c)})
         for c in classes
     )
     walls = part(
@@ -296,6 +317,11 @@ def render(model: DeckModel) -> Deck:
         "r_ref_wall": _num(model.contacts.mapped_wall.r_ref),
         "r_min": _num(float(model.particles.radius.min())),
         "kN_pair_min": _num(_k_N_min(model)),
+        "ov_denominator": deck_law(model).overlap_denominator(
+            "${kN_pair_min}", "radius*${r_min}/(radius+${r_min})", "(radius+${r_min})"
+        ),
+        "elastic_formula": deck_law(model).elastic_formula,
+        "ov_inequality": deck_law(model).ov_inequality,
         "pair_sampled": "",  # PAIR_SAMPLED perturbs frictional runs (see its comment)
         "pair_sampled_column": "",
         "skin": _num(run.skin),

@@ -5,7 +5,9 @@ One vectorised kernel, :func:`granular_contact`, mirrors
 sub-models the deck uses:
 
 * normal ``hertz``: ``Fne = k_N * a * delta`` with ``a = sqrt(R_eff * delta)``
-  (``GranSubModNormalHertz::calculate_forces``), ``Fncrit = |Fntot|``
+  (``GranSubModNormalHertz::calculate_forces``), or ``hooke``: ``Fne = k_N * delta``
+  (``GranSubModNormalHooke``; the law's :meth:`~granwaves.normal_law.NormalLaw.elastic`),
+  ``Fncrit = |Fntot|``
   (``GranSubModNormal::set_fncrit``);
 * ``damping mass_velocity``: ``damp_prefactor = eta_n0 * m_eff``,
   ``Fdamp = -damp_prefactor * vnnr`` (``GranSubModDampingMassVelocity``);
@@ -34,6 +36,7 @@ import numpy as np
 from granwaves.contact import LammpsContact
 from granwaves.dem.neighbors import PairList
 from granwaves.dem.walls import WALL_GRAN_REGION, StraightWall
+from granwaves.normal_law import normal_law
 
 #: gran_sub_mod_tangential.cpp: ``static constexpr double EPSILON = 1e-10``
 EPSILON = 1e-10
@@ -50,6 +53,7 @@ class ContactModel:
     x_gammat: float
     mu: float
     paper: bool = False  # eq:fshear's law (total shear displacement, spring never truncated)
+    normal: str = "hertz"  # the normal law (granwaves.normal_law): its elastic force
 
     @classmethod
     def from_lammps(cls, c: LammpsContact, law: str = "lammps") -> ContactModel:
@@ -62,7 +66,8 @@ class ContactModel:
         history = c.tangential == "linear_history"
         # GranSubModTangentialLinearNoHistory::coeffs_to_local: k = 0
         k_t = c.k_t if history else 0.0
-        return cls(c.k_N, c.eta_n0, history, k_t, c.x_gammat, c.mu, history and law == "paper")
+        paper = history and law == "paper"
+        return cls(c.k_N, c.eta_n0, history, k_t, c.x_gammat, c.mu, paper, c.normal)
 
 
 def _rotate_rescale(h: np.ndarray, n: np.ndarray) -> None:
@@ -173,13 +178,11 @@ def granular_contact(
     """
     rinv = 1.0 / r
     delta = radsum - r
-    dR = delta * reff
     nx = dx * rinv[:, None]
     vnnr = vr[:, 0] * nx[:, 0] + vr[:, 1] * nx[:, 1]
     vtr = vr - vnnr[:, None] * nx  # vt; minus (wr x n) = 0 without rotation
-    contact_radius = np.sqrt(dR)
     stiffness = model.k_N if k_N is None else k_N
-    fnormal = stiffness * contact_radius * delta  # eq:fnormal, elastic part
+    fnormal = normal_law(model.normal).elastic(stiffness, reff, delta)  # eq:fnormal, elastic
     damp_prefactor = model.eta_n0 * meff
     fntot = fnormal + (-damp_prefactor * vnnr)  # eq:fnormal, damping part
     fncrit = np.abs(fntot)

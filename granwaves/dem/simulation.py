@@ -35,6 +35,7 @@ from granwaves.dem.neighbors import (
 )
 from granwaves.dem.state import ParticleState
 from granwaves.dem.walls import WALL_GRAN_REGION, StraightWall, tube_walls
+from granwaves.normal_law import normal_law
 
 ExternalForce = Callable[["ReferenceDEM"], np.ndarray] | np.ndarray | None
 
@@ -384,7 +385,8 @@ class ReferenceDEM:
         return float(0.5 * np.sum(self.state.mass * (v[:, 0] ** 2 + v[:, 1] ** 2)))
 
     def elastic_energy(self) -> float:
-        """Hertz energy stored in the contacts: (2/5) k_N sqrt(R_eff) delta**2.5 each."""
+        """Elastic energy stored in the contacts (Hertz: (2/5) k_N sqrt(R_eff) delta**2.5
+        each; the normal law's :meth:`~granwaves.normal_law.NormalLaw.energy`)."""
         st = self.state
         e = 0.0
         if st.n >= 2:
@@ -397,7 +399,7 @@ class ReferenceDEM:
             k_N = self.pair_model.k_N
             if self.pair_k_N is not None:
                 k_N = self.pair_k_N[st.types[p.i] - 1, st.types[p.j] - 1]
-            e += float(np.sum(0.4 * k_N * np.sqrt(reff) * delta**2.5))
+            e += float(np.sum(normal_law(self.pair_model.normal).energy(k_N, reff, delta)))
         if self.walls and self.wall_model is not None:
             for w in self.walls:
                 d = w.signed_distance(st.x)
@@ -405,7 +407,8 @@ class ReferenceDEM:
                     d = np.where(d >= 0.0, d, np.inf)
                 delta = np.clip(st.radius - np.abs(d), 0.0, None)
                 k_N = self.wall_model.k_N if self._wall_k_N is None else self._wall_k_N
-                e += float(np.sum(0.4 * k_N * np.sqrt(st.radius) * delta**2.5))
+                law = normal_law(self.wall_model.normal)
+                e += float(np.sum(law.energy(k_N, st.radius, delta)))
         return e
 
     def potential_energy(self) -> float:

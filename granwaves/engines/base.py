@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from granwaves.errors import InputError
+from granwaves.normal_law import NORMAL_LAWS
 from granwaves.rundir import BINS_FILE  # noqa: F401  (re-exported: the in-run bins file)
 
 if TYPE_CHECKING:  # annotations only: this module loads without numpy
@@ -61,7 +62,7 @@ class Capabilities:
     ``radius_classes``: ``run.radius_classes >= 1``; ``open_bottom``: ``geometry.boundary =
     "open"``; ``lid``: the periodic hopper with theta > 0 (its block-region lid);
     ``masses``: ``particles.mass`` conventions; ``tangential``: ``contact.tangential`` /
-    ``wall.tangential`` laws.
+    ``wall.tangential`` laws; ``normal``: ``contact.normal`` laws (granwaves.normal_law).
     """
 
     incremental: bool = True
@@ -74,6 +75,7 @@ class Capabilities:
     lid: bool = True
     masses: tuple[str, ...] = ("disc", "sphere")
     tangential: tuple[str, ...] = ("lammps",)  # contact.tangential / wall.tangential
+    normal: tuple[str, ...] = tuple(NORMAL_LAWS)  # contact.normal
 
 
 #: what each engine can do: the one table the scenario is checked against (an engine
@@ -87,7 +89,14 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
     ),
     # LIGGGHTS 3.8 as a subprocess (granwaves.liggghts): one run of the whole deck, no
     # in-memory state, Verlet (fix nve, nve/sphere); 2-d LIGGGHTS gives discs disc masses
-    "liggghts": Capabilities(incremental=False, snapshot=False, max_ranks=1024, masses=("disc",)),
+    # LIGGGHTS has only the normal laws with a mapping (NormalLaw.liggghts_model)
+    "liggghts": Capabilities(
+        incremental=False,
+        snapshot=False,
+        max_ranks=1024,
+        masses=("disc",),
+        normal=tuple(n for n, law in NORMAL_LAWS.items() if law.liggghts_model),
+    ),
 }
 
 #: the scenario key and value behind each boolean capability, for the error message
@@ -140,6 +149,13 @@ def check_capabilities(
                 "paper's total-displacement law is in the reference DEM)"
                 + _elsewhere(lambda c, v=law: v in c.tangential)
             )
+    normal = scenario.contact.normal
+    if normal not in caps.normal:
+        raise InputError(
+            f"contact.normal = {normal!r} is not available with the {engine} engine "
+            "(granwaves maps only these normal laws onto it: "
+            f"{', '.join(caps.normal)})" + _elsewhere(lambda c: normal in c.normal)
+        )
     g = scenario.geometry
     wants = {
         "rotation": bool(scenario.run.rotation),

@@ -15,6 +15,9 @@ from granwaves.geometry import MASS_CONVENTIONS
 #: paper's total-shear-displacement law (eq. eq:fshear; the numpy engine only)
 TANGENTIAL_LAWS = ("lammps", "paper")
 
+#: contact.normal: the names of granwaves.normal_law.NORMAL_LAWS
+NORMAL_LAW_NAMES = ("hertz", "linear")
+
 
 @dataclass(frozen=True)
 class Key:
@@ -102,6 +105,14 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "shear displacement ds, force -gamma_s m_e v_s - sign(ds) min(k_s |ds|, mu "
             "|F_n|), the spring never truncated; numpy engine only)",
             TANGENTIAL_LAWS,
+        ),
+        "normal": Key(
+            "hertz",
+            "",
+            "normal elastic law of every contact, discs and walls (eq. eq:fnormal): hertz "
+            "(kn delta^1.5, the paper's; LAMMPS hertz) or linear (a linear spring-dashpot, "
+            "kn delta with kn in dyn/cm; LAMMPS hooke; not LIGGGHTS)",
+            NORMAL_LAW_NAMES,
         ),
     },
     "wall": {

@@ -73,7 +73,7 @@ class RunParameters:
 def _section(cls: type, name: str, table: dict[str, Any]) -> Any:
     """``cls`` from a spec table, the keys it lacks at their defaults."""
     values = {**DEFAULTS[name], **table}
-    return cls(**{f.name: values[f.name] for f in fields(cls)})
+    return cls(**{f.name: values[f.name] for f in fields(cls) if f.name in values})
 
 
 def _geometry(table: dict[str, Any]) -> Geometry:
@@ -96,11 +96,13 @@ class ScenarioModel:
     @classmethod
     def from_spec(cls, spec: Spec) -> ScenarioModel:
         """The model of a resolved spec (missing keys at their defaults)."""
+        contact = _section(ContactLaw, "contact", spec.get("contact", {}))
+        wall = _section(ContactLaw, "wall", spec.get("wall", {}))
         return cls(
             geometry=_geometry(spec.get("geometry", {})),
             particles=_section(ParticleSettings, "particles", spec.get("particles", {})),
-            contact=_section(ContactLaw, "contact", spec.get("contact", {})),
-            wall=_section(ContactLaw, "wall", spec.get("wall", {})),
+            contact=contact,
+            wall=replace(wall, normal=contact.normal),  # contact.normal is both sides' law
             run=_section(RunParameters, "run", spec.get("run", {})),
             defaulted=frozenset(
                 f"{s}.{k}"
