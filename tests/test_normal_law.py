@@ -90,6 +90,9 @@ def test_key_is_hash_neutral_at_default_and_liggghts_refuses_linear():
         check_capabilities("liggghts", ENGINE_CAPABILITIES["liggghts"], model)
     check_capabilities("lammps", ENGINE_CAPABILITIES["lammps"], model)
     check_capabilities("numpy", ENGINE_CAPABILITIES["numpy"], model)
+    # the LIGGGHTS row names exactly the laws that have a LIGGGHTS model
+    mapped = tuple(n for n, law in NORMAL_LAWS.items() if law.liggghts_model)
+    assert ENGINE_CAPABILITIES["liggghts"].normal == mapped
 
 
 @pytest.mark.parametrize("kind", ["pair", "wall"])

@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from granwaves.errors import InputError
-from granwaves.normal_law import NORMAL_LAWS
 from granwaves.rundir import BINS_FILE  # noqa: F401  (re-exported: the in-run bins file)
 
 if TYPE_CHECKING:  # annotations only: this module loads without numpy
@@ -75,7 +74,9 @@ class Capabilities:
     lid: bool = True
     masses: tuple[str, ...] = ("disc", "sphere")
     tangential: tuple[str, ...] = ("lammps",)  # contact.tangential / wall.tangential
-    normal: tuple[str, ...] = tuple(NORMAL_LAWS)  # contact.normal
+    # contact.normal; None: every law of granwaves.normal_law (a literal, not imported
+    # from there: the LAMMPS worker imports this module and must not load numpy)
+    normal: tuple[str, ...] | None = None
 
 
 #: what each engine can do: the one table the scenario is checked against (an engine
@@ -89,13 +90,13 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
     ),
     # LIGGGHTS 3.8 as a subprocess (granwaves.liggghts): one run of the whole deck, no
     # in-memory state, Verlet (fix nve, nve/sphere); 2-d LIGGGHTS gives discs disc masses
-    # LIGGGHTS has only the normal laws with a mapping (NormalLaw.liggghts_model)
+    # LIGGGHTS has only the normal laws with a mapping (NormalLaw.liggghts_model: hertz)
     "liggghts": Capabilities(
         incremental=False,
         snapshot=False,
         max_ranks=1024,
         masses=("disc",),
-        normal=tuple(n for n, law in NORMAL_LAWS.items() if law.liggghts_model),
+        normal=("hertz",),
     ),
 }
 
@@ -150,11 +151,12 @@ def check_capabilities(
                 + _elsewhere(lambda c, v=law: v in c.tangential)
             )
     normal = scenario.contact.normal
-    if normal not in caps.normal:
+    if caps.normal is not None and normal not in caps.normal:
         raise InputError(
             f"contact.normal = {normal!r} is not available with the {engine} engine "
             "(granwaves maps only these normal laws onto it: "
-            f"{', '.join(caps.normal)})" + _elsewhere(lambda c: normal in c.normal)
+            f"{', '.join(caps.normal)})"
+            + _elsewhere(lambda c: c.normal is None or normal in c.normal)
         )
     g = scenario.geometry
     wants = {
