@@ -53,6 +53,7 @@ LAYERS: tuple[tuple[str, int], ...] = (
     ("theory", 1),
     ("geometry", 1),
     ("contact", 1),
+    ("normal_law", 1),
     ("scenario", 2),
     ("model", 2),
     ("timestep", 2),
