@@ -229,6 +229,12 @@ def _spectral_waves(run) -> list[RunWave]:
     return out
 
 
+def tracked_in_half(methods: dict[str, RunMean], n_runs: int) -> bool:
+    """A pattern is a wave when its regions were tracked in at least half of its runs
+    (module docstring, step 4): the one rule for its evidence, speed and listing."""
+    return "tracking" in methods and 2 * methods["tracking"].n_runs >= n_runs
+
+
 @dataclass
 class PhysicalWave:
     """One physical wave followed through the runs of a point."""
@@ -256,7 +262,7 @@ class PhysicalWave:
     @property
     def evidence(self) -> str:
         """What shows it is a wave of its own: its tracks, or its own omega(k) line."""
-        if "tracking" in self.methods and self.methods["tracking"].n_runs * 2 >= self.n_runs:
+        if tracked_in_half(self.methods, self.n_runs):
             return "tracks"
         if self.modes >= 2:
             return f"omega(k) line of {self.modes} modes"
@@ -429,10 +435,9 @@ def build_waves(runs: list, eq: Equilibrium | None) -> list[PhysicalWave]:
             if got:
                 methods[m] = mean_over_runs([v for v, _ in got], [e for _, e in got])
         run_ids = sorted({i for i, _ in members})
-        tracked = "tracking" in methods and 2 * methods["tracking"].n_runs >= len(run_ids)
         speed = (
             methods["tracking"]
-            if tracked
+            if tracked_in_half(methods, len(run_ids))
             else methods.get("fourier") or next(iter(methods.values()))
         )
         fronts = [rw.front for rw in rws if rw.front is not None]

@@ -59,9 +59,9 @@ def wave_row(w, paper: tuple[float, float | None] | None = None) -> dict:
 
 
 def wave_text(w) -> str:
-    how = "tracked" if "tracking" in w.methods else "Fourier only"
+    # every wave is tracked (physical_waves.split_tracked); patterns are listed apart
     return (
-        f"{w.direction} {pm(w.speed.mean, w.speed.err)} cm/s ({how}, {w.n_runs}/"
+        f"{w.direction} {pm(w.speed.mean, w.speed.err)} cm/s (tracked, {w.n_runs}/"
         f"{w.n_runs_total} seeds, {w.verdict})"
     )
 
@@ -72,11 +72,6 @@ def wave_sentence(label: str, waves: list, flow: tuple[float | None, float | Non
         return f"{label}: no wave in at least half of the seeds."
     parts = []
     for w in waves:
-        what = (
-            "tracked regions"
-            if "tracking" in w.methods
-            else "a spectral pattern without trackable regions"
-        )
         v, ve = flow
         near_flow = (
             v is not None
@@ -85,7 +80,7 @@ def wave_sentence(label: str, waves: list, flow: tuple[float | None, float | Non
         )
         extra = " moving with the mean flow" if near_flow else ""
         speed = pm(w.speed.mean, w.speed.err)
-        parts.append(f"{w.direction} {speed} cm/s, {what}{extra}, {w.verdict}")
+        parts.append(f"{w.direction} {speed} cm/s, tracked regions{extra}, {w.verdict}")
     kinetic = [w for w in waves if w.verdict == "kinetic"]
     tail = (
         "kinetic against the equilibrium J(n)"
