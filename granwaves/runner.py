@@ -233,9 +233,14 @@ def _recorded_overlaps(directory: Path, model, info: dict | None) -> dict | None
     from granwaves import overlaps
 
     exact = (info or {}).pop("recorded_overlaps", None)
-    if exact is not None:
-        return overlaps.record(exact["pair"], exact["wall"], model.r_mean, overlaps.METHOD_EXACT)
-    return overlaps.lammps_record(directory, model)
+    bound = overlaps.lammps_record(directory, model)
+    if exact is None:
+        return bound
+    method = exact.get("method", overlaps.METHOD_EXACT)
+    out = overlaps.record(exact["pair"], exact["wall"], model.r_mean, method)
+    if bound is not None:  # LAMMPS with run.overlap_record = "exact": the deck's bound beside
+        out["bound"] = {k: bound[k] for k in ("pair", "wall", "method")}
+    return out
 
 
 def _os_reason(exc: OSError) -> str:

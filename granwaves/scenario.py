@@ -322,6 +322,7 @@ HASH_NEUTRAL_DEFAULTS = {
     ("wall", "tangential"): "lammps",
     ("contact", "normal"): "hertz",  # issue 22
     ("run", "overlap_every"): 0,
+    ("run", "overlap_record"): "bound",  # issue 21: the exact LAMMPS record
 }
 
 

@@ -61,7 +61,8 @@ class Capabilities:
     ``radius_classes``: ``run.radius_classes >= 1``; ``open_bottom``: ``geometry.boundary =
     "open"``; ``lid``: the periodic hopper with theta > 0 (its block-region lid);
     ``masses``: ``particles.mass`` conventions; ``tangential``: ``contact.tangential`` /
-    ``wall.tangential`` laws; ``normal``: ``contact.normal`` laws (granwaves.normal_law).
+    ``wall.tangential`` laws; ``normal``: ``contact.normal`` laws (granwaves.normal_law);
+    ``exact_overlaps``: ``run.overlap_record = "exact"``.
     """
 
     incremental: bool = True
@@ -77,6 +78,9 @@ class Capabilities:
     # contact.normal; None: every law of granwaves.normal_law (a literal, not imported
     # from there: the LAMMPS worker imports this module and must not load numpy)
     normal: tuple[str, ...] | None = None
+    # run.overlap_record = "exact": the exact largest overlaps every step (the numpy engine
+    # always has them; LAMMPS through granwaves.engines.exact_overlaps, on one rank)
+    exact_overlaps: bool = True
 
 
 #: what each engine can do: the one table the scenario is checked against (an engine
@@ -97,6 +101,7 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
         max_ranks=1024,
         masses=("disc",),
         normal=("hertz",),
+        exact_overlaps=False,
     ),
 }
 
@@ -158,6 +163,17 @@ def check_capabilities(
             f"{', '.join(caps.normal)})"
             + _elsewhere(lambda c: c.normal is None or normal in c.normal)
         )
+    if scenario.run.overlap_record == "exact":
+        if not caps.exact_overlaps:
+            raise InputError(
+                f"run.overlap_record = 'exact' is not available with the {engine} engine "
+                "(it has only the deck's bound)" + _elsewhere(lambda c: c.exact_overlaps)
+            )
+        if ranks > 1:
+            raise InputError(
+                f"run.overlap_record = 'exact' needs one rank, not --np {ranks}: its "
+                "callback runs in the process of the lammps Python module"
+            )
     g = scenario.geometry
     wants = {
         "rotation": bool(scenario.run.rotation),

@@ -186,7 +186,7 @@ class LammpsEngine(Engine):
         setup = split_run((directory / DECK_FILE).read_text())
         setup += "".join(f"{c}\n" for c in extra_commands)
         walls = tuple(fix for fix, _ in deck.model.walls.fixes)
-        return LammpsSession(directory, setup, walls)
+        return LammpsSession(directory, setup, walls, exact_overlaps=_exact_overlaps(deck))
 
     def run(self, directory: Path, deck: Deck, progress: Progress) -> EngineResult:
         if self.np > 1:
@@ -196,4 +196,14 @@ class LammpsEngine(Engine):
         directory = Path(directory)
         setup = split_run((directory / DECK_FILE).read_text())
         worker = lammps_worker.take()
-        return worker.run(directory, setup, chunks(deck.model.run.steps), progress)
+        steps = chunks(deck.model.run.steps)
+        return worker.run(directory, setup, steps, progress, exact_overlaps=_exact_overlaps(deck))
+
+
+def _exact_overlaps(deck: Deck) -> dict | None:
+    """The geometry table for the exact overlap record (``run.overlap_record = "exact"``),
+    else None (granwaves.engines.exact_overlaps)."""
+    scenario = deck.model.scenario
+    if scenario is None or scenario.run.overlap_record != "exact":
+        return None
+    return deck.model.geometry.to_section()

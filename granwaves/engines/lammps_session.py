@@ -88,6 +88,8 @@ class LammpsSession(Session):
 
     ``setup``: the commands that build the system (a deck without its final ``run``, or
     any LAMMPS input); ``wall_fixes``: the fixes whose per-atom arrays hold the wall force.
+    ``exact_overlaps``: the geometry's ``[geometry]`` table, to keep the exact overlap
+    record every step (:mod:`granwaves.engines.exact_overlaps`; numpy is loaded then).
     ``advance(n)`` is ``run n pre yes post no`` the first time and ``run n pre no post no``
     after: the same integration as one ``run`` (tested against ``lmp -in deck.lmp``).
     :meth:`command`, :meth:`atoms`, :meth:`set_atoms` and :meth:`fix_array` reach the
@@ -100,6 +102,7 @@ class LammpsSession(Session):
         setup: str = "",
         wall_fixes: tuple[str, ...] = (),
         log_file: str = LOG_FILE,
+        exact_overlaps: dict | None = None,
     ) -> None:
         self.directory = Path(directory).resolve()
         self.walls, self.log_file = tuple(wall_fixes), log_file
@@ -112,6 +115,7 @@ class LammpsSession(Session):
             self.version = str(self.lmp.version())
             if setup:
                 self.command(setup)
+            self.exact = None if exact_overlaps is None else _attach_exact(self, exact_overlaps)
         except BaseException:
             self.abort()
             raise
@@ -178,7 +182,8 @@ class LammpsSession(Session):
 
     def close(self) -> EngineResult:
         self.abort()
-        return EngineResult(steps=self.step, wall_s=self.wall_s, versions={"lammps": self.version})
+        info = {} if self.exact is None else {"recorded_overlaps": self.exact.result()}
+        return EngineResult(self.step, self.wall_s, {"lammps": self.version}, info)
 
     def abort(self) -> None:
         if self.lmp is not None:
@@ -187,3 +192,11 @@ class LammpsSession(Session):
         if self._cwd is not None:
             os.chdir(self._cwd)
             self._cwd = None
+
+
+def _attach_exact(session: LammpsSession, geometry_section: dict):
+    """The exact overlap record on ``session``'s instance (loads numpy and scipy)."""
+    from granwaves.engines.exact_overlaps import attach
+    from granwaves.geometry import geometry_from_section
+
+    return attach(session.lmp, geometry_from_section(geometry_section))

@@ -72,10 +72,12 @@ class LammpsWorker:
         chunks: list[int],
         progress: Callable[[int], None],
         log_file: str = LOG_FILE,
+        exact_overlaps: dict | None = None,
     ) -> EngineResult:
-        """Run ``setup`` then ``chunks`` in ``directory``; ``progress(step)`` per chunk."""
+        """Run ``setup`` then ``chunks`` in ``directory``; ``progress(step)`` per chunk;
+        ``exact_overlaps``: see :class:`~granwaves.engines.lammps_session.LammpsSession`."""
         job = {"directory": str(Path(directory).resolve()), "log": log_file}
-        job.update(setup=setup, chunks=chunks)
+        job.update(setup=setup, chunks=chunks, exact_overlaps=exact_overlaps)
         version, finished = "?", False
         self._idle = False
         try:
@@ -95,7 +97,7 @@ class LammpsWorker:
                 elif "finished" in message:
                     finished = True
                     return EngineResult(
-                        steps=sum(chunks), wall_s=message["finished"], versions={"lammps": version}
+                        sum(chunks), message["finished"], {"lammps": version}, message["info"]
                     )
             raise RunFailed(self._died())
         except BrokenPipeError:
@@ -232,12 +234,18 @@ def main(parent: int) -> int:
         load_lammps()
         for line in sys.stdin:  # one job per line, until the parent closes the pipe
             job = json.loads(line)
-            session = LammpsSession(Path(job["directory"]), job["setup"], log_file=job["log"])
+            session = LammpsSession(
+                Path(job["directory"]),
+                job["setup"],
+                log_file=job["log"],
+                exact_overlaps=job["exact_overlaps"],
+            )
             send(version=session.version)
             for n in job["chunks"]:
                 session.advance(n)
                 send(done=session.step)
-            send(finished=session.close().wall_s)
+            result = session.close()
+            send(finished=result.wall_s, info=result.info)
     except RunFailed as exc:
         send(failed=str(exc))
     except _Stopped:

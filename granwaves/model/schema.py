@@ -138,6 +138,16 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "guaranteed), 1 = every step (catches every peak; 2.2-2.4x the loop time), or a "
             "divisor of run.sample_every; the numpy engine records exactly every step",
         ),
+        "overlap_record": Key(
+            "bound",
+            "",
+            "the LAMMPS engine's overlap record: bound = the deck's upper bound from the "
+            "largest contact forces (runs with plain lmp); exact = also the exact largest "
+            "pair and wall overlaps every step, through a fix external callback (one rank; "
+            "the same trajectory; benchmarks/bench_overlaps.py); the numpy engine is "
+            "always exact",
+            ("bound", "exact"),
+        ),
         "bin_height": Key(
             1.0, "cm", "height of the bins of the fields (adjusted so bins tile [0, L))"
         ),

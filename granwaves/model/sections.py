@@ -56,6 +56,7 @@ class RunParameters:
     steps: int
     sample_every: int
     overlap_every: int
+    overlap_record: str
     bin_height: float
     dump: bool
     rotation: bool
