@@ -72,6 +72,9 @@ class ExactOverlaps:
         self.builds = 0
         self._pairs: np.ndarray | None = None  # (P, 2) atom ids
         self._built_at: np.ndarray | None = None  # positions by id at the last build
+        self._reach: np.ndarray | None = None  # r_i + r_j of the listed pairs
+        self._by_id = np.full((len(self.radius_by_id), 2), np.nan)  # this step's positions
+        self._count = -1
 
     def __call__(self, caller, step: int, nlocal: int, tag, x, fexternal) -> None:
         """``fix external`` callback: add no force; raise the record to this step's overlaps."""
@@ -85,7 +88,10 @@ class ExactOverlaps:
             return
         if self.y_period is not None:
             pos[:, 1] = self.y_lo + np.mod(pos[:, 1] - self.y_lo, self.y_period)
-        by_id = np.full((len(self.radius_by_id), 2), np.nan)
+        if len(ids) != self._count:  # discs came or went: no stale position may remain
+            self._by_id[:] = np.nan
+            self._count = len(ids)
+        by_id = self._by_id
         by_id[ids] = pos
         if self._stale(ids, by_id):
             self._build(ids, by_id)
@@ -118,26 +124,30 @@ class ExactOverlaps:
         i, j = pairs[:, 0], pairs[:, 1]
         d = self._nearest_image(by_id[i] - by_id[j])
         reach = self.radius_by_id[i] + self.radius_by_id[j] + self.skin
-        self._pairs = pairs[np.einsum("ij,ij->i", d, d) < reach**2]  # within r_i + r_j + skin
+        near = np.einsum("ij,ij->i", d, d) < reach**2  # within r_i + r_j + skin
+        self._pairs, self._reach = pairs[near], reach[near] - self.skin
         self._built_at = by_id.copy()
         self.builds += 1
 
     def _largest_pair_overlap(self, by_id: np.ndarray) -> float:
         if self._pairs is None or not len(self._pairs):
             return 0.0
-        i, j = self._pairs[:, 0], self._pairs[:, 1]
-        d = self._nearest_image(by_id[i] - by_id[j])
-        overlap = self.radius_by_id[i] + self.radius_by_id[j] - np.hypot(d[:, 0], d[:, 1])
+        d = self._nearest_image(by_id[self._pairs[:, 0]] - by_id[self._pairs[:, 1]])
+        overlap = self._reach - np.hypot(d[:, 0], d[:, 1])
         return max(0.0, float(overlap.max()))
 
     def _largest_wall_overlap(self, pos: np.ndarray, r: np.ndarray) -> float:
         g = self.geometry
-        inside = (pos[:, 1] >= 0.0) & (pos[:, 1] <= g.length)  # below an open bottom: no walls
-        if not inside.any():
-            return 0.0
-        x, y, r = pos[inside, 0], pos[inside, 1], r[inside]
+        x, y = pos[:, 0], pos[:, 1]
+        if not g.periodic:  # below an open bottom (and parked above the box): no walls
+            inside = (y >= 0.0) & (y <= g.length)
+            if not inside.any():
+                return 0.0
+            x, y, r = x[inside], y[inside], r[inside]
         left, right = g.wall_distances(x, y)
-        gap = np.minimum(np.minimum(left, right), g.lid_clearance(x, y))
+        gap = np.minimum(left, right)
+        if g.has_lid:
+            gap = np.minimum(gap, g.lid_clearance(x, y))
         return max(0.0, float(np.max(r - gap)))
 
     def result(self) -> dict:
