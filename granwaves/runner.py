@@ -228,8 +228,9 @@ def run_scenario(
 
 
 def _recorded_overlaps(directory: Path, model, info: dict | None) -> dict | None:
-    """``max_overlap_over_diameter`` (:mod:`granwaves.overlaps`): the numpy engine's exact
-    record (``info``), else the bound from LAMMPS's ``overlaps.dat``, else None."""
+    """``max_overlap_over_diameter`` (:mod:`granwaves.overlaps`): an engine's exact record
+    (``info``: the numpy engine's, or LAMMPS's with ``run.overlap_record = "exact"``, the
+    deck's bound then beside it), else the bound from LAMMPS's ``overlaps.dat``, else None."""
     from granwaves import overlaps
 
     exact = (info or {}).pop("recorded_overlaps", None)

@@ -2,7 +2,8 @@
 
 **Measured** (every run of granwaves writes it, :mod:`granwaves.overlaps`): the manifest's
 ``max_overlap_over_diameter`` holds the largest pair and wall overlap the run reached,
-caught every step (the numpy engine exactly, LAMMPS as an upper bound). A run is
+caught every step (the numpy engine exactly; LAMMPS as an upper bound, or exactly with
+``run.overlap_record = "exact"``, :mod:`granwaves.engines.exact_overlaps`). A run is
 **invalid** when either exceeds ``MAX_OVERLAP_FRACTION``. Where LAMMPS's per-step pair
 bound exceeds it (or runs past its range), its estimate from the samples
 (``pair_sampled``) decides, and the note says so. A run that lost a disc ("Lost atoms")
