@@ -32,7 +32,7 @@ CASES = {
 
 
 def loop_time(out: Path, sets: list[str]) -> float:
-    cmd = [str(Path(sys.executable).parent / "granwaves"), "run", str(ROOT / "workflows/tube.toml")]
+    cmd = [sys.executable, "-m", "granwaves", "run", str(ROOT / "workflows/tube.toml")]
     cmd += ["-o", str(out), "--no-plot", "--overwrite"]
     cmd += [a for s in COMMON + sets for a in ("--set", s)]
     subprocess.run(cmd, check=True, capture_output=True)
