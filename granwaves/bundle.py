@@ -18,7 +18,8 @@ from typing import Any
 
 from granwaves import __version__
 from granwaves.binsfile import fields_from_chunks
-from granwaves.deck import contact_mapping
+from granwaves.deck import build_deck, contact_mapping
+from granwaves.engines.base import ENGINE_CAPABILITIES, check_capabilities
 from granwaves.errors import InputError
 from granwaves.fields_mean import fields_mean_vy
 from granwaves.integrity import HASHES_KEY, output_hashes
@@ -32,8 +33,8 @@ from granwaves.rundir import (
     atomic_write_json,
     atomic_write_text,
 )
-from granwaves.runner import prepare
 from granwaves.scenario import spec_hash, to_toml
+from granwaves.start import make_start
 
 JOB_SCRIPT = """#!/bin/bash
 #SBATCH --job-name=granwaves
@@ -93,9 +94,13 @@ class BundleKind:
 
 
 def _lammps_deck(spec: dict) -> tuple[Any, dict]:
-
-    prepared = prepare(spec, "lammps")
-    return prepared.deck, prepared.spec
+    """Check the scenario as ``granwaves run --engine lammps`` would (the capabilities
+    table), then render its deck from the start (a ``file`` start's count, a settled
+    start's discs); the spec as run comes back beside the deck."""
+    scenario = ScenarioModel.from_spec(spec)
+    check_capabilities("lammps", ENGINE_CAPABILITIES["lammps"], scenario)
+    start = make_start(spec, scenario, "lammps")
+    return build_deck(start.scenario, start.packing), start.spec
 
 
 LAMMPS_BUNDLE = BundleKind(

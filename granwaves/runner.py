@@ -18,13 +18,22 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from granwaves import __version__
+from granwaves.binsfile import fields_from_chunks
+from granwaves.engines import get_engine
 from granwaves.errors import InputError, RunFailed
+from granwaves.fields_mean import fields_mean_vy
+from granwaves.integrity import HASHES_KEY, output_hashes
 from granwaves.model import ScenarioModel
 from granwaves.rundir import RunDir
+from granwaves.scenario import spec_hash, to_toml
+from granwaves.start import Start, make_start
 
 if TYPE_CHECKING:
-    import numpy as np
+    from granwaves.engines.base import Engine
+    from granwaves.packing import Packing
 
 #: without a terminal (a SLURM log, nohup), a progress line every this many percent
 PROGRESS_LINE_PERCENT = 5
@@ -106,82 +115,47 @@ class BesideTheRun:
 
 @dataclass(frozen=True)
 class Prepared:
-    """What a run needs, all built before a file is written: engine, packing, deck, the
-    scenario as run (``particles.count`` from the packing: a ``file`` start decides it)
-    and its resolved spec (what ``spec.toml`` records and ``spec_hash`` hashes)."""
+    """What a run needs, all built before a file is written: the engine, the start (the
+    scenario as run, ``particles.count`` from the packing: a ``file`` start decides it;
+    its packing; its resolved spec, what ``spec.toml`` records and ``spec_hash`` hashes)
+    and what the engine records of its inputs for the manifest (:meth:`Engine.describe`)."""
 
-    engine: object
-    packing: object
-    deck: object
-    spec: dict
-    settled: dict | None = None  # particles.init = "settled": the manifest's record
-    settle_log: Path | None = None
-    scenario: ScenarioModel | None = None
+    engine: Engine
+    start: Start
+    facts: dict
 
-    def __iter__(self):  # engine, packing, deck = prepare(...)
-        return iter((self.engine, self.packing, self.deck))
+    @property
+    def scenario(self) -> ScenarioModel:
+        return self.start.scenario
+
+    @property
+    def packing(self) -> Packing:
+        return self.start.packing
+
+    @property
+    def spec(self) -> dict:
+        return self.start.spec
 
 
-def prepare(spec: dict, engine_name: str, ranks: int = 1) -> Prepared:
+def prepare(spec: dict, engine_name: str, ranks: int = 1, engine: Engine | None = None) -> Prepared:
     """Everything that can fail on bad input, before any file is written; ``spec`` (the
     resolved scenario) is not changed (the run's, with the packing's count, is
-    ``Prepared.spec``)."""
-    from granwaves.deck import build_deck
-    from granwaves.engines import get_engine
-    from granwaves.packing import make_packing
-
+    ``Prepared.spec``); ``engine``: the engine called ``engine_name``, if already made."""
     scenario = ScenarioModel.from_spec(spec)
-    engine = get_engine(engine_name, ranks)
+    engine = engine or get_engine(engine_name, ranks)
     engine.check(scenario)
-    packing = make_packing(scenario)
-    settled, settle_log = None, None
-    if scenario.particles.init == "settled":
-        from granwaves.settle import settled_packing
-
-        packing, settled, settle_log = settled_packing(
-            scenario, engine_name, packing, lambda pour: build_deck(scenario, pour)
-        )
-    warn_if_never_touching(scenario)
-    run_scenario_model = scenario.with_count(packing.count)  # init = "file": the file decides
-    run_spec = spec if run_scenario_model is scenario else run_scenario_model.to_spec()
-    deck = build_deck(run_scenario_model, packing)
-    return Prepared(engine, packing, deck, run_spec, settled, settle_log, run_scenario_model)
-
-
-def warn_if_never_touching(scenario: ScenarioModel) -> None:
-    """A periodic tube started with no agitation never has a contact: every disc falls
-    freely side by side (-g t exactly). Say so on stderr."""
-    p, geom = scenario.particles, scenario.geometry
-    if (
-        geom.periodic
-        and geom.parallel_walls
-        and p.init in ("spaced", "lattice")
-        and p.init_velocity_sd == 0
-    ):
-        sys.stderr.write(
-            "granwaves: warning: particles.init_velocity_sd = 0 in a periodic tube: the "
-            f"{p.init} start has no contacts and none will ever form (every disc falls "
-            "freely, v = -g t); give the discs some agitation or use particles.init = "
-            '"settled"\n'
-        )
+    start = make_start(spec, scenario, engine.name)
+    return Prepared(engine, start, engine.describe(start.scenario, start.packing))
 
 
 def manifest_base(prepared: Prepared, engine_name: str) -> dict:
-    from granwaves.scenario import spec_hash
-
-    deck = prepared.deck
     return {
         "status": "running",
         "engine": engine_name,
         "spec_hash": spec_hash(prepared.spec),
         "seed": prepared.scenario.particles.seed,
         "versions": {"granwaves": __version__, "python": platform.python_version()},
-        "lammps_coefficients": {"pair": deck.pair.as_dict(), "wall": deck.wall.as_dict()},
-        "contact_classes": deck.contact_classes,  # run.radius_classes: largest force errors
-        "particle_mass": {  # particles.mass: the convention and a mean particle's mass (g)
-            "convention": deck.model.particles.mass_convention,
-            "mean_particle": prepared.scenario.particles.mean_mass,
-        },
+        **prepared.facts,  # the engine's record of its inputs (Engine.describe)
         "command": " ".join(sys.argv),
         "started": datetime.now(UTC).isoformat(timespec="seconds"),
     }
@@ -203,10 +177,9 @@ def run_scenario(
     manifest) when the run fails after starting: the engine, a damaged output, a
     file that cannot be written.
     """
-    from granwaves.engines import prestart
-
-    prestart(engine_name, ranks)  # e.g. the LAMMPS worker beside the packing (run: earlier)
-    prepared = prepare(spec, engine_name, ranks)
+    engine = get_engine(engine_name, ranks)
+    engine.prepare()  # e.g. the LAMMPS worker beside the packing (granwaves run: earlier)
+    prepared = prepare(spec, engine_name, ranks, engine)
     run = RunDir(directory)
     manifest = manifest_base(prepared, engine_name)
     run.claim(manifest["spec_hash"], overwrite)
@@ -218,24 +191,13 @@ def run_scenario(
         return _run_started(prepared, run, quiet, plot)
     except (RunFailed, InputError, OSError) as exc:
         reason = str(exc) if not isinstance(exc, OSError) else _os_reason(exc)
-        recorded = _recorded_overlaps(run.path, prepared.deck.model, None)
+        recorded = engine.overlap_record(run.path, prepared.scenario, prepared.packing)
         extra = {} if recorded is None else {"max_overlap_over_diameter": recorded}
         run.fail(reason, wall_s=time.perf_counter() - t0, **extra)
         raise RunFailed(reason) from None
     except KeyboardInterrupt:
         run.fail("interrupted", wall_s=time.perf_counter() - t0)
         raise
-
-
-def _recorded_overlaps(directory: Path, model, info: dict | None) -> dict | None:
-    """``max_overlap_over_diameter`` (:mod:`granwaves.overlaps`): the numpy engine's exact
-    record (``info``), else the bound from LAMMPS's ``overlaps.dat``, else None."""
-    from granwaves import overlaps
-
-    exact = (info or {}).pop("recorded_overlaps", None)
-    if exact is not None:
-        return overlaps.record(exact["pair"], exact["wall"], model.r_mean, overlaps.METHOD_EXACT)
-    return overlaps.lammps_record(directory, model)
 
 
 def _os_reason(exc: OSError) -> str:
@@ -245,35 +207,25 @@ def _os_reason(exc: OSError) -> str:
 
 def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> dict:
     """The part of :func:`run_scenario` after the ``running`` manifest is written."""
-    import numpy as np
-
-    from granwaves.scenario import to_toml
-
-    engine, deck, spec = prepared.engine, prepared.deck, prepared.spec
-    run.write_text(run.spec.name, to_toml(spec))
-    deck.write(run.path)
-    if prepared.settled is not None:  # particles.init = "settled": its record and log
-        run.manifest["settled"] = prepared.settled
-        if prepared.settle_log is not None and prepared.settle_log.exists():
-            run.write_text("settle.log", prepared.settle_log.read_text())
-    update, close = _progress_bar(deck.model.run.steps, quiet)
+    engine, start = prepared.engine, prepared.start
+    run.write_text(run.spec.name, to_toml(start.spec))
+    if start.settled is not None:  # particles.init = "settled": its record and log
+        run.manifest["settled"] = start.settled
+        if start.settle_log is not None and start.settle_log.exists():
+            run.write_text("settle.log", start.settle_log.read_text())
+    update, close = _progress_bar(start.scenario.run.steps, quiet)
     beside = BesideTheRun(run.bins, pictures=plot)
     try:
-        result = engine.run(run.path, deck, beside.progress(update))
+        result = engine.run(start.scenario, start.packing, run.path, beside.progress(update))
     finally:
         close()
         parsed = beside.finish()
-    from granwaves.binsfile import fields_from_chunks
-
     fields = fields_from_chunks(run.bins, prepared.scenario, parsed)
     saving = Concurrently(fields.save, run.fields)  # zlib lets go: the pictures meanwhile
     try:
         run.manifest["versions"].update(result.versions)
         run.manifest["versions"]["numpy"] = np.__version__
         steps_per_s = result.steps / result.wall_s if result.wall_s > 0 else None
-        recorded = _recorded_overlaps(run.path, deck.model, result.info)
-        if recorded is not None:
-            result.info["max_overlap_over_diameter"] = recorded
         facts = dict(
             steps=result.steps,
             samples=len(fields.time),
@@ -287,9 +239,6 @@ def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> di
             facts["warnings"] = draw_pictures(run.path, fields)
     finally:
         saving.wait()
-    from granwaves.fields_mean import fields_mean_vy
-    from granwaves.integrity import HASHES_KEY, output_hashes
-
     facts["mean_vy"] = fields_mean_vy(fields)  # the sweep's table reads it here, not the npz
     facts[HASHES_KEY] = output_hashes(run.path)  # what this manifest vouches for
     return run.finish(**facts)

@@ -40,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granwaves.deck import build_deck
 from granwaves.errors import InputError, RunFailed
 from granwaves.geometry import Geometry
 from granwaves.model import ScenarioModel
@@ -105,7 +106,7 @@ def pour_packing(geom: Geometry, packing):
     return replace(packing, x=x)
 
 
-def settled_packing(model: ScenarioModel, engine: str, packing, deck_builder):
+def settled_packing(model: ScenarioModel, engine: str, packing):
     """(the settled packing, the manifest's ``settled`` record, the settle log's path)."""
     if engine not in ("lammps", "numpy"):
         raise InputError(
@@ -117,7 +118,7 @@ def settled_packing(model: ScenarioModel, engine: str, packing, deck_builder):
     entry = cache_root() / key
     reused = (entry / SETTLED_CSV).exists()
     if not reused:
-        _settle_into(entry, geom, engine, packing, deck_builder)
+        _settle_into(entry, geom, engine, packing, model)
     info = json.loads((entry / SETTLED_JSON).read_text())
     info["reused"] = reused  # settled by an earlier run with the same settling inputs
     data = np.loadtxt(entry / SETTLED_CSV, delimiter=",", skiprows=1, ndmin=2)
@@ -137,13 +138,13 @@ def settled_packing(model: ScenarioModel, engine: str, packing, deck_builder):
     return settled, info, entry / SETTLE_LOG
 
 
-def _settle_into(entry: Path, geom, engine, packing, deck_builder) -> None:
+def _settle_into(entry: Path, geom, engine, packing, model: ScenarioModel) -> None:
     """Settle and write the cache entry atomically (a temporary folder renamed)."""
     entry.parent.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=".settling-", dir=entry.parent))
     try:
         pour = pour_packing(geom, packing)
-        deck = deck_builder(pour)
+        deck = build_deck(model, pour)  # the run's own deck, from the pour
         t0 = time.perf_counter()
         if engine == "numpy":
             x, v, fw, info = _settle_numpy(deck, work)

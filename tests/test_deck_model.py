@@ -98,4 +98,4 @@ def test_prepare_does_not_change_the_spec(tmp_path):
     prepared = prepare(spec, "lammps")
     assert spec == before
     assert prepared.spec["particles"]["count"] == prepared.packing.count == 100
-    assert prepared.deck.model.particles.count == 100
+    assert build_model(prepared.scenario, prepared.packing).particles.count == 100

@@ -20,6 +20,7 @@ from conftest import granwaves
 from granwaves import scenario
 from granwaves.binsfile import read_chunk_file
 from granwaves.contact import hertz_contact_time
+from granwaves.deck import build_deck
 from granwaves.deck.reader import parse
 from granwaves.dumpbins import fields_from_dump
 from granwaves.engines.lammps_engine import new_lammps, split_run
@@ -81,21 +82,23 @@ def test_lammps_holds_the_masses_of_the_convention(tmp_path, convention, formula
     rho = 2.5
     sets = [f'particles.mass="{convention}"', f"particles.density={rho}", SPHERE_DT]
     prepared = prepare(scenario.load(None, [*sets, "run.steps=0"]), "lammps")
-    model = prepared.deck.model
-    mass, radius = _lammps_masses(prepared.deck, tmp_path)
+    deck = build_deck(prepared.scenario, prepared.packing)
+    model = deck.model
+    mass, radius = _lammps_masses(deck, tmp_path)
     assert np.array_equal(radius, model.particles.radius)
     np.testing.assert_allclose(mass, formula(radius, rho), rtol=1e-15)
     assert np.array_equal(mass, model.particles.mass)  # the one mass function, bit for bit
     assert np.array_equal(mass, prepared.packing.mass)
-    assert np.array_equal(NumpyEngine().build_dem(prepared.deck).mass, mass)
-    got = parse(prepared.deck.input_text, prepared.deck.data_text)
+    assert np.array_equal(NumpyEngine().build_dem(prepared.scenario, prepared.packing).mass, mass)
+    got = parse(deck.input_text, deck.data_text)
     assert (got.mass_convention, got.density) == (convention, rho)
 
 
 def test_sphere_deck_runs_with_plain_lmp(tmp_path, lmp_executable):
     """``lmp -in deck.lmp`` in the run directory (no Python), the sphere masses' set line."""
     spec = scenario.load(None, [SPHERE, SPHERE_DT, "run.steps=200", "run.sample_every=100"])
-    deck = prepare(spec, "lammps").deck
+    prepared = prepare(spec, "lammps")
+    deck = build_deck(prepared.scenario, prepared.packing)
     deck.write(tmp_path)
     assert "set             group all density ${density}" in deck.input_text
     proc = subprocess.run(
@@ -245,7 +248,7 @@ def test_sphere_masses_full_precision_snapshots_agree_with_lammps(tmp_path):
 
     spec = scenario.load(None, [SPHERE, SPHERE_DT, "run.steps=1000", "run.dump=false"])
     prepared = prepare(spec, "numpy")
-    deck = prepared.deck
+    deck = build_deck(prepared.scenario, prepared.packing)
     a = lammps_trajectory(spec, deck, 1000, 50, workdir=tmp_path).arrays()
     b = numpy_trajectory(spec, deck, prepared.packing, 1000, 50, engine=NumpyEngine()).arrays()
     assert np.array_equal(a["x"], b["x"]) and np.array_equal(a["v"], b["v"])
@@ -253,5 +256,6 @@ def test_sphere_masses_full_precision_snapshots_agree_with_lammps(tmp_path):
     assert (a["fwall"] != 0).any()  # wall contacts happened
     # the same start with disc masses parts from the sphere-mass trajectory
     disc = prepare(scenario.load(None, [SPHERE_DT, "run.steps=1000", "run.dump=false"]), "numpy")
-    c = numpy_trajectory(spec, disc.deck, disc.packing, 1000, 50, engine=NumpyEngine()).arrays()
+    disc_deck = build_deck(disc.scenario, disc.packing)
+    c = numpy_trajectory(spec, disc_deck, disc.packing, 1000, 50, engine=NumpyEngine()).arrays()
     assert np.abs(c["v"][-1] - b["v"][-1]).max() > 1.0

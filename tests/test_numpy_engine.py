@@ -11,7 +11,7 @@ import pytest
 from conftest import SHORT_TUBE, granwaves
 
 from granwaves import scenario
-from granwaves.deck import lammps_equal
+from granwaves.deck import build_deck, lammps_equal
 from granwaves.deck.reader import DeckOutputs
 from granwaves.dumpbins import fields_from_dump, open_dump
 from granwaves.engines.numpy_engine import NumpyEngine, deck_contacts
@@ -134,7 +134,8 @@ def test_engine_uses_lammps_rounding_of_equal_style_variables():
     spec = scenario.load(None, ["contact.gamma_t=250.0"])
     from granwaves.runner import prepare
 
-    _, _, deck = prepare(spec, "numpy")
+    prepared = prepare(spec, "numpy")
+    deck = build_deck(prepared.scenario, prepared.packing)
     pair, wall = deck_contacts(deck)
     assert pair.k_N == float(f"{1e6 / math.sqrt(0.05):.15g}") != 1e6 / math.sqrt(0.05)
     assert wall.k_N == lammps_equal(5e6 / math.sqrt(0.1))
@@ -151,7 +152,8 @@ def test_numpy_engine_matches_lammps_bit_for_bit_on_a_short_run(tmp_path):
     from granwaves.validate.drivers import lammps_trajectory, numpy_trajectory
 
     spec = scenario.load(None, ["run.steps=20", "run.dump=false"])
-    _, packing, deck = prepare(spec, "numpy")
+    prepared = prepare(spec, "numpy")
+    packing, deck = prepared.packing, build_deck(prepared.scenario, prepared.packing)
     a = lammps_trajectory(spec, deck, 20, 5, workdir=tmp_path).arrays()
     b = numpy_trajectory(spec, deck, packing, 20, 5, engine=NumpyEngine()).arrays()
     assert np.array_equal(a["x"], b["x"]) and np.array_equal(a["v"], b["v"])

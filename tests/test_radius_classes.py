@@ -32,7 +32,7 @@ from granwaves.contact import (
     minimax_reference_radius,
     radius_classes,
 )
-from granwaves.deck import lammps_equal
+from granwaves.deck import build_deck, lammps_equal
 from granwaves.deck.canonical import canonical_commands
 from granwaves.deck.reader import DeckOutputs, deck_type_coefficients
 from granwaves.engines.lammps_engine import load_lammps, new_lammps, split_run
@@ -91,8 +91,8 @@ def _sha(text: str) -> str:
 
 def _deck(sets):
     spec = scenario.load(None, sets)
-    _, packing, deck = prepare(spec, "lammps")
-    return spec, packing, deck
+    prepared = prepare(spec, "lammps")
+    return spec, prepared.packing, build_deck(prepared.scenario, prepared.packing)
 
 
 # ---- K = 0 is the deck of before ---------------------------------------------------
@@ -287,7 +287,8 @@ def _collide(tmp_path, k: int) -> dict:
             "run.dump=false",
         ],
     )
-    _, _, deck = prepare(spec, "lammps")
+    prepared = prepare(spec, "lammps")
+    deck = build_deck(prepared.scenario, prepared.packing)
     run = tmp_path / f"k{k}"
     run.mkdir()
     deck.write(run)
@@ -477,7 +478,7 @@ def test_k3_tube_bit_for_bit_over_the_first_steps(tmp_path):
     finally:
         os.chdir(cwd)
     assert np.array_equal(ids, np.arange(1, 226))  # no sorting: atom order is id order
-    dem = NumpyEngine().build_dem(deck, packing)
+    dem = NumpyEngine().build_dem(deck.model.scenario, packing)
     ours = []
 
     def snap(d):

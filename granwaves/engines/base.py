@@ -1,7 +1,11 @@
-"""The engine interface: ``Engine.open(deck, directory) -> Session``; capabilities as data.
+"""The engine interface: ``Engine.open(scenario, packing, directory) -> Session``;
+capabilities as data.
 
-A :class:`Session` holds one running simulation of a rendered deck inside a run
-directory: :meth:`Session.advance` continues the run by n steps (as ``run n pre no``),
+An engine is given the typed model (:class:`~granwaves.model.ScenarioModel` and the
+start, a :class:`~granwaves.packing.Packing`) and renders its own input files from it
+(LAMMPS and the numpy engine: the deck of :mod:`granwaves.deck`; LIGGGHTS: its own
+deck, :mod:`granwaves.liggghts.deck`). A :class:`Session` holds one running simulation
+inside a run directory: :meth:`Session.advance` continues the run by n steps (as ``run n pre no``),
 :meth:`Session.snapshot` copies the discs' state, :meth:`Session.close` ends it and
 reports. :meth:`Engine.run` is the whole run in progress-sized chunks. What an engine
 can do is a :class:`Capabilities` value, checked against a scenario in one place,
@@ -22,8 +26,8 @@ from granwaves.rundir import BINS_FILE  # noqa: F401  (re-exported: the in-run b
 if TYPE_CHECKING:  # annotations only: this module loads without numpy
     import numpy as np
 
-    from granwaves.deck import Deck
     from granwaves.model import ScenarioModel
+    from granwaves.packing import Packing
 
 #: progress(steps_done) is called as the run advances.
 Progress = Callable[[int], None]
@@ -215,10 +219,11 @@ def chunks(steps: int) -> list[int]:
 
 
 class Engine(ABC):
-    """An engine opens sessions of a rendered deck inside a run directory.
+    """An engine renders a scenario's input files itself and opens sessions of them in a
+    run directory.
 
     A session must leave ``bins.chunk`` (in-run bins, ``fix ave/chunk`` text format) and,
-    when the deck dumps, ``dump.lammpstrj`` in the directory; it raises
+    when the scenario dumps, ``dump.lammpstrj`` in the directory; it raises
     :class:`~granwaves.errors.RunFailed` with the engine's own message on failure.
     """
 
@@ -230,15 +235,43 @@ class Engine(ABC):
         """Refuse (InputError, naming the key) a scenario this engine cannot run."""
         check_capabilities(self.name, self.capabilities, scenario, self.ranks)
 
-    @abstractmethod
-    def open(self, deck: Deck, directory: Path, extra_commands: tuple[str, ...] = ()) -> Session:
-        """Start ``deck`` in ``directory`` (which holds its deck.lmp and particles.data);
-        ``extra_commands``: LAMMPS commands appended before the run (validation loads)."""
+    def prepare(self) -> None:
+        """Start ahead of a run what the engine will need (a process, a library), so that
+        its start-up overlaps the packing; nothing by default."""
+        return None
 
-    def run(self, directory: Path, deck: Deck, progress: Progress) -> EngineResult:
-        """The deck's whole run, advanced in chunks so ``progress`` can follow."""
-        steps = deck.model.run.steps
-        with self.open(deck, Path(directory)) as session:
+    def describe(self, scenario: ScenarioModel, packing: Packing) -> dict:
+        """The manifest's record of what the engine is given, known before the run (the
+        place where rendering the input files may refuse bad input before a file is
+        written); nothing by default."""
+        return {}
+
+    def overlap_record(
+        self, directory: Path, scenario: ScenarioModel, packing: Packing
+    ) -> dict | None:
+        """``max_overlap_over_diameter`` (:mod:`granwaves.overlaps`) from what a run in
+        ``directory`` left, for a run that failed (a finished run's record is in its
+        :attr:`EngineResult.info`); None when the engine keeps no such record."""
+        return None
+
+    @abstractmethod
+    def open(
+        self,
+        scenario: ScenarioModel,
+        packing: Packing,
+        directory: Path,
+        extra_commands: tuple[str, ...] = (),
+    ) -> Session:
+        """Write the engine's input files for ``scenario`` started from ``packing`` into
+        ``directory`` and start them; ``extra_commands``: LAMMPS commands appended before
+        the run (validation loads)."""
+
+    def run(
+        self, scenario: ScenarioModel, packing: Packing, directory: Path, progress: Progress
+    ) -> EngineResult:
+        """The whole run, advanced in chunks so ``progress`` can follow."""
+        steps = scenario.run.steps
+        with self.open(scenario, packing, Path(directory)) as session:
             if not self.capabilities.incremental:
                 session.advance(steps)
                 progress(steps)

@@ -1,6 +1,10 @@
 """The LAMMPS engine: one rank (sessions in-process, whole runs in the worker process
 of :mod:`granwaves.engines.lammps_worker`) or ``mpiexec -n NP lmp -in deck.lmp``.
 
+It renders the deck itself (:func:`granwaves.deck.build_deck`: ``deck.lmp`` from the
+templates of ``lammps_templates/`` and ``particles.data``) from the scenario and the
+packing, and writes it into the run directory before it starts.
+
 :class:`~granwaves.engines.lammps_session.LammpsSession` (re-exported here) is the
 in-process session; :class:`MpiSession` runs ``mpiexec -n NP lmp -in deck.lmp`` in
 one go; :func:`check_ranks` refuses more ranks than cores.
@@ -16,7 +20,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from granwaves.deck import Deck
+from granwaves.engines import lammps_worker
 from granwaves.engines.base import (
     ENGINE_CAPABILITIES,
     Engine,
@@ -25,6 +29,7 @@ from granwaves.engines.base import (
     Session,
     chunks,
 )
+from granwaves.engines.decks import DeckCache, deck_facts
 from granwaves.engines.lammps_session import (  # noqa: F401  (re-exported)
     LammpsSession,
     error_line,
@@ -32,6 +37,9 @@ from granwaves.engines.lammps_session import (  # noqa: F401  (re-exported)
     new_lammps,
 )
 from granwaves.errors import InputError, RunFailed
+from granwaves.model import ScenarioModel
+from granwaves.overlaps import lammps_record
+from granwaves.packing import Packing
 from granwaves.rundir import DECK_FILE, LOG_FILE
 
 _RUN_LINE = re.compile(r"^run\s+\$\{steps\}\s*$", re.MULTILINE)
@@ -130,9 +138,9 @@ def _raise_interrupt(signum, frame) -> None:
 class MpiSession(Session):
     """``mpiexec -n NP lmp -in deck.lmp``: one ``advance`` runs the whole deck."""
 
-    def __init__(self, deck: Deck, directory: Path, ranks: int) -> None:
+    def __init__(self, steps: int, directory: Path, ranks: int) -> None:
         self.directory, self.ranks = Path(directory).resolve(), ranks
-        self.steps, self.result = deck.model.run.steps, None
+        self.steps, self.result = steps, None
 
     def advance(self, n: int) -> None:
         if self.result is not None or n != self.steps:
@@ -176,24 +184,55 @@ class LammpsEngine(Engine):
 
     def __init__(self, np: int = 1) -> None:
         self.np = self.ranks = np
+        self.deck = DeckCache()
         if np > 1:
             self.capabilities = replace(self.capabilities, incremental=False, snapshot=False)
 
-    def open(self, deck: Deck, directory: Path, extra_commands: tuple[str, ...] = ()) -> Session:
-        if self.np > 1:
-            return MpiSession(deck, directory, self.np)
+    def prepare(self) -> None:
+        """On one rank: the worker process, started now (its start-up overlaps the packing;
+        :func:`granwaves.engines.lammps_worker.prestart`)."""
+        if self.np == 1:
+            lammps_worker.prestart()
+
+    def describe(self, scenario: ScenarioModel, packing: Packing) -> dict:
+        return deck_facts(self.deck(scenario, packing), scenario)
+
+    def overlap_record(
+        self, directory: Path, scenario: ScenarioModel, packing: Packing
+    ) -> dict | None:
+        """The bound from the deck's ``overlaps.dat`` (:func:`granwaves.overlaps.lammps_record`)."""
+        return lammps_record(Path(directory), self.deck(scenario, packing).model)
+
+    def open(
+        self,
+        scenario: ScenarioModel,
+        packing: Packing,
+        directory: Path,
+        extra_commands: tuple[str, ...] = (),
+    ) -> Session:
+        deck = self.deck(scenario, packing)
         directory = Path(directory)
-        setup = split_run((directory / DECK_FILE).read_text())
+        deck.write(directory)
+        if self.np > 1:
+            return MpiSession(scenario.run.steps, directory, self.np)
+        setup = split_run(deck.input_text)
         setup += "".join(f"{c}\n" for c in extra_commands)
         walls = tuple(fix for fix, _ in deck.model.walls.fixes)
         return LammpsSession(directory, setup, walls)
 
-    def run(self, directory: Path, deck: Deck, progress: Progress) -> EngineResult:
-        if self.np > 1:
-            return super().run(directory, deck, progress)
-        from granwaves.engines import lammps_worker
-
+    def run(
+        self, scenario: ScenarioModel, packing: Packing, directory: Path, progress: Progress
+    ) -> EngineResult:
         directory = Path(directory)
-        setup = split_run((directory / DECK_FILE).read_text())
-        worker = lammps_worker.take()
-        return worker.run(directory, setup, chunks(deck.model.run.steps), progress)
+        if self.np > 1:
+            result = super().run(scenario, packing, directory, progress)
+        else:
+            deck = self.deck(scenario, packing)
+            deck.write(directory)
+            worker = lammps_worker.take()
+            steps = chunks(scenario.run.steps)
+            result = worker.run(directory, split_run(deck.input_text), steps, progress)
+        recorded = self.overlap_record(directory, scenario, packing)
+        if recorded is not None:
+            result.info["max_overlap_over_diameter"] = recorded
+        return result

@@ -1,12 +1,13 @@
 """The numpy engine: the deck model run by the reference DEM, leaving LAMMPS's files.
 
 ``granwaves run SPEC --engine numpy`` builds the same packing and the same
-:class:`~granwaves.deck.model.DeckModel` as the lammps engine, renders the same deck
-and data file, then integrates the *model* with :class:`granwaves.dem.ReferenceDEM`
-instead of LAMMPS. The DEM mirrors what the deck asks LAMMPS to do (``pair_style
-granular`` hertz/mass_velocity/linear_(no)history, ``fix wall/gran ... xplane`` or ``fix
-wall/gran/region`` on two planes, ``fix nve``, ``fix gravity``, ``fix enforce2d``), so
-the only differences to LAMMPS are the order of floating-point sums (round-off).
+:class:`~granwaves.deck.model.DeckModel` as the lammps engine, writes the same deck
+and data file (the record of what it mirrors), then integrates the *model* with
+:class:`granwaves.dem.ReferenceDEM` instead of LAMMPS. The DEM mirrors what the deck
+asks LAMMPS to do (``pair_style granular`` hertz/mass_velocity/linear_(no)history,
+``fix wall/gran ... xplane`` or ``fix wall/gran/region`` on two planes, ``fix nve``,
+``fix gravity``, ``fix enforce2d``), so the only differences to LAMMPS are the order
+of floating-point sums (round-off).
 
 The model holds every number as LAMMPS evaluates it (:mod:`granwaves.deck.model`):
 k_N and x_gammat substituted with ``%.15g``, per-type k_N of radius classes, masses
@@ -32,13 +33,19 @@ from pathlib import Path
 
 import numpy as np
 
+import granwaves
+from granwaves import overlaps
 from granwaves.contact import LammpsContact
 from granwaves.deck import Deck, DeckModel, lammps_equal  # noqa: F401  (lammps_equal: re-export)
+from granwaves.dem import ReferenceDEM
 from granwaves.dem.parking import parking_hook, run_sampled
+from granwaves.dem.walls import WALL_GRAN, WALL_GRAN_REGION, StraightWall
 from granwaves.engines.base import ENGINE_CAPABILITIES, Engine, EngineResult, Session, Snapshot
+from granwaves.engines.decks import DeckCache, deck_facts
 from granwaves.engines.lammps_files import ChunkBins, DumpWriter, Outflow, need, per_atom
 from granwaves.errors import RunFailed
-from granwaves.rundir import DATA_FILE, DECK_FILE
+from granwaves.model import ScenarioModel
+from granwaves.packing import Packing
 
 #: The pair list is searched with this skin (mean radii); LAMMPS's skin still decides when
 #: to re-neighbour (and wrap y), so the trajectory is the same, bit for bit, with fewer
@@ -63,9 +70,6 @@ def build_dem(
 
     ``contacts``: (pair, wall) instead of the model's (validation breaks them on purpose);
     ``packing``: other start positions and velocities for the same deck (a seeded run)."""
-    from granwaves.dem import ReferenceDEM
-    from granwaves.dem.walls import WALL_GRAN, WALL_GRAN_REGION, StraightWall
-
     if model.walls.lid:
         raise RunFailed("deck.lmp has a block-region lid the numpy engine cannot mirror")
     if model.box.y[0] != 0.0 or model.box.boundary.split()[1] != "pp":
@@ -104,10 +108,8 @@ class NumpySession(Session):
     run by n steps (sampling every ``run.sample_every`` steps of the global count).
     """
 
-    def __init__(self, deck: Deck, directory: Path, dem, write_files: bool = True) -> None:
-        import granwaves
-
-        model = self.model = deck.model
+    def __init__(self, model: DeckModel, directory: Path, dem, write_files: bool = True) -> None:
+        self.model = model
         self.directory = Path(directory).resolve()
         self.dem = dem
         self.step, self._first = 0, True
@@ -128,13 +130,6 @@ class NumpySession(Session):
 
     def _open_files(self) -> None:
         model, d = self.model, self.directory
-        deck_text = (d / DECK_FILE).read_text()
-        data_text = (d / DATA_FILE).read_text()
-        from granwaves.deck import render
-
-        rendered = render(model)
-        if deck_text != rendered.input_text or data_text != rendered.data_text:
-            raise RunFailed("deck.lmp / particles.data in the run directory are not the deck's")
 
         def writer(name: str):
             return self._files.enter_context(open(d / name, "w"))
@@ -189,8 +184,11 @@ class NumpySession(Session):
         self.abort()
         dem = self.dem
         info = {"integrator": dem.integrator.name, "neighbor_builds": dem.neighbors.builds}
-        pair, wall = (float(x) for x in dem.overlap_record)
-        info["recorded_overlaps"] = {"pair": pair, "wall": wall}  # cm, every step
+        pair, wall = (float(x) for x in dem.overlap_record)  # cm, every step: exact
+        r_mean = self.model.r_mean
+        info["max_overlap_over_diameter"] = overlaps.record(
+            pair, wall, r_mean, overlaps.METHOD_EXACT
+        )
         return EngineResult(self.step, self.wall_s, dict(self.versions), info)
 
     def abort(self) -> None:
@@ -200,41 +198,47 @@ class NumpySession(Session):
 class NumpyEngine(Engine):
     """The reference DEM behind the Engine interface (one process, vectorised numpy).
 
-    ``external_force``: optional extra force, an (N, 2) array or ``f(dem) -> (N, 2)``
-    added after gravity, as a ``fix addforce`` appended to the deck would be (for
-    validation set-ups; a scenario has no such key).
+    ``external_force``: optional extra force, an (N, dimension) array or
+    ``f(dem) -> (N, dimension)`` added after gravity, as a ``fix addforce`` appended to
+    the deck would be (for validation set-ups; a scenario has no such key).
     """
 
     name = "numpy"
     capabilities = ENGINE_CAPABILITIES["numpy"]
 
-    def __init__(self, external_force=None) -> None:
+    def __init__(self, ranks: int = 1, external_force=None) -> None:
+        self.ranks = ranks  # refused by check (its capabilities: one process)
         self.external_force = external_force
+        self.deck = DeckCache()
 
-    def contacts(self, deck: Deck) -> tuple[LammpsContact, LammpsContact]:
-        """(pair, wall) coefficients, as LAMMPS reads them from the deck."""
-        return deck_contacts(deck)
+    def describe(self, scenario: ScenarioModel, packing: Packing) -> dict:
+        return deck_facts(self.deck(scenario, packing), scenario)
 
-    def build_dem(self, deck: Deck, packing=None, **overrides):
-        """The DEM of ``deck``'s model with :meth:`contacts` (``packing``: another start;
-        ``overrides``: ReferenceDEM keywords, for validation)."""
-        return build_dem(deck.model, self.external_force, self.contacts(deck), packing, **overrides)
+    def build_dem(self, scenario: ScenarioModel, packing: Packing, **overrides):
+        """The DEM of the deck model of ``scenario`` started from ``packing``
+        (``overrides``: ReferenceDEM keywords, for validation)."""
+        model = self.deck(scenario, packing).model
+        return build_dem(model, self.external_force, **overrides)
 
     def open(
         self,
-        deck: Deck,
+        scenario: ScenarioModel,
+        packing: Packing,
         directory: Path,
         extra_commands: tuple[str, ...] = (),
         write_files: bool = True,
-        packing=None,
         **overrides,
     ) -> NumpySession:
-        """A session of ``deck``; ``write_files = False``: no output files (snapshots only);
-        ``packing`` and ``overrides`` as :meth:`build_dem`."""
+        """A session of the deck model; it writes the deck it mirrors (``deck.lmp``,
+        ``particles.data``) and LAMMPS's output files; ``write_files = False``: no files
+        (snapshots only); ``overrides`` as :meth:`build_dem`."""
         if extra_commands:
             raise RunFailed("the numpy engine takes no LAMMPS commands (use external_force)")
-        dem = self.build_dem(deck, packing, **overrides)
-        return NumpySession(deck, directory, dem, write_files)
+        deck = self.deck(scenario, packing)
+        if write_files:
+            deck.write(directory)
+        dem = build_dem(deck.model, self.external_force, **overrides)
+        return NumpySession(deck.model, directory, dem, write_files)
 
 
 def _list_skin(skin: float, r_mean: float, radius: np.ndarray, length: float) -> float:

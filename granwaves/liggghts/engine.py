@@ -20,11 +20,14 @@ import subprocess
 import time
 from pathlib import Path
 
-from granwaves.deck import Deck
+from granwaves.deck import build_deck
 from granwaves.engines.base import ENGINE_CAPABILITIES, Engine, EngineResult, Progress, Session
+from granwaves.engines.decks import deck_facts
 from granwaves.errors import InputError, RunFailed
 from granwaves.liggghts.bins import SPATIAL_FILE, spatial_to_chunk
+from granwaves.liggghts.deck import check_supported, render_liggghts_deck
 from granwaves.model import ScenarioModel
+from granwaves.packing import Packing
 from granwaves.rundir import BINS_FILE, LOG_FILE, OUTFLOW_FILE
 
 INSTALL_LINE = "apt-get install liggghts  (or set GRANWAVES_LIGGGHTS to the binary)"
@@ -105,16 +108,17 @@ def liggghts_version(log_text: str) -> str:
 
 
 class LiggghtsSession(Session):
-    """One LIGGGHTS run of ``deck``'s model in ``directory``: the directory's deck.lmp and
-    particles.data become the LIGGGHTS deck (same file names), and one ``advance`` runs
-    it to the end as a subprocess (LIGGGHTS keeps no state between calls)."""
+    """One LIGGGHTS run of ``scenario`` from ``packing`` in ``directory``: the LIGGGHTS
+    deck (deck.lmp, particles.data, meshes; :func:`render_liggghts_deck`) is written
+    there, and one ``advance`` runs it to the end as a subprocess (LIGGGHTS keeps no
+    state between calls)."""
 
-    def __init__(self, engine: LiggghtsEngine, deck: Deck, directory: Path) -> None:
-        from granwaves.liggghts.deck import render_liggghts_deck
-
-        self.engine, self.model = engine, deck.model
+    def __init__(
+        self, engine: LiggghtsEngine, scenario: ScenarioModel, packing: Packing, directory: Path
+    ) -> None:
+        self.engine, self.model = engine, scenario
         self.directory = Path(directory).resolve()
-        self.lig = render_liggghts_deck(self.model.scenario, self.model.packing())
+        self.lig = render_liggghts_deck(scenario, packing)
         self.lig.write(self.directory)
         for stale in (SPATIAL_FILE, LOG_FILE, SCREEN_FILE, OUTFLOW_FILE):
             (self.directory / stale).unlink(missing_ok=True)
@@ -187,19 +191,31 @@ class LiggghtsEngine(Engine):
             mpirun_binary()
 
     def check(self, scenario: ScenarioModel) -> None:
-        from granwaves.liggghts.deck import check_supported
-
         super().check(scenario)  # the capabilities table
         check_supported(scenario)  # what only the LIGGGHTS decks refuse (coefficients)
 
-    def open(self, deck: Deck, directory: Path, extra_commands: tuple[str, ...] = ()) -> Session:
+    def describe(self, scenario: ScenarioModel, packing: Packing) -> dict:
+        """The LAMMPS deck's record (the paper's law mapped onto LAMMPS, as the other
+        engines' manifests give it; LIGGGHTS' own coefficients are in the result's info)."""
+        return deck_facts(build_deck(scenario, packing), scenario)
+
+    def open(
+        self,
+        scenario: ScenarioModel,
+        packing: Packing,
+        directory: Path,
+        extra_commands: tuple[str, ...] = (),
+    ) -> Session:
         if extra_commands:
             raise InputError("the liggghts engine takes no extra LAMMPS commands")
-        return LiggghtsSession(self, deck, Path(directory))
+        return LiggghtsSession(self, scenario, packing, Path(directory))
 
-    def run(self, directory: Path, deck: Deck, progress: Progress) -> EngineResult:
+    def run(
+        self, scenario: ScenarioModel, packing: Packing, directory: Path, progress: Progress
+    ) -> EngineResult:
         """The whole deck in one advance, with progress read from LIGGGHTS' log."""
-        with self.open(deck, Path(directory)) as session:
-            session.advance(deck.model.run.steps, progress)
-            progress(deck.model.run.steps)
+        steps = scenario.run.steps
+        with self.open(scenario, packing, Path(directory)) as session:
+            session.advance(steps, progress)
+            progress(steps)
             return session.close()

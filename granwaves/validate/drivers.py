@@ -48,10 +48,11 @@ class Trajectory:
 
 def prepare_both(spec: dict):
     """Packing and deck for ``spec``, checked by both engines (as ``granwaves run``)."""
+    from granwaves.deck import build_deck
     from granwaves.runner import prepare
 
     prepared = prepare(spec, "lammps")
-    return prepared.packing, prepared.deck
+    return prepared.packing, build_deck(prepared.scenario, prepared.packing)
 
 
 def lammps_trajectory(
@@ -67,8 +68,8 @@ def lammps_trajectory(
 
     traj = Trajectory()
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
-        deck.write(tmp)
-        with LammpsEngine().open(deck, Path(tmp), tuple(extra_commands)) as session:
+        start = deck.model.scenario, deck.model.packing()  # the engine writes the deck
+        with LammpsEngine().open(*start, Path(tmp), tuple(extra_commands)) as session:
             session.advance(0)  # setup only: forces at step 0
             traj.add_snapshot(session.snapshot())
             while session.step < steps:
@@ -85,7 +86,8 @@ def numpy_trajectory(
 
     engine = engine or NumpyEngine()
     traj = Trajectory()
-    with engine.open(deck, Path("."), write_files=False, packing=packing, **overrides) as session:
+    scenario = deck.model.scenario
+    with engine.open(scenario, packing, Path("."), write_files=False, **overrides) as session:
         traj.add_snapshot(session.snapshot())
         snap = lambda _dem: traj.add_snapshot(session.snapshot())  # noqa: E731
         session.advance(steps, callback=snap, every=every)
