@@ -23,6 +23,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from granwaves.deck import build_deck
 from granwaves.liggghts.deck import render_liggghts_deck
 from granwaves.liggghts.engine import liggghts_binary, mpirun_binary
 from granwaves.model import ScenarioModel
@@ -44,7 +45,8 @@ SCENARIOS = {
 
 def write_decks(tmp: Path, name: str, sets: list[str]) -> dict[str, Path]:
     spec = load(None, sets)
-    _, packing, deck = prepare(spec, "lammps")
+    prepared = prepare(spec, "lammps")
+    deck = build_deck(prepared.scenario, prepared.packing)
     lmp_dir, lig_dir = tmp / f"{name}_lammps", tmp / f"{name}_liggghts"
     for d in (lmp_dir, lig_dir):
         d.mkdir()

@@ -10,30 +10,26 @@ what LAMMPS left (``bins.chunk``, ``log.lammps``) into fields, manifests and res
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
-from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 from granwaves import __version__
-from granwaves.binsfile import fields_from_chunks
+from granwaves.collection import (
+    BundleKind,
+    loop_times,
+    record_collected,
+    record_failed,
+    spec_with_variables,
+)
 from granwaves.deck import build_deck, contact_mapping
 from granwaves.engines.base import ENGINE_CAPABILITIES, check_capabilities
-from granwaves.errors import InputError
-from granwaves.fields_mean import fields_mean_vy
-from granwaves.integrity import HASHES_KEY, output_hashes
 from granwaves.model import ScenarioModel
 from granwaves.rundir import (
     BINS_FILE,
-    FIELDS_FILE,
     LOG_FILE,
-    MANIFEST_FILE,
-    SPEC_FILE,
-    atomic_write_json,
-    atomic_write_text,
 )
-from granwaves.scenario import spec_hash, to_toml
+from granwaves.scenario import spec_hash
 from granwaves.start import make_start
 
 JOB_SCRIPT = """#!/bin/bash
@@ -79,20 +75,6 @@ turns them into `fields.npz`, `manifest.json`, `analysis.json` and `results.csv`
 """
 
 
-@dataclass(frozen=True)
-class BundleKind:
-    """What differs between a plain-LAMMPS and a plain-LIGGGHTS bundle: the job scripts,
-    the README, the command a user types, and how a scenario becomes a deck (checked
-    as ``granwaves run --engine ...`` would check it): ``decks(spec) -> (deck, spec)``."""
-
-    job_script: str
-    array_script: str
-    readme: str
-    single_hint: str
-    run_hint: str
-    decks: Callable[[dict], tuple[Any, dict]]
-
-
 def _lammps_deck(spec: dict) -> tuple[Any, dict]:
     """Check the scenario as ``granwaves run --engine lammps`` would (the capabilities
     table), then render its deck from the start (a ``file`` start's count, a settled
@@ -111,26 +93,6 @@ LAMMPS_BUNDLE = BundleKind(
     "lmp -in deck.lmp",
     _lammps_deck,
 )
-
-
-#: deck index variable -> scenario key: what a ``lmp -in deck.lmp -var NAME VALUE`` changes
-DECK_VARIABLES = {
-    "steps": "run.steps",
-    "dt": "run.dt",
-    "gravity": "run.gravity",
-    "sample_every": "run.sample_every",
-    "density": "particles.density",
-    "kn": "contact.kn",
-    "kt": "contact.kt",
-    "gamma_n": "contact.gamma_n",
-    "gamma_t": "contact.gamma_t",
-    "mu": "contact.mu",
-    "wall_kn": "wall.kn",
-    "wall_kt": "wall.kt",
-    "wall_gamma_n": "wall.gamma_n",
-    "wall_gamma_t": "wall.gamma_t",
-    "wall_mu": "wall.mu",
-}
 
 
 def echoed_variables(log_text: str) -> dict[str, str]:
@@ -157,31 +119,6 @@ def spec_as_run(spec: dict, log_text: str) -> tuple[dict, dict[str, list]]:
     """``spec`` with the values LAMMPS actually ran (:func:`echoed_variables`), and the
     keys that differ from the planned spec: ``{key: [planned, ran]}``."""
     return spec_with_variables(spec, echoed_variables(log_text))
-
-
-def spec_with_variables(spec: dict, variables: dict[str, str]) -> tuple[dict, dict[str, list]]:
-    """``spec`` with the deck variables' values (``{name: text}``, :data:`DECK_VARIABLES`)
-    a run used, and the keys that differ from the planned spec: ``{key: [planned, ran]}``."""
-    import copy
-
-    from granwaves.scenario import value as spec_value
-
-    ran = copy.deepcopy(spec)
-    changed: dict[str, list] = {}
-    for name, value in variables.items():
-        key = DECK_VARIABLES.get(name)
-        if key is None:
-            continue
-        section, field = key.split(".")
-        planned = spec_value(spec, key)
-        try:
-            actual = type(planned)(float(value)) if not isinstance(planned, bool) else planned
-        except ValueError:
-            continue
-        if actual != planned:
-            ran[section][field] = actual
-            changed[key] = [planned, actual]
-    return ran, changed
 
 
 def finalize_lammps_run(run_dir: Path, spec: dict) -> bool:
@@ -214,54 +151,6 @@ def finalize_lammps_run(run_dir: Path, spec: dict) -> bool:
     pair, wall = contact_mapping(scenario)
     coefficients = {"lammps_coefficients": {"pair": pair.as_dict(), "wall": wall.as_dict()}}
     return record_collected(run_dir, spec, changed, manifest, loop_times(text), coefficients)
-
-
-def loop_times(log_text: str) -> list[float]:
-    """The ``Loop time of T on ...`` seconds of every run in a LAMMPS/LIGGGHTS log."""
-    return [float(m) for m in re.findall(r"^Loop time of ([0-9.eE+-]+) on", log_text, re.M)]
-
-
-def record_failed(run_dir: Path, manifest: dict, error: str) -> bool:
-    """A collected run that failed: its manifest with the reason (returns True: done)."""
-    atomic_write_json(run_dir / MANIFEST_FILE, {"status": "failed", "error": error, **manifest})
-    return True
-
-
-def record_collected(
-    run_dir: Path,
-    spec: dict,
-    changed: dict[str, list],
-    manifest: dict,
-    loops: list[float],
-    extra: dict | None = None,
-) -> bool:
-    """The end of collecting a plain-``lmp`` or plain-``liggghts`` run: ``bins.chunk`` ->
-    ``fields.npz`` (a damaged file makes the run failed), the spec as run when ``-var``
-    changed it (``changed``), and the ``ok`` manifest with steps, samples, wall time."""
-
-    scenario = ScenarioModel.from_spec(spec)
-    try:
-        fields = fields_from_chunks(run_dir / BINS_FILE, scenario)
-    except InputError as exc:  # a damaged or cut bins file: the run failed
-        return record_failed(run_dir, manifest, str(exc))
-    if changed:  # -var on the command line: record what ran, not what was planned
-        atomic_write_text(run_dir / SPEC_FILE, to_toml(spec))
-        manifest["command_line_variables"] = changed
-    fields.save(run_dir / FIELDS_FILE)
-    wall_s = sum(loops) if loops else None
-    steps = int(scenario.run.steps)
-    manifest.update(
-        steps=steps,
-        samples=len(fields.time),
-        wall_s=wall_s,
-        steps_per_s=steps / wall_s if wall_s else None,
-        **(extra or {}),
-    )
-
-    manifest.update(mean_vy=fields_mean_vy(fields))
-    manifest[HASHES_KEY] = output_hashes(run_dir)  # what the collected manifest vouches for
-    atomic_write_json(run_dir / MANIFEST_FILE, {"status": "ok", **manifest})
-    return True
 
 
 def _lammps_version(log_text: str) -> str:

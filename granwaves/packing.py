@@ -5,7 +5,7 @@ All packings are seeded and reproducible (same spec => identical arrays) and
 overlap-free with a small gap, inside the walls (a ``file`` may hold the overlaps of a
 settled column, :data:`FILE_MAX_OVERLAP_FRACTION`). Radii are Gaussian
 (``radius_mean``, ``radius_sd``), redrawn until inside
-:func:`granwaves.scenario.radius_bounds` (mean +- 3 sd, and at least 0.2 mean),
+:func:`granwaves.model.schema.radius_bounds` (mean +- 3 sd, and at least 0.2 mean),
 so they stay positive and the truncated tails are symmetric for sd < mean / 3.75.
 """
 
@@ -21,7 +21,7 @@ import numpy as np
 from granwaves.errors import InputError
 from granwaves.geometry import Geometry, particle_mass
 from granwaves.model import ScenarioModel
-from granwaves.scenario import radius_bounds
+from granwaves.model.schema import radius_bounds
 
 #: ``init = "file"`` accepts discs overlapping each other or a wall by up to this fraction
 #: of the mean diameter: a settled column's contacts (``init = "settled"``; the paper's

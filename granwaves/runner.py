@@ -21,12 +21,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from granwaves import __version__
+from granwaves.bins_follower import BinsFollower
 from granwaves.binsfile import fields_from_chunks
 from granwaves.engines import get_engine
 from granwaves.errors import InputError, RunFailed
 from granwaves.fields_mean import fields_mean_vy
 from granwaves.integrity import HASHES_KEY, output_hashes
 from granwaves.model import ScenarioModel
+from granwaves.plot import plot_run, warm_up
 from granwaves.rundir import RunDir
 from granwaves.scenario import spec_hash, to_toml
 from granwaves.start import Start, make_start
@@ -63,7 +65,7 @@ def _progress_bar(total: int, quiet: bool):
         return (lambda done: None), (lambda: None)
     if not sys.stderr.isatty():
         return _progress_lines(total)
-    from tqdm import tqdm
+    from tqdm import tqdm  # lazy: only on a terminal (25 ms)
 
     bar = tqdm(total=total, unit="step", unit_scale=True, file=sys.stderr, leave=False)
 
@@ -98,12 +100,8 @@ class BesideTheRun:
         return started_then
 
     def _start(self) -> None:
-        from granwaves.bins_follower import BinsFollower
-
         self._follower = BinsFollower(self._bins).start()
         if self._pictures:
-            from granwaves.plot import warm_up
-
             warm_up()
 
     def finish(self) -> tuple[list[int], np.ndarray] | None:
@@ -248,8 +246,6 @@ def draw_pictures(directory: Path, fields) -> list[str]:
     """density.png and velocity.png; they are secondary outputs: a picture that cannot
     be drawn or written is a warning naming the file (stderr and the manifest), and
     the run, whose physics outputs are complete, stays ``ok``."""
-    from granwaves.plot import plot_run
-
     try:
         plot_run(directory, fields)
     except Exception as exc:  # noqa: BLE001 - no picture may fail a complete run

@@ -21,7 +21,7 @@ from typing import Any
 from granwaves.errors import InputError
 from granwaves.limits import check_spec_bounds
 from granwaves.model import ScenarioModel
-from granwaves.model.schema import CHOICES, DEFAULTS
+from granwaves.model.schema import CHOICES, DEFAULTS, radius_bounds
 from granwaves.timestep import check_timestep, derived_timestep
 
 #: The densest area fraction each start can reach: relaxing the ``spaced`` start is a
@@ -30,16 +30,6 @@ from granwaves.timestep import check_timestep, derived_timestep
 #: ``lattice`` start is a square lattice of spacing 2 radius_mean, pi/4 (+ the radius
 #: variance) of the area. Above the bound the packing is refused at once.
 MAX_AREA_FRACTION = {"spaced": 0.84, "lattice": math.pi / 4.0, "settled": 0.84}
-
-#: Radii are Gaussian, redrawn until inside [max(mean - 3 sd, 0.2 mean), mean + 3 sd].
-RADIUS_TRUNCATION_SD = 3.0
-RADIUS_FLOOR_FRACTION = 0.2
-
-
-def radius_bounds(mean: float, sd: float) -> tuple[float, float]:
-    """The truncation interval of the Gaussian radius distribution."""
-    lo = max(mean - RADIUS_TRUNCATION_SD * sd, RADIUS_FLOOR_FRACTION * mean)
-    return lo, mean + RADIUS_TRUNCATION_SD * sd
 
 
 def default_spec() -> dict[str, dict[str, Any]]:

@@ -77,6 +77,7 @@ LAYERS: tuple[tuple[str, int], ...] = (
     ("start", 5),
     ("runner", 5),
     ("bundle", 5),
+    ("collection", 5),
     ("analysis", 6),
     ("validate", 6),
     ("sweep", 7),

@@ -2,8 +2,8 @@
 ``scripts/import_graph.py``: no import cycles, no import that points up the layering of
 that script's docstring, no module over 500 lines.
 
-The modules being rewritten in parallel (issue 22 items 1-4) are listed in PENDING; the
-lead empties those lists after merging, so that the assertions cover every module.
+The layer count is pinned at today's number (LAYERS_NOW): the test fails when a longer
+chain of imports comes back, and the pin is lowered as the chain falls.
 """
 
 from __future__ import annotations
@@ -16,11 +16,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: known departures, each in a module of issue 22 items 1-4 (turn on after merging)
-PENDING_UPWARD = {("granwaves.engines", "granwaves.liggghts.engine")}
-PENDING_SIZE: set[str] = set()  # scenario.py and fields.py were split (items 1-2)
-#: layers once PENDING_UPWARD is gone (the issue's aim: 10)
-LAYERS_NOW = 15
+#: the longest chain of imports between top-level modules and subpackages today (the
+#: issue's aim: 10; see test_layers)
+LAYERS_NOW = 12
 
 
 @pytest.fixture(scope="module")
@@ -63,32 +61,27 @@ def test_no_import_cycles(graph_module, graph):
 
 
 def test_no_upward_imports(graph_module, graph):
-    assert set(graph_module.upward(graph)) <= PENDING_UPWARD
+    assert graph_module.upward(graph) == []
+
+
+def test_no_cycles_between_top_level_modules_and_subpackages(graph_module, graph):
+    """``granwaves.engines`` and ``granwaves.liggghts`` etc. as single nodes: no cycle
+    (issue 22: bundle <-> engines <-> liggghts <-> runner <-> settle was one)."""
+    assert graph_module.cycles(graph_module.rooms(graph)) == []
 
 
 def test_layers(graph_module, graph):
-    """The longest chain of imports between top-level modules and subpackages.
-
-    With the pending upward import the engines, liggghts, bundle, runner and settle form
-    one cycle that counts as one layer (11); without it the chain is honest (15):
-    commands > report > calibrate > validate > liggghts > bundle > runner > settle >
-    engines > deck > packing > scenario > timestep > contact > normal_law. The issue's
-    aim is 10, not met yet: lower LAYERS_NOW as the chain falls (engines that render
-    the model themselves, item 4, cut the liggghts > bundle > runner > settle links).
-    """
-    # with the cycle counted as one layer: 11 (normal_law.py, the contact law's normal
-    # submodel, is one layer below contact); the issue's aim of 10 is not met yet
-    assert graph_module.layer_count(graph_module.rooms(graph)) <= 11
-    edges = {
-        m: targets - {b for a, b in PENDING_UPWARD if a == m} for m, targets in graph.edges.items()
-    }
-    merged = graph_module.Graph(graph.files, edges)
-    assert graph_module.layer_count(graph_module.rooms(merged)) <= LAYERS_NOW
+    """The longest chain of imports between top-level modules and subpackages (12):
+    commands > report > calibrate > validate > runner > start > settle > engines >
+    packing > model > contact > normal_law. The issue's aim is 10, not met yet: settle.py
+    running LAMMPS and the reference DEM itself (instead of asking the engine to settle)
+    is one layer, report.unstated's use of calibrate another."""
+    assert graph_module.layer_count(graph_module.rooms(graph)) <= LAYERS_NOW
 
 
 def test_no_module_over_500_lines(graph_module, graph):
     big = {m for m in graph.files if graph.lines(m) > graph_module.MAX_LINES}
-    assert big <= PENDING_SIZE, big - PENDING_SIZE
+    assert big == set()
 
 
 def test_every_module_has_a_layer(graph_module, graph):

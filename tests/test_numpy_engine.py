@@ -323,3 +323,33 @@ def test_disc_lost_through_a_wall_fails_the_run_exit_1(tmp_path, tube_spec_file)
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "failed" and "Lost atoms" in manifest["error"]
     assert not (out / "fields.npz").exists()
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_per_atom_columns_follow_the_dimension(dim):
+    """The dump's / bins' per-atom columns of (N, dimension) arrays: x, y (and z) and the
+    wall force's components from the arrays, the components beyond the dimension 0 (2-d:
+    z = vz = 0 as fix enforce2d keeps them); radius classes mask the force by type."""
+    from types import SimpleNamespace
+
+    from granwaves.deck.model import Walls
+    from granwaves.engines.lammps_files import per_atom
+
+    rng = np.random.default_rng(3)
+    n = 5
+    x, v, wf = (rng.normal(size=(n, dim)) for _ in range(3))
+    types = np.array([1, 2, 1, 2, 2])
+    dem = SimpleNamespace(
+        n=n, positions=x, velocities=v, wall_forces=wf, ids=np.arange(1, n + 1),
+        types=types, radius=np.full(n, 0.1), mass=np.ones(n),
+    )  # fmt: skip
+    walls = Walls("xplane", lo=0.0, hi=1.0, fixes=(("walls_1", 1), ("walls_2", 2)))
+    q = per_atom(dem, walls)
+    for k, axis in enumerate("xyz"):
+        want_x = x[:, k] if k < dim else np.zeros(n)
+        want_v = v[:, k] if k < dim else np.zeros(n)
+        assert np.array_equal(q[axis], want_x) and np.array_equal(q[f"v{axis}"], want_v)
+        force = wf[:, k] if k < dim else np.zeros(n)
+        for fix, t in walls.fixes:
+            assert np.array_equal(q[f"f_{fix}[{k + 2}]"], np.where(types == t, force, 0.0))
+    assert np.array_equal(q["v_wall_fx"], wf[:, 0]) and np.array_equal(q["v_wall_fy"], wf[:, 1])

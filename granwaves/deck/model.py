@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -31,8 +32,10 @@ from granwaves.contact import (
 from granwaves.errors import InputError
 from granwaves.geometry import Geometry, particle_mass
 from granwaves.model import ScenarioModel
-from granwaves.packing import Packing
 from granwaves.rundir import BINS_FILE, DUMP_FILE, OUTFLOW_FILE
+
+if TYPE_CHECKING:  # the deck reads a start's arrays; it needs no packing algorithm
+    from granwaves.packing import Packing
 
 #: Performance settings (see benchmarks/bench_deck.py for how they were chosen).
 NEIGHBOR_SKIN_RADII = 0.5  # skin = this many mean radii
@@ -282,11 +285,6 @@ class DeckModel:
         """(contact.tangential, wall.tangential): "lammps" (what the deck says) or "paper"
         (eq. eq:fshear's total-displacement law: the numpy engine only)."""
         return self.laws[0].tangential, self.laws[1].tangential
-
-    def packing(self) -> Packing:
-        """The starting discs as a :class:`~granwaves.packing.Packing`."""
-        p = self.particles
-        return Packing(p.x, p.v, p.radius, p.density, p.mass_convention)
 
 
 def contact_mapping(scenario: ScenarioModel) -> tuple[LammpsContact, LammpsContact]:

@@ -21,14 +21,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from granwaves import templates
 from granwaves.contact import LammpsContact, RadiusClasses
 from granwaves.deck.model import DUMP_FORMAT, SORT_EVERY, DeckModel, build_model, dump_layout
 from granwaves.model import ScenarioModel
 from granwaves.normal_law import NormalLaw, normal_law
-from granwaves.packing import Packing
 from granwaves.rundir import DATA_FILE, DECK_FILE, atomic_write_text
+
+if TYPE_CHECKING:  # the deck reads a start's arrays; it needs no packing algorithm
+    from granwaves.packing import Packing
 
 #: the walls' LAMMPS style -> their template (lammps_templates/)
 WALL_TEMPLATES = {"xplane": "walls_tube.lmp", "halfplanes": "walls_hopper.lmp"}

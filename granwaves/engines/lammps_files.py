@@ -21,26 +21,28 @@ from granwaves.errors import RunFailed
 def per_atom(dem, walls: Walls) -> dict[str, np.ndarray]:
     """The per-atom quantities the deck's dump and bins may name, as LAMMPS holds them.
 
-    Radius classes: each class fix ``walls_c`` holds in ``f_walls_c[2..4]`` the wall force on
-    the discs of its type and 0 elsewhere; ``v_wall_fx`` / ``v_wall_fy`` are their sums.
+    Positions, velocities and wall forces are (N, dimension); the components beyond the
+    dimension are 0 (2-d: z = 0, vz = 0, as ``fix enforce2d`` keeps them). Radius classes:
+    each class fix ``walls_c`` holds in ``f_walls_c[2..4]`` the wall force on the discs of
+    its type and 0 elsewhere; ``v_wall_fx`` / ``v_wall_fy`` are their sums.
     """
     x, v, wf = dem.positions, dem.velocities, dem.wall_forces
     zeros = np.zeros(dem.n)
+
+    def component(a: np.ndarray, k: int) -> np.ndarray:
+        return a[:, k] if k < a.shape[1] else zeros
+
     columns = {}
     for fix, t in walls.fixes:
         mine = np.ones(dem.n, dtype=bool) if t is None else dem.types == t
-        columns[f"f_{fix}[2]"] = wf[:, 0] if t is None else np.where(mine, wf[:, 0], 0.0)
-        columns[f"f_{fix}[3]"] = wf[:, 1] if t is None else np.where(mine, wf[:, 1], 0.0)
-        columns[f"f_{fix}[4]"] = zeros
+        for k in range(3):  # wall/gran's f_fix[2..4]: the force's x, y, z
+            f = component(wf, k)
+            columns[f"f_{fix}[{k + 2}]"] = f if t is None or f is zeros else np.where(mine, f, 0.0)
     return columns | {
         "id": dem.ids,
         "type": dem.types,
-        "x": x[:, 0],
-        "y": x[:, 1],
-        "z": zeros,  # 2-d: z = 0, vz = 0 (fix enforce2d)
-        "vx": v[:, 0],
-        "vy": v[:, 1],
-        "vz": zeros,
+        **{axis: component(x, k) for k, axis in enumerate("xyz")},
+        **{f"v{axis}": component(v, k) for k, axis in enumerate("xyz")},
         "radius": dem.radius,
         "mass": dem.mass,
         "v_wall_fx": wf[:, 0],  # walls_hopper.lmp without a lid, or the sum over the class fixes

@@ -214,11 +214,16 @@ class NumpyEngine(Engine):
     def describe(self, scenario: ScenarioModel, packing: Packing) -> dict:
         return deck_facts(self.deck(scenario, packing), scenario)
 
+    def contacts(self, deck: Deck) -> tuple[LammpsContact, LammpsContact]:
+        """(pair, wall) coefficients, as LAMMPS reads them from the deck (validation
+        breaks them here on purpose)."""
+        return deck_contacts(deck)
+
     def build_dem(self, scenario: ScenarioModel, packing: Packing, **overrides):
-        """The DEM of the deck model of ``scenario`` started from ``packing``
-        (``overrides``: ReferenceDEM keywords, for validation)."""
-        model = self.deck(scenario, packing).model
-        return build_dem(model, self.external_force, **overrides)
+        """The DEM of the deck model of ``scenario`` started from ``packing`` with
+        :meth:`contacts` (``overrides``: ReferenceDEM keywords, for validation)."""
+        deck = self.deck(scenario, packing)
+        return build_dem(deck.model, self.external_force, self.contacts(deck), **overrides)
 
     def open(
         self,
@@ -237,7 +242,7 @@ class NumpyEngine(Engine):
         deck = self.deck(scenario, packing)
         if write_files:
             deck.write(directory)
-        dem = build_dem(deck.model, self.external_force, **overrides)
+        dem = self.build_dem(scenario, packing, **overrides)
         return NumpySession(deck.model, directory, dem, write_files)
 
 

@@ -15,11 +15,22 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from granwaves.bundle import BundleKind
-from granwaves.model import ScenarioModel
-from granwaves.rundir import (
-    LOG_FILE,
+from granwaves import __version__
+from granwaves.collection import (
+    BundleKind,
+    loop_times,
+    record_collected,
+    record_failed,
+    spec_with_variables,
 )
+from granwaves.engines.base import ENGINE_CAPABILITIES, check_capabilities
+from granwaves.liggghts.bins import SPATIAL_FILE, spatial_to_chunk
+from granwaves.liggghts.deck import check_supported, render_liggghts_deck
+from granwaves.liggghts.engine import liggghts_version
+from granwaves.model import ScenarioModel
+from granwaves.packing import make_packing
+from granwaves.rundir import BINS_FILE, LOG_FILE
+from granwaves.scenario import spec_hash
 
 JOB_SCRIPT = """#!/bin/bash
 #SBATCH --job-name=granwaves-liggghts
@@ -72,10 +83,6 @@ def _deck(spec: dict) -> tuple[Any, dict]:
     """Check the scenario as ``granwaves run --engine liggghts`` would (the capabilities
     table and the LIGGGHTS decks' own limits; no binary needed here), then render it;
     the spec as run (a ``file`` start's count) comes back beside the deck."""
-    from granwaves.engines.base import ENGINE_CAPABILITIES, check_capabilities
-    from granwaves.liggghts.deck import check_supported, render_liggghts_deck
-    from granwaves.packing import make_packing
-
     scenario = ScenarioModel.from_spec(spec)
     check_capabilities("liggghts", ENGINE_CAPABILITIES["liggghts"], scenario)
     check_supported(scenario)
@@ -112,13 +119,6 @@ def finalize_liggghts_run(run_dir: Path, spec: dict) -> bool:
 
     Returns False (and writes nothing) while the log is missing or incomplete.
     """
-    from granwaves import __version__
-    from granwaves.bundle import loop_times, record_collected, record_failed, spec_with_variables
-    from granwaves.engines.base import BINS_FILE
-    from granwaves.liggghts.bins import SPATIAL_FILE, spatial_to_chunk
-    from granwaves.liggghts.engine import liggghts_version
-    from granwaves.scenario import spec_hash
-
     log = run_dir / LOG_FILE
     if not log.is_file():
         return False

@@ -19,6 +19,17 @@ TANGENTIAL_LAWS = ("lammps", "paper")
 NORMAL_LAW_NAMES = ("hertz", "linear")
 
 
+#: Radii are Gaussian, redrawn until inside [max(mean - 3 sd, 0.2 mean), mean + 3 sd].
+RADIUS_TRUNCATION_SD = 3.0
+RADIUS_FLOOR_FRACTION = 0.2
+
+
+def radius_bounds(mean: float, sd: float) -> tuple[float, float]:
+    """The truncation interval of the Gaussian radius distribution."""
+    lo = max(mean - RADIUS_TRUNCATION_SD * sd, RADIUS_FLOOR_FRACTION * mean)
+    return lo, mean + RADIUS_TRUNCATION_SD * sd
+
+
 @dataclass(frozen=True)
 class Key:
     """One scenario key: its default (which fixes its type), unit, allowed values, meaning."""

@@ -65,11 +65,14 @@ def lammps_trajectory(
 ) -> Trajectory:
     """Run the deck in a LAMMPS session, snapshot at step 0 and every ``every`` steps."""
     from granwaves.engines.lammps_engine import LammpsEngine
+    from granwaves.packing import Packing
 
     traj = Trajectory()
     with tempfile.TemporaryDirectory(dir=workdir) as tmp:
-        start = deck.model.scenario, deck.model.packing()  # the engine writes the deck
-        with LammpsEngine().open(*start, Path(tmp), tuple(extra_commands)) as session:
+        p = deck.model.particles  # the deck's start; the engine writes the deck itself
+        start = Packing(p.x, p.v, p.radius, p.density, p.mass_convention)
+        extra = tuple(extra_commands)
+        with LammpsEngine().open(deck.model.scenario, start, Path(tmp), extra) as session:
             session.advance(0)  # setup only: forces at step 0
             traj.add_snapshot(session.snapshot())
             while session.step < steps:
