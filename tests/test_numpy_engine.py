@@ -353,3 +353,33 @@ def test_per_atom_columns_follow_the_dimension(dim):
         for fix, t in walls.fixes:
             assert np.array_equal(q[f"f_{fix}[{k + 2}]"], np.where(types == t, force, 0.0))
     assert np.array_equal(q["v_wall_fx"], wf[:, 0]) and np.array_equal(q["v_wall_fy"], wf[:, 1])
+
+
+def test_a_3d_geometry_is_refused_by_the_2d_engines_naming_the_key():
+    """A geometry class of dimension 3 (a cylinder, say) passes the LAMMPS engine's
+    capabilities and is refused by the numpy and LIGGGHTS engines (2-d only), the
+    message naming geometry.kind and the engine that can run it."""
+    from dataclasses import dataclass, fields, replace
+    from typing import ClassVar
+
+    from granwaves.engines.base import ENGINE_CAPABILITIES, check_capabilities
+    from granwaves.errors import InputError
+    from granwaves.geometry import Tube
+
+    @dataclass(frozen=True)
+    class Cylinder(Tube):
+        kind: ClassVar[str] = "cylinder"
+        dimension: ClassVar[int] = 3
+
+    model = ScenarioModel.from_spec(scenario.load(None, []))
+    tube = model.geometry
+    cylinder = replace(
+        model, geometry=Cylinder(**{f.name: getattr(tube, f.name) for f in fields(tube)})
+    )
+    check_capabilities("lammps", ENGINE_CAPABILITIES["lammps"], cylinder)
+    for name in ("numpy", "liggghts"):
+        check_capabilities(name, ENGINE_CAPABILITIES[name], model)  # the 2-d tube runs
+        with pytest.raises(InputError, match=rf"geometry.kind = 'cylinder' is 3-d: .* {name} "):
+            check_capabilities(name, ENGINE_CAPABILITIES[name], cylinder)
+        with pytest.raises(InputError, match="use --engine lammps$"):
+            check_capabilities(name, ENGINE_CAPABILITIES[name], cylinder)

@@ -65,7 +65,8 @@ class Capabilities:
     ``radius_classes``: ``run.radius_classes >= 1``; ``open_bottom``: ``geometry.boundary =
     "open"``; ``lid``: the periodic hopper with theta > 0 (its block-region lid);
     ``masses``: ``particles.mass`` conventions; ``tangential``: ``contact.tangential`` /
-    ``wall.tangential`` laws; ``normal``: ``contact.normal`` laws (granwaves.normal_law).
+    ``wall.tangential`` laws; ``normal``: ``contact.normal`` laws (granwaves.normal_law);
+    ``dimensions``: the geometries' dimensions (``Geometry.dimension``: 2 for discs).
     """
 
     incremental: bool = True
@@ -81,6 +82,9 @@ class Capabilities:
     # contact.normal; None: every law of granwaves.normal_law (a literal, not imported
     # from there: the LAMMPS worker imports this module and must not load numpy)
     normal: tuple[str, ...] | None = None
+    # the engine's own code is dimension-free (x, v: (N, dimension)); what renders a 3-d
+    # geometry's deck is the geometry's and the deck's business
+    dimensions: tuple[int, ...] = (2, 3)
 
 
 #: what each engine can do: the one table the scenario is checked against (an engine
@@ -88,9 +92,13 @@ class Capabilities:
 ENGINE_CAPABILITIES: dict[str, Capabilities] = {
     # fix nve (velocity Verlet) only; every deck feature; MPI through mpiexec
     "lammps": Capabilities(max_ranks=1024),
-    # the reference DEM: one process, Verlet or Gear, no nve/sphere, no lid
+    # the reference DEM: one process, Verlet or Gear, no nve/sphere, no lid; discs (2-d)
     "numpy": Capabilities(
-        integrators=("verlet", "gear5"), rotation=False, lid=False, tangential=("lammps", "paper")
+        integrators=("verlet", "gear5"),
+        rotation=False,
+        lid=False,
+        tangential=("lammps", "paper"),
+        dimensions=(2,),
     ),
     # LIGGGHTS 3.8 as a subprocess (granwaves.liggghts): one run of the whole deck, no
     # in-memory state, Verlet (fix nve, nve/sphere); 2-d LIGGGHTS gives discs disc masses
@@ -101,6 +109,7 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
         max_ranks=1024,
         masses=("disc",),
         normal=("hertz",),
+        dimensions=(2,),  # granwaves.liggghts writes 2-d decks
     ),
 }
 
@@ -163,6 +172,12 @@ def check_capabilities(
             + _elsewhere(lambda c: c.normal is None or normal in c.normal)
         )
     g = scenario.geometry
+    if g.dimension not in caps.dimensions:
+        raise InputError(
+            f"geometry.kind = {g.kind!r} is {g.dimension}-d: not available with the {engine} "
+            f"engine (it runs {' and '.join(f'{d}-d' for d in caps.dimensions)} geometries)"
+            + _elsewhere(lambda c: g.dimension in c.dimensions)
+        )
     wants = {
         "rotation": bool(scenario.run.rotation),
         "radius_classes": scenario.run.radius_classes >= 1,
