@@ -65,7 +65,7 @@ def _progress_bar(total: int, quiet: bool):
         return (lambda done: None), (lambda: None)
     if not sys.stderr.isatty():
         return _progress_lines(total)
-    from tqdm import tqdm  # lazy: only on a terminal (25 ms)
+    from tqdm import tqdm  # lazy: only on a terminal (48 ms, min of 5, numpy loaded)
 
     bar = tqdm(total=total, unit="step", unit_scale=True, file=sys.stderr, leave=False)
 

@@ -87,3 +87,15 @@ def test_no_module_over_500_lines(graph_module, graph):
 def test_every_module_has_a_layer(graph_module, graph):
     for module in graph.files:
         graph_module.layer_of(module)  # KeyError names a module missing from LAYERS
+
+
+def test_the_runner_knows_no_engine_internals(graph):
+    """Issue 22 item 4: the runner asks the engine (``granwaves.engines.get_engine`` and
+    the Engine interface); it neither renders a deck nor names an engine's modules."""
+    engine_side = ("granwaves.deck", "granwaves.engines.", "granwaves.liggghts")
+    for module in ("granwaves.runner", "granwaves.start"):
+        found = graph.edges[module] | graph.typing_edges[module]
+        inside = sorted(
+            m for m in found if m.startswith(engine_side) and m != "granwaves.engines.base"
+        )
+        assert inside == [], (module, inside)
