@@ -11,7 +11,7 @@ import pytest
 from conftest import SHORT_TUBE, granwaves
 
 from granwaves import scenario
-from granwaves.deck import lammps_equal
+from granwaves.deck import build_deck, lammps_equal
 from granwaves.deck.reader import DeckOutputs
 from granwaves.dumpbins import fields_from_dump, open_dump
 from granwaves.engines.numpy_engine import NumpyEngine, deck_contacts
@@ -134,7 +134,8 @@ def test_engine_uses_lammps_rounding_of_equal_style_variables():
     spec = scenario.load(None, ["contact.gamma_t=250.0"])
     from granwaves.runner import prepare
 
-    _, _, deck = prepare(spec, "numpy")
+    prepared = prepare(spec, "numpy")
+    deck = build_deck(prepared.scenario, prepared.packing)
     pair, wall = deck_contacts(deck)
     assert pair.k_N == float(f"{1e6 / math.sqrt(0.05):.15g}") != 1e6 / math.sqrt(0.05)
     assert wall.k_N == lammps_equal(5e6 / math.sqrt(0.1))
@@ -151,7 +152,8 @@ def test_numpy_engine_matches_lammps_bit_for_bit_on_a_short_run(tmp_path):
     from granwaves.validate.drivers import lammps_trajectory, numpy_trajectory
 
     spec = scenario.load(None, ["run.steps=20", "run.dump=false"])
-    _, packing, deck = prepare(spec, "numpy")
+    prepared = prepare(spec, "numpy")
+    packing, deck = prepared.packing, build_deck(prepared.scenario, prepared.packing)
     a = lammps_trajectory(spec, deck, 20, 5, workdir=tmp_path).arrays()
     b = numpy_trajectory(spec, deck, packing, 20, 5, engine=NumpyEngine()).arrays()
     assert np.array_equal(a["x"], b["x"]) and np.array_equal(a["v"], b["v"])
@@ -321,3 +323,63 @@ def test_disc_lost_through_a_wall_fails_the_run_exit_1(tmp_path, tube_spec_file)
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "failed" and "Lost atoms" in manifest["error"]
     assert not (out / "fields.npz").exists()
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_per_atom_columns_follow_the_dimension(dim):
+    """The dump's / bins' per-atom columns of (N, dimension) arrays: x, y (and z) and the
+    wall force's components from the arrays, the components beyond the dimension 0 (2-d:
+    z = vz = 0 as fix enforce2d keeps them); radius classes mask the force by type."""
+    from types import SimpleNamespace
+
+    from granwaves.deck.model import Walls
+    from granwaves.engines.lammps_files import per_atom
+
+    rng = np.random.default_rng(3)
+    n = 5
+    x, v, wf = (rng.normal(size=(n, dim)) for _ in range(3))
+    types = np.array([1, 2, 1, 2, 2])
+    dem = SimpleNamespace(
+        n=n, positions=x, velocities=v, wall_forces=wf, ids=np.arange(1, n + 1),
+        types=types, radius=np.full(n, 0.1), mass=np.ones(n),
+    )  # fmt: skip
+    walls = Walls("xplane", lo=0.0, hi=1.0, fixes=(("walls_1", 1), ("walls_2", 2)))
+    q = per_atom(dem, walls)
+    for k, axis in enumerate("xyz"):
+        want_x = x[:, k] if k < dim else np.zeros(n)
+        want_v = v[:, k] if k < dim else np.zeros(n)
+        assert np.array_equal(q[axis], want_x) and np.array_equal(q[f"v{axis}"], want_v)
+        force = wf[:, k] if k < dim else np.zeros(n)
+        for fix, t in walls.fixes:
+            assert np.array_equal(q[f"f_{fix}[{k + 2}]"], np.where(types == t, force, 0.0))
+    assert np.array_equal(q["v_wall_fx"], wf[:, 0]) and np.array_equal(q["v_wall_fy"], wf[:, 1])
+
+
+def test_a_3d_geometry_is_refused_by_the_2d_engines_naming_the_key():
+    """A geometry class of dimension 3 (a cylinder, say) passes the LAMMPS engine's
+    capabilities and is refused by the numpy and LIGGGHTS engines (2-d only), the
+    message naming geometry.kind and the engine that can run it."""
+    from dataclasses import dataclass, fields, replace
+    from typing import ClassVar
+
+    from granwaves.engines.base import ENGINE_CAPABILITIES, check_capabilities
+    from granwaves.errors import InputError
+    from granwaves.geometry import Tube
+
+    @dataclass(frozen=True)
+    class Cylinder(Tube):
+        kind: ClassVar[str] = "cylinder"
+        dimension: ClassVar[int] = 3
+
+    model = ScenarioModel.from_spec(scenario.load(None, []))
+    tube = model.geometry
+    cylinder = replace(
+        model, geometry=Cylinder(**{f.name: getattr(tube, f.name) for f in fields(tube)})
+    )
+    check_capabilities("lammps", ENGINE_CAPABILITIES["lammps"], cylinder)
+    for name in ("numpy", "liggghts"):
+        check_capabilities(name, ENGINE_CAPABILITIES[name], model)  # the 2-d tube runs
+        with pytest.raises(InputError, match=rf"geometry.kind = 'cylinder' is 3-d: .* {name} "):
+            check_capabilities(name, ENGINE_CAPABILITIES[name], cylinder)
+        with pytest.raises(InputError, match="use --engine lammps$"):
+            check_capabilities(name, ENGINE_CAPABILITIES[name], cylinder)

@@ -1,7 +1,11 @@
-"""The engine interface: ``Engine.open(deck, directory) -> Session``; capabilities as data.
+"""The engine interface: ``Engine.open(scenario, packing, directory) -> Session``;
+capabilities as data.
 
-A :class:`Session` holds one running simulation of a rendered deck inside a run
-directory: :meth:`Session.advance` continues the run by n steps (as ``run n pre no``),
+An engine is given the typed model (:class:`~granwaves.model.ScenarioModel` and the
+start, a :class:`~granwaves.packing.Packing`) and renders its own input files from it
+(LAMMPS and the numpy engine: the deck of :mod:`granwaves.deck`; LIGGGHTS: its own
+deck, :mod:`granwaves.liggghts.deck`). A :class:`Session` holds one running simulation
+inside a run directory: :meth:`Session.advance` continues the run by n steps (as ``run n pre no``),
 :meth:`Session.snapshot` copies the discs' state, :meth:`Session.close` ends it and
 reports. :meth:`Engine.run` is the whole run in progress-sized chunks. What an engine
 can do is a :class:`Capabilities` value, checked against a scenario in one place,
@@ -22,8 +26,8 @@ from granwaves.rundir import BINS_FILE  # noqa: F401  (re-exported: the in-run b
 if TYPE_CHECKING:  # annotations only: this module loads without numpy
     import numpy as np
 
-    from granwaves.deck import Deck
     from granwaves.model import ScenarioModel
+    from granwaves.packing import Packing
 
 #: progress(steps_done) is called as the run advances.
 Progress = Callable[[int], None]
@@ -63,6 +67,7 @@ class Capabilities:
     ``masses``: ``particles.mass`` conventions; ``tangential``: ``contact.tangential`` /
     ``wall.tangential`` laws; ``normal``: ``contact.normal`` laws (granwaves.normal_law);
     ``exact_overlaps``: ``run.overlap_record = "exact"``.
+    ``dimensions``: the geometries' dimensions (``Geometry.dimension``: 2 for discs).
     """
 
     incremental: bool = True
@@ -81,6 +86,9 @@ class Capabilities:
     # run.overlap_record = "exact": the exact largest overlaps every step (the numpy engine
     # always has them; LAMMPS through granwaves.engines.exact_overlaps, on one rank)
     exact_overlaps: bool = True
+    # the engine's own code is dimension-free (x, v: (N, dimension)); what renders a 3-d
+    # geometry's deck is the geometry's and the deck's business
+    dimensions: tuple[int, ...] = (2, 3)
 
 
 #: what each engine can do: the one table the scenario is checked against (an engine
@@ -88,9 +96,13 @@ class Capabilities:
 ENGINE_CAPABILITIES: dict[str, Capabilities] = {
     # fix nve (velocity Verlet) only; every deck feature; MPI through mpiexec
     "lammps": Capabilities(max_ranks=1024),
-    # the reference DEM: one process, Verlet or Gear, no nve/sphere, no lid
+    # the reference DEM: one process, Verlet or Gear, no nve/sphere, no lid; discs (2-d)
     "numpy": Capabilities(
-        integrators=("verlet", "gear5"), rotation=False, lid=False, tangential=("lammps", "paper")
+        integrators=("verlet", "gear5"),
+        rotation=False,
+        lid=False,
+        tangential=("lammps", "paper"),
+        dimensions=(2,),
     ),
     # LIGGGHTS 3.8 as a subprocess (granwaves.liggghts): one run of the whole deck, no
     # in-memory state, Verlet (fix nve, nve/sphere); 2-d LIGGGHTS gives discs disc masses
@@ -102,6 +114,7 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
         masses=("disc",),
         normal=("hertz",),
         exact_overlaps=False,
+        dimensions=(2,),  # granwaves.liggghts writes 2-d decks
     ),
 }
 
@@ -175,6 +188,12 @@ def check_capabilities(
                 "callback runs in the process of the lammps Python module"
             )
     g = scenario.geometry
+    if g.dimension not in caps.dimensions:
+        raise InputError(
+            f"geometry.kind = {g.kind!r} is {g.dimension}-d: not available with the {engine} "
+            f"engine (it runs {' and '.join(f'{d}-d' for d in caps.dimensions)} geometries)"
+            + _elsewhere(lambda c: g.dimension in c.dimensions)
+        )
     wants = {
         "rotation": bool(scenario.run.rotation),
         "radius_classes": scenario.run.radius_classes >= 1,
@@ -231,10 +250,11 @@ def chunks(steps: int) -> list[int]:
 
 
 class Engine(ABC):
-    """An engine opens sessions of a rendered deck inside a run directory.
+    """An engine renders a scenario's input files itself and opens sessions of them in a
+    run directory.
 
     A session must leave ``bins.chunk`` (in-run bins, ``fix ave/chunk`` text format) and,
-    when the deck dumps, ``dump.lammpstrj`` in the directory; it raises
+    when the scenario dumps, ``dump.lammpstrj`` in the directory; it raises
     :class:`~granwaves.errors.RunFailed` with the engine's own message on failure.
     """
 
@@ -246,15 +266,43 @@ class Engine(ABC):
         """Refuse (InputError, naming the key) a scenario this engine cannot run."""
         check_capabilities(self.name, self.capabilities, scenario, self.ranks)
 
-    @abstractmethod
-    def open(self, deck: Deck, directory: Path, extra_commands: tuple[str, ...] = ()) -> Session:
-        """Start ``deck`` in ``directory`` (which holds its deck.lmp and particles.data);
-        ``extra_commands``: LAMMPS commands appended before the run (validation loads)."""
+    def prepare(self) -> None:
+        """Start ahead of a run what the engine will need (a process, a library), so that
+        its start-up overlaps the packing; nothing by default."""
+        return None
 
-    def run(self, directory: Path, deck: Deck, progress: Progress) -> EngineResult:
-        """The deck's whole run, advanced in chunks so ``progress`` can follow."""
-        steps = deck.model.run.steps
-        with self.open(deck, Path(directory)) as session:
+    def describe(self, scenario: ScenarioModel, packing: Packing) -> dict:
+        """The manifest's record of what the engine is given, known before the run (the
+        place where rendering the input files may refuse bad input before a file is
+        written); nothing by default."""
+        return {}
+
+    def overlap_record(
+        self, directory: Path, scenario: ScenarioModel, packing: Packing
+    ) -> dict | None:
+        """``max_overlap_over_diameter`` (:mod:`granwaves.overlaps`) from what a run in
+        ``directory`` left, for a run that failed (a finished run's record is in its
+        :attr:`EngineResult.info`); None when the engine keeps no such record."""
+        return None
+
+    @abstractmethod
+    def open(
+        self,
+        scenario: ScenarioModel,
+        packing: Packing,
+        directory: Path,
+        extra_commands: tuple[str, ...] = (),
+    ) -> Session:
+        """Write the engine's input files for ``scenario`` started from ``packing`` into
+        ``directory`` and start them; ``extra_commands``: LAMMPS commands appended before
+        the run (validation loads)."""
+
+    def run(
+        self, scenario: ScenarioModel, packing: Packing, directory: Path, progress: Progress
+    ) -> EngineResult:
+        """The whole run, advanced in chunks so ``progress`` can follow."""
+        steps = scenario.run.steps
+        with self.open(scenario, packing, Path(directory)) as session:
             if not self.capabilities.incremental:
                 session.advance(steps)
                 progress(steps)
