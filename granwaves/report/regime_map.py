@@ -159,12 +159,13 @@ def regime_map(ctx: Context) -> list[Section]:
             "waves, mu_wp >= 1.0 static column(s)",
             summary,
             "agrees" if agree_all and rows else "differs",
-            "validity from the recorded overlaps over the mean diameter (numpy engine: exact "
-            "every step; LAMMPS: a per-step bound; where the pair bound exceeds 0.25 d the "
-            "sampled estimate of runs that have one decides, else the impact-speed "
-            "inference); regimes as outcomes with the walls' share of the "
-            "weight; intervals are 68 % Wilson intervals over the seeds. Where the majority "
-            "is not the paper's regime the row says what occurs instead",
+            "validity from the recorded overlaps over the mean diameter, the largest over "
+            "the seeds in the table (exact every step: the workflows set run.overlap_record "
+            "= exact, granwaves.engines.exact_overlaps; a run made without it falls back on "
+            "the deck's per-step bound, else the impact-speed inference); a run above "
+            "0.25 d or one that lost a disc is invalid; regimes as outcomes with the walls' "
+            "share of the weight; intervals are 68 % Wilson intervals over the seeds. Where "
+            "the majority is not the paper's regime the row says what occurs instead",
             [],
             " ; ".join(commands),
             rows,
