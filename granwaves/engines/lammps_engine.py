@@ -232,7 +232,8 @@ class LammpsEngine(Engine):
             worker = lammps_worker.take()
             steps = chunks(scenario.run.steps)
             exact = _exact_overlaps(scenario)
-            result = worker.run(directory, split_run(deck.input_text), steps, progress, exact)
+            setup = split_run(deck.input_text)
+            result = worker.run(directory, setup, steps, progress, exact_overlaps=exact)
         recorded = self.overlap_record(directory, scenario, packing)
         exact_cm = result.info.pop("recorded_overlaps", None)
         if exact_cm is not None:  # run.overlap_record = "exact": it decides, the bound beside
