@@ -45,6 +45,7 @@ from granwaves.sweep.plan import load_plan, read_plan
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas
+    import xarray
 
     from granwaves.analysis.result import Analysis
 
@@ -225,6 +226,17 @@ class Run(RunBase):
         if spec is None:
             raise InputError(f"{self.path}: no spec.toml")
         return Scenario(spec, source=self.path / SPEC_FILE)
+
+    def fields_dataset(
+        self, kernel: str = "gaussian", width: float | None = None, write: bool = False
+    ) -> xarray.Dataset:
+        """The binned and the kernel coarse-grained fields (``kernel`` "gaussian" or
+        "lucy", standard deviation ``width`` cm, default two mean diameters) as one xarray
+        Dataset (time x axial coordinate, units as attributes); ``write``: also
+        ``fields.nc`` (issue 26, :func:`granwaves.coarse.coarse_grain_run`)."""
+        from granwaves.coarse import CGOptions, coarse_grain_run
+
+        return coarse_grain_run(self, CGOptions(kernel, width), write=write)
 
     def analyze(self, **options: Any) -> Analysis:
         """``granwaves.analyze(self, **options)``."""

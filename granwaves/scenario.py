@@ -323,6 +323,7 @@ HASH_NEUTRAL_DEFAULTS = {
     ("contact", "normal"): "hertz",  # issue 22
     ("run", "overlap_every"): 0,
     ("run", "overlap_record"): "bound",  # issue 21: the exact LAMMPS record
+    ("run", "dump_stress"): False,  # issue 26: the pair virial in the dump
 }
 
 

@@ -51,6 +51,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-bins-per-sample", type=float, default=1.0, help="aliasing guard (1.0)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument(
+        "--cg",
+        action="store_true",
+        help="also coarse-grain each run's dump: fields.nc (binned and kernel fields, "
+        "netCDF) and fields_cg.png (granwaves.coarse)",
+    )
+    p.add_argument("--cg-kernel", default="gaussian", help="gaussian (cut at 3 w) or lucy")
+    p.add_argument("--cg-width", type=float, default=None, help="kernel sd w, cm (2 diameters)")
+    p.add_argument(
         "--accept-modified",
         action="store_true",
         help="analyse runs whose files differ from the hashes their manifest recorded "
@@ -99,10 +107,21 @@ def run(args: argparse.Namespace) -> int:
     if len(args.directories) > 1 and not args.output:
         raise InputError("several run directories are analysed together: give -o OUT")
     opts = _options(args)
+    if args.cg:  # a bad kernel or width is refused before the analysis runs
+        from granwaves.coarse import CGOptions
+        from granwaves.coarse.kernels import make_kernel
+
+        cg = CGOptions(args.cg_kernel, args.cg_width)
+        make_kernel(cg.kernel, 1.0 if cg.width is None else cg.width)
     runs = [load_run(d, args.accept_modified) for d in args.directories]
     out = Path(args.output) if args.output else Path(args.directories[0])
     analysis = analyze_runs(runs, opts)
     data = write_outputs(analysis, out, figures=not args.no_figures)
+    if args.cg:  # issue 26: fields.nc (and fields_cg.png) in each run directory
+        from granwaves.coarse import coarse_grain_run
+
+        for r in runs:
+            coarse_grain_run(r, cg, write=True, figure=not args.no_figures)
     for notice in analysis.notices:
         sys.stderr.write(f"granwaves analyze: notice: {notice}\n")
     short = [r for r in analysis.runs if r.wave_status == NOT_ENOUGH_DATA]

@@ -352,7 +352,9 @@ def build_model(scenario: ScenarioModel, packing: Packing) -> DeckModel:
     box = data_box(packing, geom, None if parking is None else parking.box_top)
     if tube:  # $(ly/v_nbins): the box's y extent
         bins = replace(bins, span=box.y[1] - box.y[0])
-    dump = Dump(run.sample_every, *dump_layout(walls)) if run.dump else None
+    stress = run.dump_stress  # issue 26: the pair virial for the coarse-grained stress
+    layout = dump_layout(walls, stress)
+    dump = Dump(run.sample_every, *layout, dump_format(stress)) if run.dump else None
     settings = RunSettings(
         steps=int(run.steps),
         sample_every=int(run.sample_every),
@@ -393,13 +395,26 @@ def build_model(scenario: ScenarioModel, packing: Packing) -> DeckModel:
     )
 
 
-def dump_layout(walls: Walls) -> tuple[tuple[str, ...], tuple[str, ...]]:
+def dump_layout(walls: Walls, stress: bool = False) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """The dump's columns and the names its header gives them (``dump_modify colname``):
-    docs/design.md's columns, the wall force as the walls name it."""
+    docs/design.md's columns, the wall force as the walls name it; ``stress``
+    (``run.dump_stress``): then the per-disc pair virial :data:`PAIR_VIRIAL_COLUMNS`."""
     fx, fy = walls.force_columns
     columns = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "radius", fx, fy)
     names = columns if fx.startswith("f_") else (*columns[:-2], "wall_fx", "wall_fy")
+    if stress:
+        return (*columns, *PAIR_VIRIAL_COLUMNS), (*names, *PAIR_VIRIAL_COLUMNS)
     return columns, names
+
+
+#: ``run.dump_stress``: flow.lmp's ``compute pair_virial all stress/atom NULL pair``, xx yy xy
+#: (LAMMPS's sign: minus the virial sum_j r_ij F_ij / 2; dyn cm, cgs with dimension 2)
+PAIR_VIRIAL_COLUMNS = ("c_pair_virial[1]", "c_pair_virial[2]", "c_pair_virial[4]")
+
+
+def dump_format(stress: bool = False) -> str:
+    """The dump's ``format line``: :data:`DUMP_FORMAT`, and the virial to 10 digits."""
+    return DUMP_FORMAT + " %.10g" * len(PAIR_VIRIAL_COLUMNS) if stress else DUMP_FORMAT
 
 
 def data_box(packing: Packing, geom: Geometry, y_high: float | None = None) -> Box:

@@ -24,7 +24,7 @@ from pathlib import Path
 
 from granwaves import templates
 from granwaves.contact import LammpsContact, RadiusClasses
-from granwaves.deck.model import DUMP_FORMAT, SORT_EVERY, DeckModel, build_model, dump_layout
+from granwaves.deck.model import SORT_EVERY, DeckModel, Dump, build_model, dump_layout
 from granwaves.model import ScenarioModel
 from granwaves.normal_law import NormalLaw, normal_law
 from granwaves.packing import Packing
@@ -286,7 +286,8 @@ def render(model: DeckModel) -> Deck:
     pair_law, wall_law = model.laws
     run = model.run
     classes = contact_classes(model)
-    columns, names = dump_layout(model.walls)
+    dump = model.dump or Dump(0, *dump_layout(model.walls))
+    columns, names = dump.columns, dump.names
     colnames = "".join(f" colname {c} {n}" for c, n in zip(columns, names, strict=True) if c != n)
     values = {
         "header": model.name,
@@ -332,7 +333,7 @@ def render(model: DeckModel) -> Deck:
         "contact": contact_block(model, classes),
         "dump_columns": " ".join(columns),
         "dump_colnames": colnames,
-        "dump_format": DUMP_FORMAT,
+        "dump_format": dump.format,
         **geometry_values(model, classes),
     }
     text = templates.render("flow.lmp", values)

@@ -243,8 +243,12 @@ def pair_forces(
     dt: float,
     history_update: bool,
     overlap_max: np.ndarray | None = None,
+    virial: np.ndarray | None = None,
 ) -> np.ndarray:
     """Total pair force on every particle (N, 2): ``PairGranular::compute``.
+
+    ``virial`` (N, 3), zeros: filled in place with ``compute stress/atom NULL pair``'s
+    xx, yy, xy: minus half of sum_pairs r_ij F_ij on each disc (issue 26's contact stress).
 
     History of pairs that do not touch is zeroed (``touch[jj] = 0``) before the
     touching ones are evaluated; forces are summed in key order. ``overlap_max`` (1,):
@@ -296,6 +300,12 @@ def pair_forces(
         history[c] = hc
     f[:, 0] = np.bincount(ic, forces[:, 0], n) - np.bincount(jc, forces[:, 0], n)
     f[:, 1] = np.bincount(ic, forces[:, 1], n) - np.bincount(jc, forces[:, 1], n)
+    if virial is not None:
+        w = -0.5 * np.stack(
+            (dx[:, 0] * forces[:, 0], dx[:, 1] * forces[:, 1], dx[:, 0] * forces[:, 1])
+        )
+        for k in range(3):
+            virial[:, k] = np.bincount(ic, w[k], n) + np.bincount(jc, w[k], n)
     return f
 
 

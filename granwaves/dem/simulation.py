@@ -158,6 +158,10 @@ class ReferenceDEM:
         self._gear_ready = False
         #: the largest pair and wall overlap (cm) of every force evaluation so far
         self.overlap_record = np.zeros(2)
+        #: True: :attr:`pair_virial` holds each force evaluation's per-disc pair virial
+        self.record_virial = False
+        #: (N, 3) xx, yy, xy of ``compute stress/atom NULL pair`` (``run.dump_stress``)
+        self.pair_virial: np.ndarray | None = None
 
     # ---- read-only views -------------------------------------------------
     @property
@@ -267,6 +271,13 @@ class ReferenceDEM:
         )
         return keep
 
+    def _virial_buffer(self, n: int) -> np.ndarray | None:
+        """A fresh (n, 3) :attr:`pair_virial` when :attr:`record_virial`, else None."""
+        if not self.record_virial:
+            return None
+        self.pair_virial = np.zeros((n, 3))
+        return self.pair_virial
+
     def _compute_forces(self, x: np.ndarray, v: np.ndarray, history_update: bool) -> np.ndarray:
         """Pair forces, then walls, gravity and the external force (the deck's fix order)."""
         assert self.pairs is not None and self._pair_const is not None
@@ -280,6 +291,7 @@ class ReferenceDEM:
             self.dt,
             history_update,
             self.overlap_record[:1],
+            self._virial_buffer(len(x)),
         )
         if self.walls:
             assert self.wall_model is not None

@@ -32,20 +32,34 @@ def per_atom(dem, walls: Walls) -> dict[str, np.ndarray]:
         columns[f"f_{fix}[2]"] = wf[:, 0] if t is None else np.where(mine, wf[:, 0], 0.0)
         columns[f"f_{fix}[3]"] = wf[:, 1] if t is None else np.where(mine, wf[:, 1], 0.0)
         columns[f"f_{fix}[4]"] = zeros
-    return columns | {
-        "id": dem.ids,
-        "type": dem.types,
-        "x": x[:, 0],
-        "y": x[:, 1],
-        "z": zeros,  # 2-d: z = 0, vz = 0 (fix enforce2d)
-        "vx": v[:, 0],
-        "vy": v[:, 1],
-        "vz": zeros,
-        "radius": dem.radius,
-        "mass": dem.mass,
-        "v_wall_fx": wf[:, 0],  # walls_hopper.lmp without a lid, or the sum over the class fixes
-        "v_wall_fy": wf[:, 1],
-    }
+    return (
+        columns
+        | {
+            "id": dem.ids,
+            "type": dem.types,
+            "x": x[:, 0],
+            "y": x[:, 1],
+            "z": zeros,  # 2-d: z = 0, vz = 0 (fix enforce2d)
+            "vx": v[:, 0],
+            "vy": v[:, 1],
+            "vz": zeros,
+            "radius": dem.radius,
+            "mass": dem.mass,
+            "v_wall_fx": wf[
+                :, 0
+            ],  # walls_hopper.lmp without a lid, or the sum over the class fixes
+            "v_wall_fy": wf[:, 1],
+        }
+        | _pair_virial(dem)
+    )
+
+
+def _pair_virial(dem) -> dict[str, np.ndarray]:
+    """``c_pair_virial[1]``, ``[2]``, ``[4]`` (``run.dump_stress``) when the DEM records them."""
+    if not getattr(dem, "record_virial", False):
+        return {}
+    w = dem.pair_virial if dem.pair_virial is not None else np.zeros((dem.n, 3))
+    return {f"c_pair_virial[{k}]": w[:, c] for c, k in enumerate((1, 2, 4))}
 
 
 def need(quantities: dict, names, where: str) -> None:

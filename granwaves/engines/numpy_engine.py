@@ -94,7 +94,9 @@ def build_dem(
     if c.pair_k_N is not None:  # radius classes: atom types and their per-pair / wall k_N
         kwargs.update(types=p.types, pair_k_N=np.array(c.pair_k_N), wall_k_N=np.array(c.wall_k_N))
     kwargs.update(overrides)
-    return ReferenceDEM(x, v, p.radius, **kwargs)
+    dem = ReferenceDEM(x, v, p.radius, **kwargs)
+    dem.record_virial = model.dump is not None and "c_pair_virial[1]" in model.dump.columns
+    return dem
 
 
 class NumpySession(Session):

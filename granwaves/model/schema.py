@@ -152,6 +152,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
             1.0, "cm", "height of the bins of the fields (adjusted so bins tile [0, L))"
         ),
         "dump": Key(True, "", "write dump.lammpstrj (positions, velocities, wall forces)"),
+        "dump_stress": Key(
+            False,
+            "",
+            "also dump each disc's pair virial (compute stress/atom NULL pair, the deck's "
+            "c_pair_virial[1], [2], [4]: xx, yy, xy) for the coarse-grained contact stress "
+            "(granwaves analyze --cg); adds no neighbour list: the same trajectory",
+        ),
         "rotation": Key(False, "", "integrate disc rotation (fix nve/sphere); off: fix nve"),
         "integrator": Key(
             "verlet",

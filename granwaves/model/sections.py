@@ -64,6 +64,7 @@ class RunParameters:
     dt_from_contact: bool
     steps_per_contact: float
     radius_classes: int
+    dump_stress: bool = False
 
     @property
     def samples(self) -> int:

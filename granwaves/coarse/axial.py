@@ -1,0 +1,94 @@
+"""The axial grid and the banded kernel sum sum_i w_i phi(y_g - y_i) of one frame.
+
+Each particle reaches the grid points within the kernel's cutoff: a fixed stencil of
+2 k + 1 points around it (k = ceil(cutoff / h) + 1). The sum over particles for every
+quantity at once is one sparse (grid x particles) matrix product (scipy.sparse), so a
+frame costs O(N (2k + 1) + N q). Periodic seam: the stencil's grid indices are taken
+modulo the number of points, which adds each particle's images at y +- L (exact while
+the cutoff is below L / 2, checked). Open bottom: stencil points outside [0, L) are
+dropped (no field there; the nearby field lacks the mass beyond the boundary, as the
+data does). Walls need nothing here: the 1-D field is integrated over the cross-section.
+
+Measured against freud (``freud.density.GaussianDensity`` grids 2-D/3-D periodic boxes
+with a Gaussian only, no Lucy kernel, no walls, no weights per quantity): this plain
+numpy / scipy stencil does the 1-D job directly (benchmarks/bench_coarse.py).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+
+from granwaves.coarse.kernels import Kernel
+from granwaves.errors import InputError
+
+
+@dataclass(frozen=True)
+class AxialGrid:
+    """``n`` points y_g = (g + 1/2) h, h = length / n, along [0, length) (cm)."""
+
+    length: float
+    n: int
+    periodic: bool
+
+    @classmethod
+    def with_spacing(cls, length: float, spacing: float, periodic: bool) -> AxialGrid:
+        """The grid whose spacing is nearest ``spacing`` with points tiling [0, length)."""
+        if not (math.isfinite(spacing) and spacing > 0):
+            raise InputError(f"the coarse-graining grid spacing must be positive, got {spacing}")
+        return cls(float(length), max(1, round(length / spacing)), bool(periodic))
+
+    @property
+    def spacing(self) -> float:
+        return self.length / self.n
+
+    @property
+    def y(self) -> np.ndarray:
+        return (np.arange(self.n) + 0.5) * self.spacing
+
+
+@dataclass(frozen=True)
+class Stencil:
+    """The kernel weights of one frame: ``matrix`` (grid x particles) of phi(y_g - y_i)
+    and ``gradient`` of d phi / dy (the exact y derivative of a coarse-grained field)."""
+
+    matrix: sparse.csr_matrix
+    gradient: sparse.csr_matrix
+
+    def smear(self, weights: np.ndarray) -> np.ndarray:
+        """sum_i w_i phi(y_g - y_i) for each column of ``weights`` (N, q) -> (q, n)."""
+        return np.asarray(self.matrix @ weights).T
+
+    def smear_gradient(self, weights: np.ndarray) -> np.ndarray:
+        """d/dy sum_i w_i phi(y - y_i) at the grid points -> (q, n)."""
+        return np.asarray(self.gradient @ weights).T
+
+
+def stencil(grid: AxialGrid, kernel: Kernel, y: np.ndarray) -> Stencil:
+    """The kernel weights of particles at axial positions ``y`` (cm) on ``grid``."""
+    y = np.asarray(y, dtype=float)
+    h = grid.spacing
+    k = math.ceil(kernel.cutoff / h) + 1
+    if grid.periodic and 2 * kernel.cutoff >= grid.length:
+        raise InputError(
+            f"the coarse-graining kernel reaches {kernel.cutoff:.3g} cm each way, half the "
+            f"periodic length {grid.length:.3g} cm or more: use a smaller --cg-width"
+        )
+    base = np.floor(y / h).astype(np.int64)
+    g = base[:, None] + np.arange(-k, k + 1)[None, :]  # unwrapped grid indices
+    s = (g + 0.5) * h - y[:, None]  # y_g - y_i, with the image's shift
+    phi, dphi = kernel.value(s), kernel.derivative(s)
+    cols = np.broadcast_to(np.arange(y.size)[:, None], g.shape)
+    if grid.periodic:
+        g = np.mod(g, grid.n)
+        keep = phi != 0.0
+    else:
+        keep = (g >= 0) & (g < grid.n) & (phi != 0.0)
+    rows, cols = g[keep], cols[keep]
+    shape = (grid.n, y.size)
+    matrix = sparse.csr_matrix((phi[keep], (rows, cols)), shape=shape)
+    gradient = sparse.csr_matrix((dphi[keep], (rows, cols)), shape=shape)
+    return Stencil(matrix, gradient)
