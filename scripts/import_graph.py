@@ -78,6 +78,7 @@ LAYERS: tuple[tuple[str, int], ...] = (
     ("bundle", 5),
     ("analysis", 6),
     ("validate", 6),
+    ("coarse", 6),
     ("sweep", 7),
     ("calibrate", 8),
     ("report", 8),

@@ -1,0 +1,133 @@
+"""Coarse-grained fields of real runs against exact answers (issue 26, item 3): the
+contact stress of two discs pressed together, the continuity equation of a LAMMPS flow
+dumped every step, the momentum balance of a settled frictional column at rest, and
+``run.dump_stress`` leaving the trajectory as it was."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import granwaves
+
+from granwaves.coarse import CGOptions, coarse_grain_run
+from granwaves.deck.model import PAIR_VIRIAL_COLUMNS
+from granwaves.dumpbins import open_dump
+
+FRICTION = ["contact.mu=0.5", "contact.gamma_t=0.0", "wall.gamma_t=0.0"]
+
+
+def _run(spec, out, sets, engine="lammps"):
+    args = [a for s in sets for a in ("--set", s)]
+    granwaves("run", spec, "-o", out, "--quiet", "--no-plot", "--engine", engine, *args, check=True)
+    return out
+
+
+@pytest.mark.parametrize("engine", ["lammps", "numpy"])
+def test_pair_virial_of_two_discs_pressed_together(tmp_path, tube_spec_file, engine):
+    """Two equal discs (r = 0.1 = the mean radius, so k_N sqrt(R_eff) = kn exactly) at
+    rest, overlapping by delta = 0.002 along a line 30 degrees from the axis, no gravity:
+    F = kn delta^1.5 and each disc's pair stress is -d F n n / 2 (d = 2r - delta)."""
+    r, delta, alpha, kn = 0.1, 0.002, math.radians(30.0), 1.0e6
+    d = 2 * r - delta
+    n = np.array([math.sin(alpha), math.cos(alpha)])
+    p1 = np.array([0.45, 5.0])
+    p2 = p1 + d * n
+    start = tmp_path / "pair.csv"
+    start.write_text(f"x,y,vx,vy,radius\n{p1[0]},{p1[1]},0,0,{r}\n{p2[0]},{p2[1]},0,0,{r}\n")
+    sets = ['particles.init="file"', f'particles.init_file="{start}"', "particles.radius_sd=0.0"]
+    sets += ["run.gravity=0.0", "run.steps=2", "run.sample_every=1", "run.dump_stress=true"]
+    out = _run(tube_spec_file, tmp_path / engine, sets, engine)
+    ts = open_dump(out / "dump.lammpstrj").trajectory[0]
+    stress = np.stack([ts.data[c] for c in PAIR_VIRIAL_COLUMNS], axis=1)
+    force = kn * delta**1.5
+    w = 0.5 * d * force * np.array([n[0] * n[0], n[1] * n[1], n[0] * n[1]])
+    assert np.allclose(stress, -w[None, :], rtol=1e-8, atol=0), (stress, w)
+    # the CG contact stress integrates to d F n n over the axis (W = 1)
+    ds = coarse_grain_run(out, CGOptions("lucy", 0.2, 0.01))
+    frame0 = ds.isel(time=0)
+    integral = float(frame0["contact_stress_yy"].sum()) * ds.attrs["cg_spacing_cm"]
+    assert integral == pytest.approx(d * force * n[1] ** 2, rel=1e-6)
+
+
+@pytest.fixture(scope="module")
+def flow_run(tmp_path_factory, tube_spec_file):
+    """The paper's tube from a shaken lattice (velocity sd 30 cm/s: collisions from the
+    start), 200 steps, dumped every step with the pair virial."""
+    out = tmp_path_factory.mktemp("cg") / "flow"
+    sets = [*FRICTION, 'particles.init="lattice"', "particles.init_velocity_sd=30.0"]
+    sets += ["run.steps=200", "run.sample_every=1", "run.dump_stress=true"]
+    return _run(tube_spec_file, out, sets)
+
+
+def test_continuity_equation_on_a_lammps_flow(flow_run):
+    """dM/dt + dP/dy = 0 for the CG line mass M and momentum P (exact in continuous time:
+    phi is C^1). dP/dy is the kernel derivative at t; dM/dt the central difference of
+    frames t +- m steps. Velocity Verlet makes x(t + dt) - x(t - dt) = 2 dt v(t) exactly,
+    so at m = 1 only the kernel's curvature over a step's displacement and float32
+    positions (MDAnalysis) remain; the residual grows as m^2 (discretisation)."""
+    ds = coarse_grain_run(flow_run, CGOptions("lucy"))
+    dt = float(ds["time"][1] - ds["time"][0])
+    M = ds["mass_line"].values
+    dPdy = ds["dmomentum_y_dy_line"].values
+    scale = np.sqrt(np.mean(dPdy[10:-10] ** 2))
+    residual = {}
+    for m in (1, 2, 4, 8):
+        dMdt = (M[2 * m :] - M[: -2 * m]) / (2 * m * dt)
+        r = dMdt + dPdy[m:-m]
+        residual[m] = float(np.sqrt(np.mean(r**2)) / scale)
+    print("continuity residual / rms dP/dy:", residual)
+    assert residual[1] < 2e-3
+    assert residual[8] > 4 * residual[2] > 0  # m^2: discretisation, not a missing term
+
+
+@pytest.fixture(scope="module")
+def column_run(tmp_path_factory, tube_spec_file):
+    """The paper's tube settled with mu_wp = 1.2 (floor removed at t = 0): it slides,
+    jams and is at rest after ~0.5 s (bins' |v| < 0.5 cm/s); frames every 1000 steps."""
+    out = tmp_path_factory.mktemp("cg") / "column"
+    sets = [*FRICTION, "wall.mu=1.2", 'particles.init="settled"', "run.steps=20000"]
+    sets += ["run.sample_every=1000", "run.dump_stress=true"]
+    return _run(tube_spec_file, out, sets)
+
+
+def test_momentum_balance_of_a_static_frictional_column(column_run):
+    """At rest, d sigma_yy/dy = -rho g + f_wall,y / W per unit width: in line form
+    d/dy (sum m v v phi + sum W_yy phi) + g M - sum F^wall_y phi = -dP/dt ~ 0. The
+    particle-centred contact stress errs by the trapezoid's d^2/12 curvature term."""
+    ds = coarse_grain_run(column_run, CGOptions("gaussian"))
+    g = float(ds.attrs["gravity_cm_s2"])
+    late = ds.isel(time=slice(12, None))
+    assert float(np.abs(late["velocity_y"]).max()) < 1.0  # at rest
+    weight = g * late["mass_line"]
+    residual = late["dflux_yy_dy_line"] + weight - late["wall_fy_line"]
+    scale = float(np.sqrt((weight**2).mean()))
+    rel = float(np.sqrt((residual**2).mean())) / scale
+    print("momentum balance residual / rms rho g W:", rel)
+    assert rel < 0.03
+    # the walls carry the column: the wall force per height integrates to its weight
+    h = ds.attrs["cg_spacing_cm"]
+    carried = late["wall_fy_line"].sum("y") * h / (weight.sum("y") * h)
+    assert np.allclose(carried, 1.0, atol=0.05)
+    # the wall shear stress is the y wall force per wall (tube: cos theta = 1)
+    assert np.allclose(late["wall_shear_stress"], 0.5 * late["wall_fy_line"], atol=1e-9)
+
+
+def test_dump_stress_keeps_the_trajectory(tmp_path, tube_spec_file):
+    """run.dump_stress adds columns, not a neighbour list: a frictional run's positions
+    and velocities are the same digits with and without it."""
+    sets = [*FRICTION, 'particles.init="lattice"', "particles.init_velocity_sd=30.0"]
+    sets += ["run.steps=300", "run.sample_every=50"]
+    off = _run(tube_spec_file, tmp_path / "off", sets)
+    on = _run(tube_spec_file, tmp_path / "on", [*sets, "run.dump_stress=true"])
+
+    def columns(path):
+        rows = [ln.split() for ln in (path / "dump.lammpstrj").read_text().splitlines()]
+        return [r[:11] for r in rows]
+
+    assert columns(off) == columns(on)
+    deck_off = (off / "deck.lmp").read_text().splitlines()
+    deck_on = (on / "deck.lmp").read_text().splitlines()
+    changed = [b for a, b in zip(deck_off, deck_on, strict=True) if a != b]
+    assert len(changed) == 2 and all("c_pair_virial[1]" in line for line in changed)
