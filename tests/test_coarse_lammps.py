@@ -78,40 +78,78 @@ def test_continuity_equation_on_a_lammps_flow(flow_run):
         r = dMdt + dPdy[m:-m]
         residual[m] = float(np.sqrt(np.mean(r**2)) / scale)
     print("continuity residual / rms dP/dy:", residual)
-    assert residual[1] < 2e-3
-    assert residual[8] > 4 * residual[2] > 0  # m^2: discretisation, not a missing term
+    assert residual[1] < 5e-4  # measured 1.1e-4
+    assert 8 < residual[8] / residual[2] < 32  # m^2 (16; measured 16.4): discretisation
+
+
+def _verlet_balance(ds) -> float:
+    """rms of dP/dt - (R(t - dt) + 2 R(t) + R(t + dt)) / 4 over rms g M, R = the line
+    forces -d(flux)/dy - g M + F^wall_y: velocity Verlet's v(t + dt) - v(t - dt) is
+    exactly dt (a(t - dt) + 2 a(t) + a(t + dt)) / 2, so no time discretisation is left."""
+    g = float(ds.attrs["gravity_cm_s2"])
+    dt = float(ds["time"][1] - ds["time"][0])
+    P, M = ds["momentum_y_line"].values, ds["mass_line"].values
+    R = -ds["dflux_yy_dy_line"].values - g * M + ds["wall_fy_line"].values
+    r = (P[2:] - P[:-2]) / (2 * dt) - (R[:-2] + 2 * R[1:-1] + R[2:]) / 4
+    return float(np.sqrt(np.mean(r**2)) / np.sqrt(np.mean((g * M) ** 2)))
+
+
+def test_momentum_balance_of_a_lammps_flow(flow_run):
+    """dP/dt + d/dy (sum m v v phi + sum W_yy phi) = -g M + sum F^wall_y phi, every step
+    of a colliding flow. What remains is the particle-centred contact stress (the
+    trapezoid rule for each branch integral): it falls steeply with the width
+    (measured 2.1 % at w = 2 diameters, 0.23 % at 4, 0.06 % at 6)."""
+    wide = _verlet_balance(coarse_grain_run(flow_run, CGOptions("lucy", 0.8)))
+    narrow = _verlet_balance(coarse_grain_run(flow_run, CGOptions("lucy", 0.4)))
+    print("momentum balance residual / rms g M: w = 0.8:", wide, "w = 0.4:", narrow)
+    assert wide < 5e-3
+    assert narrow < 0.04
+    assert narrow > 4 * wide  # at least (d / w)^2: the approximation, not a lost force
 
 
 @pytest.fixture(scope="module")
 def column_run(tmp_path_factory, tube_spec_file):
     """The paper's tube settled with mu_wp = 1.2 (floor removed at t = 0): it slides,
-    jams and is at rest after ~0.5 s (bins' |v| < 0.5 cm/s); frames every 1000 steps."""
+    jams and is at rest from ~0.5 s (|V| ~ 1 cm/s after a fall that would reach 590 cm/s
+    by 0.6 s); frames every 50 steps."""
     out = tmp_path_factory.mktemp("cg") / "column"
     sets = [*FRICTION, "wall.mu=1.2", 'particles.init="settled"', "run.steps=20000"]
-    sets += ["run.sample_every=1000", "run.dump_stress=true"]
+    sets += ["run.sample_every=50", "run.dump_stress=true"]
     return _run(tube_spec_file, out, sets)
 
 
-def test_momentum_balance_of_a_static_frictional_column(column_run):
-    """At rest, d sigma_yy/dy = -rho g + f_wall,y / W per unit width: in line form
-    d/dy (sum m v v phi + sum W_yy phi) + g M - sum F^wall_y phi = -dP/dt ~ 0. The
-    particle-centred contact stress errs by the trapezoid's d^2/12 curvature term."""
-    ds = coarse_grain_run(column_run, CGOptions("gaussian"))
+def _static_balance(ds) -> tuple[float, float, float]:
+    """(time-averaged residual, instantaneous residual, walls' share of the weight) of
+    d/dy (sum m v v phi + sum W_yy phi) + g M - sum F^wall_y phi = 0 over t >= 0.6 s, the
+    residuals as rms over rms g M. At rest the column still rings elastically (its
+    dP/dt is ~10 % of g M at any instant), which the average over 161 frames removes."""
     g = float(ds.attrs["gravity_cm_s2"])
-    late = ds.isel(time=slice(12, None))
-    assert float(np.abs(late["velocity_y"]).max()) < 1.0  # at rest
+    late = ds.where(ds["time"] >= 0.6, drop=True)
     weight = g * late["mass_line"]
     residual = late["dflux_yy_dy_line"] + weight - late["wall_fy_line"]
-    scale = float(np.sqrt((weight**2).mean()))
-    rel = float(np.sqrt((residual**2).mean())) / scale
-    print("momentum balance residual / rms rho g W:", rel)
-    assert rel < 0.03
-    # the walls carry the column: the wall force per height integrates to its weight
-    h = ds.attrs["cg_spacing_cm"]
-    carried = late["wall_fy_line"].sum("y") * h / (weight.sum("y") * h)
-    assert np.allclose(carried, 1.0, atol=0.05)
+    rms = lambda a: float(np.sqrt((a**2).mean()))  # noqa: E731
+    averaged = rms(residual.mean("time")) / rms(weight.mean("time"))
+    share = float(late["wall_fy_line"].sum() / weight.sum())
+    return averaged, rms(residual) / rms(weight), share
+
+
+def test_momentum_balance_of_a_static_frictional_column(column_run):
+    """A static column: d sigma_yy/dy = -rho g + f_wall,y / W (per unit width; here in
+    line form). Measured: 2.4 % at w = 2 diameters, 0.47 % at w = 4 (the particle-centred
+    contact stress in a column where every disc touches, falling as (d / w)^2 or faster);
+    the walls carry 99.8 % of the weight."""
+    ds = coarse_grain_run(column_run, CGOptions("lucy", 0.8))
+    late = ds.where(ds["time"] >= 0.6, drop=True)
+    assert float(np.abs(late["velocity_y"]).max()) < 1.5  # at rest
+    wide, instant, share = _static_balance(ds)
+    narrow, _, _ = _static_balance(coarse_grain_run(column_run, CGOptions("lucy", 0.4)))
+    print("static balance: w = 0.8:", wide, "w = 0.4:", narrow, "instant", instant, share)
+    assert wide < 1e-2 and narrow < 0.05 and narrow > 3 * wide
+    assert instant > 5 * wide  # the ringing is real and averages out
+    assert share == pytest.approx(1.0, abs=0.01)
     # the wall shear stress is the y wall force per wall (tube: cos theta = 1)
     assert np.allclose(late["wall_shear_stress"], 0.5 * late["wall_fy_line"], atol=1e-9)
+    assert float(late["wall_normal_stress"].mean()) > 0  # the walls push inward
 
 
 def test_dump_stress_keeps_the_trajectory(tmp_path, tube_spec_file):
@@ -131,3 +169,20 @@ def test_dump_stress_keeps_the_trajectory(tmp_path, tube_spec_file):
     deck_on = (on / "deck.lmp").read_text().splitlines()
     changed = [b for a, b in zip(deck_off, deck_on, strict=True) if a != b]
     assert len(changed) == 2 and all("c_pair_virial[1]" in line for line in changed)
+
+
+def test_numpy_engine_dumps_lammps_pair_virial(flow_run, tmp_path, tube_spec_file):
+    """The reference DEM's c_pair_virial columns are LAMMPS's, digit for digit (20 steps
+    of the colliding flow: ~600 non-zero components a frame)."""
+    sets = [*FRICTION, 'particles.init="lattice"', "particles.init_velocity_sd=30.0"]
+    sets += ["run.steps=20", "run.sample_every=1", "run.dump_stress=true"]
+    numpy_run = _run(tube_spec_file, tmp_path / "numpy", sets, "numpy")
+    lammps, ref = open_dump(flow_run / "dump.lammpstrj"), open_dump(numpy_run / "dump.lammpstrj")
+    touching = 0
+    for frame in (1, 10, 20):
+        a, b = lammps.trajectory[frame].data, ref.trajectory[frame].data
+        sa = np.stack([a[c] for c in PAIR_VIRIAL_COLUMNS], axis=1)
+        sb = np.stack([b[c] for c in PAIR_VIRIAL_COLUMNS], axis=1)
+        assert np.array_equal(sa, sb)
+        touching += int((sa != 0).sum())
+    assert touching > 1000

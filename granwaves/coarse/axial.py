@@ -2,12 +2,14 @@
 
 Each particle reaches the grid points within the kernel's cutoff: a fixed stencil of
 2 k + 1 points around it (k = ceil(cutoff / h) + 1). The sum over particles for every
-quantity at once is one sparse (grid x particles) matrix product (scipy.sparse), so a
-frame costs O(N (2k + 1) + N q). Periodic seam: the stencil's grid indices are taken
-modulo the number of points, which adds each particle's images at y +- L (exact while
-the cutoff is below L / 2, checked). Open bottom: stencil points outside [0, L) are
-dropped (no field there; the nearby field lacks the mass beyond the boundary, as the
-data does). Walls need nothing here: the 1-D field is integrated over the cross-section.
+quantity at once is one sparse (grid x particles) product, the CSC matrix built straight
+from the stencil (0.54 ms a frame of 225 discs and 14 quantities on 150 points; 2.8 ms
+with one np.bincount over (quantity, point), 1.7 ms through scipy's COO constructor).
+Periodic seam: the stencil's grid indices are taken modulo the number of points, which
+adds each particle's images at y +- L (exact while the cutoff is below L / 2, checked).
+Open bottom: stencil points outside [0, L) carry nothing (no field there; the nearby
+field lacks the mass beyond the boundary, as the data does). Walls need nothing here:
+the 1-D field is integrated over the cross-section.
 
 Measured against freud (``freud.density.GaussianDensity`` grids 2-D/3-D periodic boxes
 with a Gaussian only, no Lucy kernel, no walls, no weights per quantity): this plain
@@ -52,11 +54,12 @@ class AxialGrid:
 
 @dataclass(frozen=True)
 class Stencil:
-    """The kernel weights of one frame: ``matrix`` (grid x particles) of phi(y_g - y_i)
-    and ``gradient`` of d phi / dy (the exact y derivative of a coarse-grained field)."""
+    """The kernel weights of one frame: ``matrix`` (grid x particles, CSC: each column
+    one particle's stencil) of phi(y_g - y_i) and ``gradient`` of d phi / dy there (the
+    exact y derivative of a coarse-grained field)."""
 
-    matrix: sparse.csr_matrix
-    gradient: sparse.csr_matrix
+    matrix: sparse.csc_matrix
+    gradient: sparse.csc_matrix
 
     def smear(self, weights: np.ndarray) -> np.ndarray:
         """sum_i w_i phi(y_g - y_i) for each column of ``weights`` (N, q) -> (q, n)."""
@@ -81,14 +84,17 @@ def stencil(grid: AxialGrid, kernel: Kernel, y: np.ndarray) -> Stencil:
     g = base[:, None] + np.arange(-k, k + 1)[None, :]  # unwrapped grid indices
     s = (g + 0.5) * h - y[:, None]  # y_g - y_i, with the image's shift
     phi, dphi = kernel.value(s), kernel.derivative(s)
-    cols = np.broadcast_to(np.arange(y.size)[:, None], g.shape)
     if grid.periodic:
         g = np.mod(g, grid.n)
-        keep = phi != 0.0
-    else:
-        keep = (g >= 0) & (g < grid.n) & (phi != 0.0)
-    rows, cols = g[keep], cols[keep]
-    shape = (grid.n, y.size)
-    matrix = sparse.csr_matrix((phi[keep], (rows, cols)), shape=shape)
-    gradient = sparse.csr_matrix((dphi[keep], (rows, cols)), shape=shape)
-    return Stencil(matrix, gradient)
+    else:  # an open bottom: stencil points off the grid carry nothing
+        off = (g < 0) | (g >= grid.n)
+        g = np.clip(g, 0, grid.n - 1)
+        phi, dphi = np.where(off, 0.0, phi), np.where(off, 0.0, dphi)
+    # CSC straight from the stencil: column i holds particle i's 2k + 1 entries (a
+    # repeated row, possible only on a grid shorter than the stencil, is summed)
+    shape, rows = (grid.n, y.size), g.ravel()
+    indptr = np.arange(0, g.size + 1, g.shape[1])
+    return Stencil(
+        sparse.csc_matrix((phi.ravel(), rows, indptr), shape=shape),
+        sparse.csc_matrix((dphi.ravel(), rows, indptr), shape=shape),
+    )
