@@ -5,7 +5,8 @@ frame every 100 steps: 1001 frames) with ``run.dump_stress = true``, run with ``
 run``; then the dump is coarse-grained (:func:`granwaves.coarse.coarse_grain_run`:
 MDAnalysis reading, the kernel sums, the Dataset; default Gaussian, w = 2 diameters,
 150 grid points). Printed side by side per round: the engine's loop time (the
-manifest's ``wall_s``) and the CG time, and their ratio (median of the rounds). Also the
+manifest's ``wall_s``), the CG time and the time MDAnalysis alone takes to read the dump,
+and the ratios CG / simulation with and without the reading (median of the rounds). Also the
 stencil's kernel sum against a dense (grid x discs) numpy sum on the same frames (the
 plain-numpy alternative), as a ratio.
 
@@ -43,6 +44,16 @@ def coarse_grain(out: Path) -> float:
     return time.perf_counter() - t0
 
 
+def read_only(out: Path) -> float:
+    """Seconds MDAnalysis takes to read every frame of the dump (what the CG must read)."""
+    from granwaves.dumpbins import open_dump
+
+    t0 = time.perf_counter()
+    for ts in open_dump(out / "dump.lammpstrj").trajectory:
+        ts.data["radius"]  # noqa: B018
+    return time.perf_counter() - t0
+
+
 def stencil_vs_dense(frames: int = 200) -> tuple[float, float]:
     """Seconds for ``frames`` kernel sums of 225 discs x 14 quantities, stencil vs dense."""
     from granwaves.coarse.axial import AxialGrid, stencil
@@ -72,12 +83,15 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
         coarse_grain(Path(simulate(out) and out))  # warm: imports, caches
-        rows = [(simulate(out), coarse_grain(out)) for _ in range(args.repeats)]
-    ratios = [c / s for s, c in rows]
-    pairs = ", ".join(f"{s:.2f}/{c:.2f}" for s, c in rows)
+        rows = [(simulate(out), coarse_grain(out), read_only(out)) for _ in range(args.repeats)]
+    total = [c / s for s, c, _ in rows]
+    kernel = [(c - r) / s for s, c, r in rows]
+    pairs = ", ".join(f"{s:.2f}/{c:.2f}/{r:.2f}" for s, c, r in rows)
     print(
-        f"default run: CG / simulation (median) {statistics.median(ratios):.3f} "
-        f"(range {min(ratios):.3f} - {max(ratios):.3f}; simulation s / CG s {pairs})"
+        f"default run: CG / simulation (median) {statistics.median(total):.3f} (range "
+        f"{min(total):.3f} - {max(total):.3f}); without MDAnalysis's reading of the dump "
+        f"{statistics.median(kernel):.3f} (range {min(kernel):.3f} - {max(kernel):.3f}); "
+        f"simulation s / CG s / reading s: {pairs}"
     )
     st, dense = stencil_vs_dense()
     print(

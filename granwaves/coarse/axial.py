@@ -71,8 +71,12 @@ class Stencil:
 
 
 def stencil(grid: AxialGrid, kernel: Kernel, y: np.ndarray) -> Stencil:
-    """The kernel weights of particles at axial positions ``y`` (cm) on ``grid``."""
+    """The kernel weights of particles at axial positions ``y`` (cm) on ``grid``; ``y``
+    (N,) one frame, or (F, N) a block of F frames: then the matrix is block-diagonal,
+    (F n) x (F N), frame f's grid points at rows f n ... f n + n - 1."""
     y = np.asarray(y, dtype=float)
+    frames = 1 if y.ndim == 1 else y.shape[0]
+    y = y.ravel()
     h = grid.spacing
     k = math.ceil(kernel.cutoff / h) + 1
     if grid.periodic and 2 * kernel.cutoff >= grid.length:
@@ -92,7 +96,9 @@ def stencil(grid: AxialGrid, kernel: Kernel, y: np.ndarray) -> Stencil:
         phi, dphi = np.where(off, 0.0, phi), np.where(off, 0.0, dphi)
     # CSC straight from the stencil: column i holds particle i's 2k + 1 entries (a
     # repeated row, possible only on a grid shorter than the stencil, is summed)
-    shape, rows = (grid.n, y.size), g.ravel()
+    if frames > 1:
+        g = g + (np.arange(y.size) // (y.size // frames) * grid.n)[:, None]
+    shape, rows = (frames * grid.n, y.size), g.ravel()
     indptr = np.arange(0, g.size + 1, g.shape[1])
     return Stencil(
         sparse.csc_matrix((phi.ravel(), rows, indptr), shape=shape),

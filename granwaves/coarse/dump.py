@@ -1,7 +1,9 @@
 """Coarse-grained fields of a run's ``dump.lammpstrj`` (read by MDAnalysis through
 :func:`granwaves.dumpbins.open_dump`), shaped like MDAnalysis's ``AnalysisBase``:
-``_prepare`` allocates (frames x grid points per field), ``_single_frame`` builds a
-:class:`~granwaves.coarse.frame.Frame` and coarse-grains it, ``_conclude`` stacks.
+``_prepare`` starts the list, ``_single_frame`` keeps each frame's
+:class:`~granwaves.coarse.frame.Frame`, ``_conclude`` coarse-grains them in blocks of
+:data:`BLOCK_FRAMES` (one sparse product per block: the per-frame numpy overhead, 1.5 ms
+a frame, was most of the cost).
 
 The dump holds radii (masses follow from ``particles.mass``), the per-disc wall force
 (``f_walls[2..3]`` or ``wall_fx``/``wall_fy``) and, with ``run.dump_stress = true``, the
@@ -21,7 +23,7 @@ import numpy as np
 from MDAnalysis.analysis.base import AnalysisBase
 
 from granwaves.coarse.axial import AxialGrid
-from granwaves.coarse.frame import CG_FIELDS, Frame, coarse_grain_frame
+from granwaves.coarse.frame import CG_FIELDS, Frame, coarse_grain_frames
 from granwaves.coarse.kernels import Kernel, make_kernel
 from granwaves.deck.model import PAIR_VIRIAL_COLUMNS
 from granwaves.dumpbins import WALL_FY_COLUMNS, open_dump
@@ -35,6 +37,8 @@ if TYPE_CHECKING:
 DEFAULT_WIDTH_DIAMETERS = 2.0
 #: default grid spacing in kernel widths (4 points per standard deviation)
 DEFAULT_SPACING_WIDTHS = 0.25
+#: frames coarse-grained together (one block-diagonal sparse product; ~25 MB at N = 225)
+BLOCK_FRAMES = 128
 #: y wall-force column -> its x partner
 WALL_FX_COLUMNS = {"f_walls[3]": "f_walls[2]", "wall_fy": "wall_fx", "fwy": "fwx"}
 
@@ -95,8 +99,7 @@ class CoarseGrain(AnalysisBase):
             raise InputError("the dump has no radius column: cannot coarse-grain its masses")
 
     def _prepare(self) -> None:
-        self._values = {k: np.empty((self.n_frames, self.grid.n)) for k in CG_FIELDS}
-        self._step = np.zeros(self.n_frames, dtype=np.int64)
+        self._frames: list[Frame] = []
 
     def _single_frame(self) -> None:
         ts, data = self._ts, self._ts.data
@@ -109,26 +112,43 @@ class CoarseGrain(AnalysisBase):
         stress = None
         if self.has_stress:
             stress = np.stack([np.asarray(data[c], dtype=float) for c in PAIR_VIRIAL_COLUMNS], 1)
-        frame = Frame(
-            int(data.get("step", ts.frame)),
-            pos[:, 0] + self.x_low,
-            pos[:, 1],
-            vel[:, 0],
-            vel[:, 1],
-            radius,
-            particle_mass(radius, self.density, self.mass_convention),
-            col(self.wall_fx),
-            col(self.wall_fy),
-            stress,
+        self._frames.append(
+            Frame(
+                int(data.get("step", ts.frame)),
+                pos[:, 0] + self.x_low,
+                pos[:, 1],
+                vel[:, 0],
+                vel[:, 1],
+                radius,
+                particle_mass(radius, self.density, self.mass_convention),
+                col(self.wall_fx),
+                col(self.wall_fy),
+                stress,
+            )
         )
-        fields = coarse_grain_frame(frame, self.grid, self.kernel, self.geometry)
-        for name, value in fields.items():
-            self._values[name][self._frame_index] = value
-        self._step[self._frame_index] = frame.step
 
     def _conclude(self) -> None:
-        self.results.fields = self._values
-        self.results.step = self._step
+        """The kernel sums, :data:`BLOCK_FRAMES` frames at a time (one sparse product each)."""
+        frames = self._frames
+        values = {k: np.empty((len(frames), self.grid.n)) for k in CG_FIELDS}
+        for start in range(0, len(frames), BLOCK_FRAMES):
+            block = stack_frames(frames[start : start + BLOCK_FRAMES])
+            fields = coarse_grain_frames(block, self.grid, self.kernel, self.geometry)
+            for name, value in fields.items():
+                values[name][start : start + BLOCK_FRAMES] = value
+        self.results.fields = values
+        self.results.step = np.array([f.step for f in frames], dtype=np.int64)
+
+
+def stack_frames(frames: list[Frame]) -> Frame:
+    """One :class:`Frame` of (F, N) arrays from F frames of N discs."""
+
+    def stack(name: str) -> np.ndarray | None:
+        first = getattr(frames[0], name)
+        return None if first is None else np.stack([getattr(f, name) for f in frames])
+
+    names = ("x", "y", "vx", "vy", "radius", "mass", "wall_fx", "wall_fy", "pair_stress")
+    return Frame(frames[0].step, *(stack(n) for n in names))
 
 
 def dump_x_low(path: Path) -> float:

@@ -88,63 +88,76 @@ class Frame:
 
 
 def wall_frames(geometry: Geometry, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each disc's wall (by side of the axis): inward normals and upward tangents (N, 2)."""
+    """Each disc's wall (by side of the axis): inward normals and upward tangents (..., 2)."""
     t = math.radians(geometry.half_angle_deg)
     c, s = math.cos(t), math.sin(t)
-    left = x < 0.5 * geometry.width
-    normal = np.where(left[:, None], [c, s], [-c, s])
-    tangent = np.where(left[:, None], [-s, c], [s, c])
-    return normal, tangent
+    left = (x < 0.5 * geometry.width)[..., None]
+    return np.where(left, [c, s], [-c, s]), np.where(left, [-s, c], [s, c])
 
 
 def coarse_grain_frame(
     frame: Frame, grid: AxialGrid, kernel: Kernel, geometry: Geometry
 ) -> dict[str, np.ndarray]:
     """The fields of :data:`CG_FIELDS` on ``grid`` for one frame (NaN where undefined)."""
-    y = np.mod(frame.y, grid.length) if grid.periodic else frame.y
-    inside = np.ones(y.size, bool) if grid.periodic else (y >= 0) & (y < grid.length)
-    m, vx, vy = frame.mass[inside], frame.vx[inside], frame.vy[inside]
-    n = int(inside.sum())
-    zero = np.zeros(n)
-    virial = zero[:, None].repeat(3, 1) if frame.pair_stress is None else -frame.pair_stress[inside]
-    fwx = zero if frame.wall_fx is None else frame.wall_fx[inside]
-    fwy = zero if frame.wall_fy is None else frame.wall_fy[inside]
-    normal, tangent = wall_frames(geometry, frame.x[inside])
+    return {k: v[0] for k, v in coarse_grain_frames(frame, grid, kernel, geometry).items()}
+
+
+def coarse_grain_frames(
+    frames: Frame, grid: AxialGrid, kernel: Kernel, geometry: Geometry
+) -> dict[str, np.ndarray]:
+    """:data:`CG_FIELDS` (F, n) of a block of F frames: a :class:`Frame` whose arrays are
+    (F, N) (or (N,) for one frame), all frames in one block-diagonal kernel sum."""
+    y = np.atleast_2d(frames.y)
+    nf = y.shape[0]
+    per = lambda a: None if a is None else np.asarray(a, dtype=float).reshape(nf, -1)  # noqa: E731
+    x, vx, vy, radius, m = (
+        per(a) for a in (frames.x, frames.vx, frames.vy, frames.radius, frames.mass)
+    )
+    if grid.periodic:
+        y, inside = np.mod(y, grid.length), np.ones(y.shape, bool)
+    else:  # discs below the bottom or parked above the top: weight 0
+        inside = (y >= 0) & (y < grid.length)
+        y = np.where(inside, y, 0.5 * grid.length)
+    m = np.where(inside, m, 0.0)
+    zero = np.zeros(y.shape)
+    stress = frames.pair_stress
+    virial = [zero] * 3 if stress is None else [-per(stress[..., c]) for c in range(3)]
+    fwx, fwy = per(frames.wall_fx), per(frames.wall_fy)
+    has_walls = fwx is not None and fwy is not None
+    fwx, fwy = (zero, zero) if not has_walls else (fwx * inside, fwy * inside)
+    normal, tangent = wall_frames(geometry, x)
     per_wall = math.cos(math.radians(geometry.half_angle_deg)) / 2.0
-    fw = np.stack((fwx, fwy), axis=1)
     columns = np.stack(
         (
             m,
-            math.pi * frame.radius[inside] ** 2,
-            np.ones(n),
+            math.pi * radius**2 * inside,
+            inside.astype(float),
             m * vx,
             m * vy,
             m * vx * vx,
             m * vy * vy,
             m * vx * vy,
-            virial[:, 0],
-            virial[:, 1],
-            virial[:, 2],
+            *(w * inside for w in virial),
             fwy,
-            per_wall * np.sum(fw * normal, axis=1),
-            per_wall * np.sum(fw * tangent, axis=1),
+            per_wall * (fwx * normal[..., 0] + fwy * normal[..., 1]),
+            per_wall * (fwx * tangent[..., 0] + fwy * tangent[..., 1]),
         ),
-        axis=1,
-    )
-    st = stencil(grid, kernel, y[inside])
-    (M, A, N, Px, Py, Kxx, Kyy, Kxy, Wxx, Wyy, Wxy, Fy, Wn, Wt) = st.smear(columns)
-    dPy, dKyy, dWyy = st.smear_gradient(columns[:, [4, 6, 9]])
+        axis=-1,
+    ).reshape(-1, 14)
+    st = stencil(grid, kernel, y)
+    sums = st.smear(columns).reshape(14, nf, grid.n)
+    (M, A, N, Px, Py, Kxx, Kyy, Kxy, Wxx, Wyy, Wxy, Fy, Wn, Wt) = sums
+    dPy, dKyy, dWyy = st.smear_gradient(columns[:, [4, 6, 9]]).reshape(3, nf, grid.n)
     width = geometry.width_at(grid.y)
     with np.errstate(invalid="ignore", divide="ignore"):
         filled = M > 0
         inv_m = np.where(filled, 1.0 / np.where(filled, M, 1.0), np.nan)
         sk = [(Kxx - Px * Px * inv_m), (Kyy - Py * Py * inv_m), (Kxy - Px * Py * inv_m)]
         sk = [np.where(filled, s, np.nan) / width for s in sk]
-    contact = [w / width for w in (Wxx, Wyy, Wxy)]
-    if frame.pair_stress is None:
-        contact = [np.full(grid.n, np.nan) for _ in contact]
-    if frame.wall_fx is None or frame.wall_fy is None:
-        Fy, Wn, Wt = (np.full(grid.n, np.nan) for _ in range(3))
+    nan = np.full(M.shape, np.nan)
+    contact = [w / width for w in (Wxx, Wyy, Wxy)] if stress is not None else [nan] * 3
+    if not has_walls:
+        Fy, Wn, Wt = nan, nan, nan
     rho = M / width
     return {
         "density": rho,
@@ -167,5 +180,5 @@ def coarse_grain_frame(
         "momentum_y_line": Py,
         "wall_fy_line": Fy,
         "dmomentum_y_dy_line": dPy,
-        "dflux_yy_dy_line": dKyy + (dWyy if frame.pair_stress is not None else np.nan),
+        "dflux_yy_dy_line": dKyy + (dWyy if stress is not None else np.nan),
     }
