@@ -231,3 +231,21 @@ def test_dataset_round_trips_through_netcdf_with_units(tmp_path):
     assert back.attrs["cg_kernel"] == "lucy"
     assert np.array_equal(back["density"].values, values["density"])
     back.close()
+
+
+def test_liggghts_refuses_dump_stress_and_the_default_hash_is_unchanged():
+    from granwaves import api as gw
+    from granwaves.engines.base import ENGINE_CAPABILITIES, check_capabilities
+
+    tube = "workflows/tube.toml"
+    root = __import__("pathlib").Path(__file__).resolve().parent.parent
+    on = gw.load_scenario(root / tube, {"run.dump_stress": True})
+    with pytest.raises(InputError, match="run.dump_stress"):
+        check_capabilities("liggghts", ENGINE_CAPABILITIES["liggghts"], on.model)
+    off = gw.load_scenario(root / tube, {"run.dump_stress": False})
+    assert off.hash == gw.load_scenario(root / tube).hash != on.hash
+    # the default's run id is the one from before the key existed (HASH_NEUTRAL_DEFAULTS)
+    from granwaves.scenario import spec_hash
+
+    without = {s: {k: v for k, v in t.items() if k != "dump_stress"} for s, t in off.spec.items()}
+    assert spec_hash(without) == off.hash

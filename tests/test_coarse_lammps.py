@@ -186,3 +186,20 @@ def test_numpy_engine_dumps_lammps_pair_virial(flow_run, tmp_path, tube_spec_fil
         assert np.array_equal(sa, sb)
         touching += int((sa != 0).sum())
     assert touching > 1000
+
+
+def test_analyze_cg_writes_fields_nc(column_run):
+    """``granwaves analyze DIR --cg`` writes fields.nc (time x y, units) with the binned
+    fields beside the kernel fields, and the contact stress of the dumped virial."""
+    import xarray as xr
+
+    proc = granwaves("analyze", column_run, "--cg", "--cg-kernel", "lucy", "--no-figures")
+    assert proc.returncode == 0, proc.stderr
+    with xr.open_dataset(column_run / "fields.nc", engine="h5netcdf") as ds:
+        assert ds["pressure"].dims == ("time", "y") and ds["pressure"].attrs["units"] == "dyn/cm"
+        assert ds.attrs["cg_kernel"] == "lucy" and ds.attrs["cg_contact_stress"] == 1
+        assert ds["bin_count"].dims == ("time", "y_bin")
+        assert float(ds["bin_count"].isel(time=-1).sum()) == 225
+        assert float(ds["contact_stress_yy"].isel(time=-1).max()) > 1000  # dyn/cm, jammed
+    bad = granwaves("analyze", column_run, "--cg", "--cg-kernel", "box")
+    assert bad.returncode == 2 and "--cg-kernel" in bad.stderr and "Traceback" not in bad.stderr

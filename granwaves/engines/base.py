@@ -81,6 +81,8 @@ class Capabilities:
     # run.overlap_record = "exact": the exact largest overlaps every step (the numpy engine
     # always has them; LAMMPS through granwaves.engines.exact_overlaps, on one rank)
     exact_overlaps: bool = True
+    # run.dump_stress = true: the per-disc pair virial in the dump (issue 26)
+    dump_stress: bool = True
 
 
 #: what each engine can do: the one table the scenario is checked against (an engine
@@ -102,6 +104,7 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
         masses=("disc",),
         normal=("hertz",),
         exact_overlaps=False,
+        dump_stress=False,
     ),
 }
 
@@ -110,6 +113,7 @@ _NEEDS = {
     "rotation": ("run.rotation", "= true (nve/sphere)"),
     "radius_classes": ("run.radius_classes", ">= 1"),
     "open_bottom": ("geometry.boundary", '= "open"'),
+    "dump_stress": ("run.dump_stress", "= true (the pair virial in the dump)"),
     "lid": (
         "geometry.half_angle_deg",
         '> 0 with geometry.boundary = "periodic" (the top closed by a block-region lid)',
@@ -180,6 +184,7 @@ def check_capabilities(
         "radius_classes": scenario.run.radius_classes >= 1,
         "open_bottom": not g.periodic,
         "lid": g.has_lid,
+        "dump_stress": bool(scenario.run.dump_stress),
     }
     for name, wanted in wants.items():
         if wanted and not getattr(caps, name):
