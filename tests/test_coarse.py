@@ -5,6 +5,7 @@ particle-centred contact stress against Weinhart's branch integral, the Dataset.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -237,13 +238,12 @@ def test_liggghts_refuses_dump_stress_and_the_default_hash_is_unchanged():
     from granwaves import api as gw
     from granwaves.engines.base import ENGINE_CAPABILITIES, check_capabilities
 
-    tube = "workflows/tube.toml"
-    root = __import__("pathlib").Path(__file__).resolve().parent.parent
-    on = gw.load_scenario(root / tube, {"run.dump_stress": True})
+    tube = Path(__file__).resolve().parent.parent / "workflows" / "tube.toml"
+    on = gw.load_scenario(tube, {"run.dump_stress": True})
     with pytest.raises(InputError, match="run.dump_stress"):
         check_capabilities("liggghts", ENGINE_CAPABILITIES["liggghts"], on.model)
-    off = gw.load_scenario(root / tube, {"run.dump_stress": False})
-    assert off.hash == gw.load_scenario(root / tube).hash != on.hash
+    off = gw.load_scenario(tube, {"run.dump_stress": False})
+    assert off.hash == gw.load_scenario(tube).hash != on.hash
     # the default's run id is the one from before the key existed (HASH_NEUTRAL_DEFAULTS)
     from granwaves.scenario import spec_hash
 
