@@ -249,3 +249,41 @@ def test_liggghts_refuses_dump_stress_and_the_default_hash_is_unchanged():
 
     without = {s: {k: v for k, v in t.items() if k != "dump_stress"} for s, t in off.spec.items()}
     assert spec_hash(without) == off.hash
+
+
+def test_hopper_wall_force_resolved_on_each_wall():
+    """Two discs at the two walls of a 10-degree hopper, each pushed by its wall along
+    the inward normal (|F| = 50) and up along the wall (friction 20): per wall length
+    (cos theta per unit height) and averaged over the two walls, the normal stress is
+    50 cos theta phi and the shear 20 cos theta phi, whichever the side."""
+    theta = math.radians(10.0)
+    geom = geometry_from_section(
+        {
+            "kind": "hopper",
+            "length": 15.0,
+            "width": 1.0,
+            "half_angle_deg": 10.0,
+            "boundary": "periodic",
+        }
+    )
+    y = np.array([5.0, 5.0])
+    left_n, left_t = (
+        np.array([math.cos(theta), math.sin(theta)]),
+        np.array([-math.sin(theta), math.cos(theta)]),
+    )
+    right_n, right_t = (
+        np.array([-math.cos(theta), math.sin(theta)]),
+        np.array([math.sin(theta), math.cos(theta)]),
+    )
+    f = np.stack((50 * left_n + 20 * left_t, 50 * right_n + 20 * right_t))
+    x = np.array([-5.0 * math.tan(theta) + 0.1, 1.0 + 5.0 * math.tan(theta) - 0.1])
+    frame = Frame(
+        0, x, y, np.zeros(2), np.zeros(2), np.full(2, 0.1), np.full(2, 0.0314), f[:, 0], f[:, 1]
+    )
+    k = Lucy(0.4)
+    grid = AxialGrid.with_spacing(15.0, 0.05, True)
+    out = coarse_grain_frame(frame, grid, k, geom)
+    phi = 2 * k.value(grid.y - 5.0)  # two discs at y = 5
+    assert np.allclose(out["wall_normal_stress"], 50 * math.cos(theta) * phi / 2, atol=1e-9)
+    assert np.allclose(out["wall_shear_stress"], 20 * math.cos(theta) * phi / 2, atol=1e-9)
+    assert np.allclose(out["wall_fy_line"], f[:, 1].sum() * phi / 2, atol=1e-9)
