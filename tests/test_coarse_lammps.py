@@ -78,8 +78,8 @@ def test_continuity_equation_on_a_lammps_flow(flow_run):
         r = dMdt + dPdy[m:-m]
         residual[m] = float(np.sqrt(np.mean(r**2)) / scale)
     print("continuity residual / rms dP/dy:", residual)
-    assert residual[1] < 5e-4  # measured 1.1e-4
-    assert 8 < residual[8] / residual[2] < 32  # m^2 (16; measured 16.4): discretisation
+    assert residual[1] < 5e-4  # measured 8.0e-5
+    assert 8 < residual[8] / residual[2] < 32  # m^2 (16; measured 18.2): discretisation
 
 
 def _verlet_balance(ds) -> float:
@@ -98,7 +98,7 @@ def test_momentum_balance_of_a_lammps_flow(flow_run):
     """dP/dt + d/dy (sum m v v phi + sum W_yy phi) = -g M + sum F^wall_y phi, every step
     of a colliding flow. What remains is the particle-centred contact stress (the
     trapezoid rule for each branch integral): it falls steeply with the width
-    (measured 2.1 % at w = 2 diameters, 0.23 % at 4, 0.06 % at 6)."""
+    (measured 3.4 % at w = 2 diameters, 0.40 % at 4)."""
     wide = _verlet_balance(coarse_grain_run(flow_run, CGOptions("lucy", 0.8)))
     narrow = _verlet_balance(coarse_grain_run(flow_run, CGOptions("lucy", 0.4)))
     print("momentum balance residual / rms g M: w = 0.8:", wide, "w = 0.4:", narrow)
@@ -168,7 +168,9 @@ def test_dump_stress_keeps_the_trajectory(tmp_path, tube_spec_file):
     deck_off = (off / "deck.lmp").read_text().splitlines()
     deck_on = (on / "deck.lmp").read_text().splitlines()
     changed = [b for a, b in zip(deck_off, deck_on, strict=True) if a != b]
-    assert len(changed) == 2 and all("c_pair_virial[1]" in line for line in changed)
+    assert len(changed) == 2  # the dump's columns and its format line, nothing else
+    assert "c_pair_virial[1] c_pair_virial[2] c_pair_virial[4]" in changed[0]
+    assert "dump_modify traj format line" in changed[1] and changed[1].count("%") == 14
 
 
 def test_numpy_engine_dumps_lammps_pair_virial(flow_run, tmp_path, tube_spec_file):
