@@ -89,6 +89,8 @@ class Capabilities:
     # the engine's own code is dimension-free (x, v: (N, dimension)); what renders a 3-d
     # geometry's deck is the geometry's and the deck's business
     dimensions: tuple[int, ...] = (2, 3)
+    # run.dump_stress = true: the per-disc pair virial in the dump (issue 26)
+    dump_stress: bool = True
 
 
 #: what each engine can do: the one table the scenario is checked against (an engine
@@ -115,6 +117,7 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
         normal=("hertz",),
         exact_overlaps=False,
         dimensions=(2,),  # granwaves.liggghts writes 2-d decks
+        dump_stress=False,
     ),
 }
 
@@ -123,6 +126,7 @@ _NEEDS = {
     "rotation": ("run.rotation", "= true (nve/sphere)"),
     "radius_classes": ("run.radius_classes", ">= 1"),
     "open_bottom": ("geometry.boundary", '= "open"'),
+    "dump_stress": ("run.dump_stress", "= true (the pair virial in the dump)"),
     "lid": (
         "geometry.half_angle_deg",
         '> 0 with geometry.boundary = "periodic" (the top closed by a block-region lid)',
@@ -199,6 +203,7 @@ def check_capabilities(
         "radius_classes": scenario.run.radius_classes >= 1,
         "open_bottom": not g.periodic,
         "lid": g.has_lid,
+        "dump_stress": bool(scenario.run.dump_stress),
     }
     for name, wanted in wants.items():
         if wanted and not getattr(caps, name):

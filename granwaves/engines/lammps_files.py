@@ -38,16 +38,30 @@ def per_atom(dem, walls: Walls) -> dict[str, np.ndarray]:
         for k in range(3):  # wall/gran's f_fix[2..4]: the force's x, y, z
             f = component(wf, k)
             columns[f"f_{fix}[{k + 2}]"] = f if t is None or f is zeros else np.where(mine, f, 0.0)
-    return columns | {
-        "id": dem.ids,
-        "type": dem.types,
-        **{axis: component(x, k) for k, axis in enumerate("xyz")},
-        **{f"v{axis}": component(v, k) for k, axis in enumerate("xyz")},
-        "radius": dem.radius,
-        "mass": dem.mass,
-        "v_wall_fx": wf[:, 0],  # walls_hopper.lmp without a lid, or the sum over the class fixes
-        "v_wall_fy": wf[:, 1],
-    }
+    return (
+        columns
+        | {
+            "id": dem.ids,
+            "type": dem.types,
+            **{axis: component(x, k) for k, axis in enumerate("xyz")},
+            **{f"v{axis}": component(v, k) for k, axis in enumerate("xyz")},
+            "radius": dem.radius,
+            "mass": dem.mass,
+            "v_wall_fx": wf[
+                :, 0
+            ],  # walls_hopper.lmp without a lid, or the sum over the class fixes
+            "v_wall_fy": wf[:, 1],
+        }
+        | _pair_virial(dem)
+    )
+
+
+def _pair_virial(dem) -> dict[str, np.ndarray]:
+    """``c_pair_virial[1]``, ``[2]``, ``[4]`` (``run.dump_stress``) when the DEM records them."""
+    if not getattr(dem, "record_virial", False):
+        return {}
+    w = dem.pair_virial if dem.pair_virial is not None else np.zeros((dem.n, 3))
+    return {f"c_pair_virial[{k}]": w[:, c] for c, k in enumerate((1, 2, 4))}
 
 
 def need(quantities: dict, names, where: str) -> None:
