@@ -15,6 +15,7 @@ then costs little more than the simulation (``benchmarks/bench_run.py``).
 from __future__ import annotations
 
 import functools
+import importlib
 import io
 import math
 from pathlib import Path
@@ -80,8 +81,9 @@ def _grey(values: np.ndarray, vmin: float, vmax: float, white_at_low: bool) -> n
 def warm_up() -> None:
     """Import Pillow and load its fonts ahead of drawing (a runner does this in a thread
     while the engine runs, so the pictures cost only their drawing at the end)."""
-    from PIL import Image, ImageDraw  # noqa: F401
+    from PIL import Image
 
+    importlib.import_module("PIL.ImageDraw")  # loaded now, used by the drawing
     Image.preinit()  # the PNG writer
     _font(11), _font(13)  # the sizes spacetime_png draws with
 

@@ -17,7 +17,7 @@ from granwaves.dem.scenarios import (
     paper_contacts,
     wall_bounce,
 )
-from granwaves.dem.state import disc_mass
+from granwaves.geometry import disc_mass
 
 DT = 1.0e-6
 TOL = 1.0e-3

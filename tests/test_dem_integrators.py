@@ -18,7 +18,7 @@ from scipy.integrate import solve_ivp
 
 from granwaves.dem.reference import hertz_rest_overlap
 from granwaves.dem.scenarios import GRAVITY, disc_on_floor, paper_contacts
-from granwaves.dem.state import disc_mass
+from granwaves.geometry import disc_mass
 
 RADIUS = 0.1
 T_END = 2.0e-3

@@ -16,8 +16,9 @@ import pytest
 
 from granwaves.dem import ReferenceDEM, hopper_walls
 from granwaves.dem.scenarios import paper_contacts
-from granwaves.dem.state import disc_mass, gaussian_radii, spread_without_overlap
-from granwaves.engines.lammps_engine import LammpsSession
+from granwaves.dem.state import gaussian_radii, spread_without_overlap
+from granwaves.engines.lammps_session import LammpsSession
+from granwaves.geometry import disc_mass
 
 
 def _lammps_session(

@@ -15,7 +15,8 @@ from granwaves import scenario
 from granwaves.deck import build_deck, contact_mapping
 from granwaves.deck.reader import data_box
 from granwaves.dumpbins import fields_from_dump, open_dump
-from granwaves.engines.lammps_engine import new_lammps, split_run
+from granwaves.engines.lammps_engine import split_run
+from granwaves.engines.lammps_session import new_lammps
 from granwaves.fields import Fields
 from granwaves.model import ScenarioModel
 from granwaves.packing import make_packing

@@ -22,7 +22,8 @@ from granwaves.binsfile import read_chunk_file
 from granwaves.contact import hertz_contact_time
 from granwaves.deck.reader import parse
 from granwaves.dumpbins import fields_from_dump
-from granwaves.engines.lammps_engine import new_lammps, split_run
+from granwaves.engines.lammps_engine import split_run
+from granwaves.engines.lammps_session import new_lammps
 from granwaves.engines.numpy_engine import NumpyEngine
 from granwaves.errors import InputError
 from granwaves.fields import Fields

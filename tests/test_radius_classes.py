@@ -35,7 +35,8 @@ from granwaves.contact import (
 from granwaves.deck import lammps_equal
 from granwaves.deck.canonical import canonical_commands
 from granwaves.deck.reader import DeckOutputs, deck_type_coefficients
-from granwaves.engines.lammps_engine import load_lammps, new_lammps, split_run
+from granwaves.engines.lammps_engine import split_run
+from granwaves.engines.lammps_session import load_lammps, new_lammps
 from granwaves.engines.numpy_engine import NumpyEngine
 from granwaves.fields import Fields
 from granwaves.model import ScenarioModel

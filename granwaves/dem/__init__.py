@@ -18,15 +18,13 @@ floor, the paper's tube, with the paper's coefficients).
 """
 
 from granwaves.dem.simulation import ReferenceDEM
-from granwaves.dem.state import ParticleState, disc_mass, particle_mass
+from granwaves.dem.state import ParticleState
 from granwaves.dem.walls import StraightWall, hopper_walls, tube_walls
 
 __all__ = [
     "ParticleState",
     "ReferenceDEM",
     "StraightWall",
-    "disc_mass",
-    "particle_mass",
     "hopper_walls",
     "tube_walls",
 ]

@@ -14,8 +14,9 @@ import numpy as np
 
 from granwaves.contact import ContactLaw, LammpsContact, map_to_lammps
 from granwaves.dem.simulation import ReferenceDEM
-from granwaves.dem.state import disc_mass, gaussian_radii, spread_without_overlap
+from granwaves.dem.state import gaussian_radii, spread_without_overlap
 from granwaves.dem.walls import StraightWall
+from granwaves.geometry import disc_mass
 
 R_MEAN = 0.1
 R_SD = 0.02

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from granwaves.geometry import disc_mass, particle_mass  # noqa: F401  (re-exported: one place)
+from granwaves.geometry import particle_mass
 
 
 @dataclass

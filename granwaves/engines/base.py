@@ -17,7 +17,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from granwaves.errors import InputError
-from granwaves.rundir import BINS_FILE  # noqa: F401  (re-exported: the in-run bins file)
 
 if TYPE_CHECKING:  # annotations only: this module loads without numpy
     import numpy as np

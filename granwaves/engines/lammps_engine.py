@@ -25,12 +25,7 @@ from granwaves.engines.base import (
     Session,
     chunks,
 )
-from granwaves.engines.lammps_session import (  # noqa: F401  (re-exported)
-    LammpsSession,
-    error_line,
-    load_lammps,
-    new_lammps,
-)
+from granwaves.engines.lammps_session import LammpsSession, error_line
 from granwaves.errors import InputError, RunFailed
 from granwaves.rundir import DECK_FILE, LOG_FILE
 

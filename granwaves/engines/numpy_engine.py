@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from granwaves.contact import LammpsContact
-from granwaves.deck import Deck, DeckModel, lammps_equal  # noqa: F401  (lammps_equal: re-export)
+from granwaves.deck import Deck, DeckModel
 from granwaves.dem.parking import parking_hook, run_sampled
 from granwaves.engines.base import ENGINE_CAPABILITIES, Engine, EngineResult, Session, Snapshot
 from granwaves.engines.lammps_files import ChunkBins, DumpWriter, Outflow, need, per_atom

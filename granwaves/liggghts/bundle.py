@@ -114,9 +114,9 @@ def finalize_liggghts_run(run_dir: Path, spec: dict) -> bool:
     """
     from granwaves import __version__
     from granwaves.bundle import loop_times, record_collected, record_failed, spec_with_variables
-    from granwaves.engines.base import BINS_FILE
     from granwaves.liggghts.bins import SPATIAL_FILE, spatial_to_chunk
     from granwaves.liggghts.engine import liggghts_version
+    from granwaves.rundir import BINS_FILE
     from granwaves.scenario import spec_hash
 
     log = run_dir / LOG_FILE

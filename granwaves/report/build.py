@@ -12,7 +12,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from granwaves import __version__
-from granwaves.engines.lammps_engine import new_lammps
+from granwaves.engines.lammps_session import new_lammps
 from granwaves.report.common import Context, Section
 from granwaves.report.markdown import render
 from granwaves.report.merge import merged_sections, section_json

@@ -171,8 +171,8 @@ def friction(workdir: Path, kind: str = "sticking", gear: bool = True) -> dict:
     * ``sliding``: mu F_n = m g / 2. The contact slides: the wall's tangential force is
       Coulomb's limit mu F_n and the disc accelerates at -g + mu F_n / m.
     """
-    from granwaves.deck import build_deck, contact_mapping
-    from granwaves.engines.numpy_engine import NumpyEngine, lammps_equal
+    from granwaves.deck import build_deck, contact_mapping, lammps_equal
+    from granwaves.engines.numpy_engine import NumpyEngine
     from granwaves.model import ScenarioModel
     from granwaves.packing import Packing
     from granwaves.validate.drivers import lammps_trajectory, numpy_trajectory
