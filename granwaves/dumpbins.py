@@ -1,11 +1,17 @@
-"""Fields, wall forces included, from a LAMMPS dump read by MDAnalysis.
+"""The one reader of ``dump.lammpstrj`` (MDAnalysis's LAMMPSDUMP reader, docs/design.md
+"Run directory"), and the fields, wall forces included, binned from it.
 
+:func:`open_dump` is the MDAnalysis Universe on a dump; :func:`read_dump` asks it for
+every column in double precision (MDAnalysis keeps positions and velocities in float32,
+shifted to the box's origin, but parses columns it is asked for by name as float64 from
+the text), for comparisons of trajectories number for number.
 :class:`DumpFields` is an MDAnalysis ``AnalysisBase``: ``_prepare`` allocates,
 ``_single_frame`` bins one frame with ``np.bincount`` into ``count``, mean ``vy``,
 the summed wall force ``wall_fy`` (the per-atom ``fix wall/gran ... contacts``
 y column, ``f_walls[3]``) and the summed ``mass`` (from the ``radius`` column by
 ``particles.mass``: rho pi r^2 or 4/3 rho pi r^3, :func:`granwaves.geometry.particle_mass`),
-``_conclude`` turns sums into means.
+``_conclude`` turns sums into means. Positions and velocities are MDAnalysis's (N, 3);
+the flow coordinate is the geometry's ``axis`` (y), the others are not read.
 It cross-checks the in-run bins and is the fallback for a run without
 ``fields.npz``. MDAnalysis stores coordinates in float32 and shifts them so the
 box starts at 0; y starts at 0 in granwaves boxes, so y is unchanged, and a disc
@@ -14,30 +20,29 @@ within float32 resolution (~1e-6 cm) of a bin edge may fall in the next bin.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import MDAnalysis as mda
 import numpy as np
 from MDAnalysis.analysis.base import AnalysisBase
 
 from granwaves.errors import InputError
 from granwaves.fields import Fields, validate
-from granwaves.geometry import particle_mass
+from granwaves.geometry import Geometry, particle_mass
 
 if TYPE_CHECKING:
     from granwaves.model import ScenarioModel
 
 
-def open_dump(path: str | Path, dt: float | None = None):
-    """An MDAnalysis Universe on a LAMMPS text dump (granwaves columns)."""
-    import warnings
-
-    import MDAnalysis as mda
-
+def open_dump(path: str | Path, dt: float | None = None, columns: list[str] | None = None):
+    """An MDAnalysis Universe on a LAMMPS text dump (granwaves columns). Every column
+    MDAnalysis does not parse itself is in ``ts.data`` (float64), or only ``columns``."""
     path = Path(path)
     if not path.is_file():
         raise InputError(f"dump file {path} does not exist")
-    kwargs = {"format": "LAMMPSDUMP", "additional_columns": True}
+    kwargs: dict[str, Any] = {"format": "LAMMPSDUMP", "additional_columns": columns or True}
     if dt is not None:
         kwargs["dt"] = dt
     with warnings.catch_warnings():
@@ -46,6 +51,34 @@ def open_dump(path: str | Path, dt: float | None = None):
             return mda.Universe(str(path), **kwargs)
         except Exception as exc:
             raise InputError(f"dump file {path} cannot be read: {exc}") from None
+
+
+def read_dump(path: str | Path) -> dict[str, np.ndarray]:
+    """``{"step": (nt,), column: (nt, N), ...}``: every column of a dump whose frames all
+    hold N atoms, in id order and double precision (read by :func:`open_dump`; a dump cut
+    short is an InputError, :func:`check_dump_complete`)."""
+    path = Path(path)
+    columns = _atom_columns(path)
+    universe = open_dump(path, dt=1.0, columns=columns)
+    check_dump_complete(path, universe.atoms.n_atoms, None)
+    frames: dict[str, list[np.ndarray]] = {c: [] for c in columns}
+    steps = []
+    for ts in universe.trajectory:
+        steps.append(ts.data["step"])
+        for c in columns:
+            frames[c].append(ts.data[c])
+    out = {"step": np.array(steps)}
+    out.update({c: np.array(v) for c, v in frames.items()})
+    return out
+
+
+def _atom_columns(path: Path) -> list[str]:
+    """The column names of the first frame's ``ITEM: ATOMS`` line."""
+    with path.open() as fh:
+        head = [fh.readline() for _ in range(DUMP_HEADER_LINES)]
+    if head[0].strip() != "ITEM: TIMESTEP" or not head[-1].startswith("ITEM: ATOMS"):
+        raise InputError(f"dump file {path} is not a LAMMPS text dump")
+    return head[-1].split()[2:]
 
 
 #: dump columns that may hold the y wall force, in order of preference
@@ -59,20 +92,22 @@ class DumpFields(AnalysisBase):
         self,
         universe,
         edges: np.ndarray,
-        length: float,
-        periodic: bool,
-        areal_density: float = 1.0,
+        geometry: Geometry,
+        density: float,
+        mass_convention: str,
         wall_column: str | None = None,
-        mass_convention: str = "disc",
         **kwargs: Any,
     ):
+        """``density`` and ``mass_convention``: ``particles.density`` (a mass per area for
+        discs, per volume for spheres) and ``particles.mass``."""
         super().__init__(universe.trajectory, **kwargs)
         self.edges = np.asarray(edges, dtype=float)
-        self.length = float(length)
-        self.periodic = bool(periodic)
-        self.areal_density = float(areal_density)
+        self.length = float(geometry.length)
+        self.periodic = bool(geometry.periodic)
+        self.axis = geometry.axis  # the flow coordinate of MDAnalysis's (N, 3) arrays
+        self.density = float(density)
         self.wall_column = wall_column
-        self.mass_convention = mass_convention  # particles.mass
+        self.mass_convention = mass_convention
 
     def _prepare(self) -> None:
         shape = (self.n_frames, self.edges.size - 1)
@@ -86,7 +121,7 @@ class DumpFields(AnalysisBase):
     def _single_frame(self) -> None:
         ts = self._ts
         nb = self.edges.size - 1
-        y = ts.positions[:, 1].astype(float)
+        y = ts.positions[:, self.axis].astype(float)
         if self.periodic:
             y = np.mod(y, self.length)
         h = (self.edges[-1] - self.edges[0]) / nb
@@ -95,14 +130,14 @@ class DumpFields(AnalysisBase):
         i = self._frame_index
         b = idx[keep]
         self._count[i] = np.bincount(b, minlength=nb)
-        self._vsum[i] = np.bincount(b, weights=ts.velocities[keep, 1], minlength=nb)
+        self._vsum[i] = np.bincount(b, weights=ts.velocities[keep, self.axis], minlength=nb)
         if self.wall_column is not None:
             self._wall[i] = np.bincount(b, weights=ts.data[self.wall_column][keep], minlength=nb)
         radius = ts.data.get("radius")
         if radius is None:
             self._has_radius = False
         else:
-            m = particle_mass(np.asarray(radius)[keep], self.areal_density, self.mass_convention)
+            m = particle_mass(np.asarray(radius)[keep], self.density, self.mass_convention)
             self._mass[i] = np.bincount(b, weights=m, minlength=nb)
         self._step[i] = ts.data.get("step", ts.frame)
 
@@ -161,13 +196,7 @@ def fields_from_dump(path: str | Path, scenario: ScenarioModel) -> Fields:
     check_dump_complete(path, universe.atoms.n_atoms, run.samples if known else None)
     try:
         binning = DumpFields(
-            universe,
-            edges,
-            geom.length,
-            geom.periodic,
-            density,
-            _wall_column(universe),
-            mass_convention=convention,
+            universe, edges, geom, density, convention, _wall_column(universe)
         ).run()
     except (ValueError, EOFError, IndexError, KeyError) as exc:
         raise InputError(f"{path}: unreadable or truncated dump: {exc}") from None

@@ -15,6 +15,8 @@ from typing import ClassVar
 
 import numpy as np
 
+from granwaves.errors import InputError
+
 
 @dataclass(frozen=True)
 class Geometry(ABC):
@@ -33,6 +35,14 @@ class Geometry(ABC):
     dimension: ClassVar[int] = 2
     #: the flow (and gravity) axis: y
     axis: ClassVar[int] = 1
+    #: the coordinates' names, e.g. the columns x,y,vx,vy of an ``init = "file"`` CSV
+    coordinates: ClassVar[tuple[str, ...]] = ("x", "y")
+    #: LAMMPS ``boundary`` flags x y z: walls bound x, y is periodic (an open bottom parks
+    #: its outflow inside the box, lammps_templates/walls_hopper.lmp), z periodic in 2-d
+    lammps_boundary: ClassVar[str] = "f p p"
+    #: the template (lammps_templates/) of the deck's lines that depend on the dimension:
+    #: sections [boundary] (the flags' line), [planar] (the 2-d-only commands), [particles]
+    space_template: ClassVar[str] = "plane.lmp"
     #: the box's extent along the axis the 2-d discs do not use (``zlo zhi``)
     z_extent: ClassVar[tuple[float, float]] = (-0.5, 0.5)
 
@@ -44,6 +54,11 @@ class Geometry(ABC):
     @property
     def tan_theta(self) -> float:
         return math.tan(math.radians(self.half_angle_deg))
+
+    @property
+    def dump_boundary(self) -> str:
+        """The boundary flags as a dump's ``ITEM: BOX BOUNDS`` prints them ("ff pp pp")."""
+        return " ".join(2 * flag for flag in self.lammps_boundary.split())
 
     @property
     def boundary(self) -> str:
@@ -61,6 +76,18 @@ class Geometry(ABC):
         (``walls_tube.lmp``): a periodic tube. Otherwise the walls are half-planes through
         (0, 0) and (width, 0) bounded in y, with bins over [0, L) (``walls_hopper.lmp``)."""
         return False
+
+    @property
+    def wall_template(self) -> str:
+        """The recipe (lammps_templates/) of the deck's walls and bins: ``walls_tube.lmp``
+        for :attr:`plane_walls`, else ``walls_hopper.lmp`` (half-planes, lid, parking)."""
+        return "walls_tube.lmp" if self.plane_walls else "walls_hopper.lmp"
+
+    def deck_parameters(self) -> dict[str, float]:
+        """The numbers of the recipe's ``[parameters]`` section (its index variables)."""
+        if self.plane_walls:
+            return {"width": self.width}
+        return {"length": self.length, "width": self.width, "half_angle": self.half_angle_deg}
 
     @property
     def parallel_walls(self) -> bool:
@@ -128,6 +155,109 @@ class Geometry(ABC):
         """Smallest and largest x inside the geometry over y in [0, L]."""
         lo, hi = self.x_limits(self.length)
         return float(min(0.0, lo)), float(max(self.width, hi))
+
+    # ---- the starts (granwaves.packing asks these; a 3-d shape answers them itself) ----
+
+    def spaced_start(self, ys: np.ndarray, clearance: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """(N, dimension) positions at heights ``ys``, across the free width by the numbers
+        ``u`` in [0, 1) (0: touching the left wall at ``clearance``, 1: the right)."""
+        lo, hi = self.x_limits(ys)
+        inset = np.asarray(clearance, dtype=float) / self._cos_theta  # inclined walls
+        xs = lo + inset + u * (hi - lo - 2 * inset)
+        return np.column_stack([xs, ys])
+
+    def lattice_layer(self, y: float, spacing: float) -> list[tuple[float, ...]]:
+        """The sites of a square lattice of ``spacing`` at height ``y``, centred across."""
+        lo, hi = self.x_limits(y)
+        cols = int(np.floor((hi - lo) / spacing + 1e-9))
+        offset = lo + 0.5 * ((hi - lo) - (cols - 1) * spacing)
+        return [(offset + c * spacing, y) for c in range(cols)]
+
+    def rows_start(self, radii: np.ndarray, gap: float) -> np.ndarray:
+        """Discs in id order, left to right in rows from the bottom, each at its own
+        diameter (plus ``gap``) from the last; a row as high as its largest disc.
+        InputError when the rows do not fit below L."""
+        x = np.empty((len(radii), self.dimension))
+        k, base = 0, 0.0
+        while k < len(radii):
+            row: list[int] = []
+            y = base + float(radii[k]) + gap
+            lo, hi = self.inner_x_limits(np.array([y]), np.array([radii[k]]))
+            cursor = float(lo[0]) + gap
+            while k < len(radii):
+                r = float(radii[k])
+                lo_k, hi_k = self.inner_x_limits(np.array([y]), np.array([r]))
+                cx = max(cursor + r, float(lo_k[0]) + gap)
+                if cx > float(hi_k[0]) - gap:
+                    break
+                row.append(k)
+                x[k] = (cx, 0.0)
+                cursor, k = cx + r + gap, k + 1
+            if not row:
+                raise InputError("particles.count: a disc is wider than the geometry")
+            top = max(float(radii[i]) for i in row)
+            x[row, 1] = base + top + gap
+            base += 2.0 * top + 2.0 * gap
+            if base > self.length:
+                raise InputError(
+                    f"particles.count={len(radii)} discs do not fit in rows below "
+                    f"geometry.length = {self.length:g}; reduce particles.count"
+                )
+        return x
+
+    def confine(self, x: np.ndarray, radii: np.ndarray, gap: float) -> bool:
+        """Move the centres in ``x`` (in place) to at least ``radii`` + ``gap`` from the walls;
+        True if any moved."""
+        left, right = self.inner_x_limits(x[:, 1], radii)
+        left = left + gap / self._cos_theta
+        right = right - gap / self._cos_theta
+        if not ((x[:, 0] < left) | (x[:, 0] > right)).any():
+            return False
+        x[:, 0] = np.clip(x[:, 0], left, right)
+        return True
+
+    def outside(self, x: np.ndarray, reach: np.ndarray) -> np.ndarray:
+        """Which centres ``x`` lie outside [0, L) or closer than ``reach`` to a wall or lid."""
+        y = x[:, 1]
+        lo, hi = self.inner_x_limits(y, reach)  # perpendicular clearance from inclined walls
+        bad = (y < 0) | (y >= self.length) | (x[:, 0] < lo) | (x[:, 0] > hi)
+        return bad | self.touches_lid(x, reach)  # a periodic hopper's lid
+
+    def covered_fraction(self, radii: np.ndarray) -> float:
+        """The fraction of the domain's area the discs cover (the sum of pi r^2 over
+        W0 L + tan(theta) L^2)."""
+        area = self.width * self.length + self.tan_theta * self.length**2
+        return float(np.pi * (radii**2).sum()) / area
+
+    def touches_lid(self, x: np.ndarray, clearance: np.ndarray) -> np.ndarray:
+        """Which centres ``x`` are closer than ``clearance`` to a periodic hopper's lid."""
+        return self.lid_clearance(x[:, 0], x[:, 1]) < clearance
+
+    def off_the_lid(self, x: np.ndarray, clearance: np.ndarray) -> np.ndarray | None:
+        """Displacements that move discs touching a periodic hopper's lid (y = L over
+        the shoulders, corners at (0, L) and (W0, L)) just clear of it; None if none does."""
+        dist = self.lid_clearance(x[:, 0], x[:, 1])
+        hit = dist < clearance
+        if not hit.any():
+            return None
+        push = np.zeros_like(x)
+        i = np.flatnonzero(hit)
+        for corner in (0.0, self.width):
+            d = x[i] - np.array([corner, self.length])
+            norm = np.hypot(d[:, 0], d[:, 1])
+            # above the opening (0 < x < W0) the nearest point of the lid is a corner
+            near = (x[i, 0] > 0.0) & (x[i, 0] < self.width) & np.isclose(norm, dist[i])
+            k = i[near]
+            u = d[near] / np.maximum(norm[near], 1e-12)[:, None]
+            push[k] = u * (clearance[k] - norm[near])[:, None] * 1.01
+        flat = (x[i, 0] <= 0.0) | (x[i, 0] >= self.width)
+        push[i[flat], 1] = -(clearance[i[flat]] - dist[i[flat]]) * 1.01
+        return push
+
+    @property
+    def _cos_theta(self) -> float:
+        """cos(theta): 1.0 exactly for a tube, so tube packings are unchanged bit for bit."""
+        return math.cos(math.radians(self.half_angle_deg))
 
     @property
     def has_lid(self) -> bool:
@@ -197,11 +327,12 @@ def geometry_from_section(table: dict) -> Geometry:
     return GEOMETRIES[table["kind"]].from_section(table)
 
 
-#: ``particles.mass``: how a particle's mass follows from its radius and ``density``.
+#: ``particles.mass``: how a particle's mass follows from its radius and ``density`` (the
+#: default is :data:`granwaves.model.schema.SCHEMA`'s, the one place defaults live).
 MASS_CONVENTIONS = ("disc", "sphere")
 
 
-def particle_mass(radius: np.ndarray, density: float, convention: str = "disc") -> np.ndarray:
+def particle_mass(radius: np.ndarray, density: float, convention: str) -> np.ndarray:
     """Mass of each particle: the one place granwaves computes it (``particles.mass``).
 
     ``"disc"``: ``density * pi r**2`` (areal density), as ``set ... density/disc``

@@ -12,7 +12,6 @@ so they stay positive and the truncated tails are symmetric for sd < mean / 3.75
 from __future__ import annotations
 
 import csv
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,7 +40,7 @@ class Packing:
     v: np.ndarray
     radius: np.ndarray
     density: float
-    mass_convention: str = "disc"  # particles.mass
+    mass_convention: str  # particles.mass
 
     @property
     def count(self) -> int:
@@ -68,9 +67,7 @@ def make_packing(model: ScenarioModel) -> Packing:
     """The initial packing the scenario asks for."""
     p, geom = model.particles, model.geometry
     if p.init == "file":
-        packing = read_packing_csv(Path(p.init_file), geom, p.density)
-        packing.mass_convention = p.mass
-        return packing
+        return read_packing_csv(Path(p.init_file), geom, p.density, p.mass)
     rng = np.random.default_rng(p.seed)
     radii = draw_radii(rng, p.count, p.radius_mean, p.radius_sd)
     if p.init in ("spaced", "settled"):  # settled: poured from the spaced start
@@ -110,12 +107,9 @@ def spaced_positions(geom: Geometry, radii: np.ndarray, rng: np.random.Generator
     n = len(radii)
     ys = (np.arange(n) + 0.5) * geom.length / n
     gap = GAP_FRACTION * radii.mean()
-    lo, hi = geom.x_limits(ys)
-    inset = (radii + gap) / _cos_theta(geom)  # horizontal clearance of an inclined wall
     frac = (np.arange(n) * GOLDEN + rng.random()) % 1.0
-    xs = lo + inset + frac * (hi - lo - 2 * inset)
-    placed = np.column_stack([xs, ys])
-    on_lid = geom.lid_clearance(xs, ys) < radii + gap  # a periodic hopper's top
+    placed = geom.spaced_start(ys, radii + gap, frac)
+    on_lid = geom.touches_lid(placed, radii + gap)  # a periodic hopper's top
     if len(overlapping_pairs(placed, radii, geom, gap)) or on_lid.any():
         placed = relax_overlaps(placed, radii, geom)
     return placed
@@ -134,11 +128,7 @@ def lattice_positions(geom: Geometry, radii: np.ndarray, spacing: float) -> np.n
     sites = []
     rows = int(np.floor(geom.length / spacing))
     for row in range(rows):
-        y = (row + 0.5) * spacing
-        lo, hi = geom.x_limits(y)
-        cols = int(np.floor((hi - lo) / spacing + 1e-9))
-        offset = lo + 0.5 * ((hi - lo) - (cols - 1) * spacing)
-        sites.extend((offset + c * spacing, y) for c in range(cols))
+        sites.extend(geom.lattice_layer((row + 0.5) * spacing, spacing))
         if len(sites) >= n:
             break
     if len(sites) < n:
@@ -157,42 +147,10 @@ def lattice_positions(geom: Geometry, radii: np.ndarray, spacing: float) -> np.n
 
 def row_positions(geom: Geometry, radii: np.ndarray) -> np.ndarray:
     """Discs in id order, left to right in rows from the bottom, each at its own
-    diameter (plus the gap) from the last; a row as high as its largest disc. The
-    lattice start's fallback: as dense as a square lattice of the mean diameter, and
+    diameter (plus the gap) from the last (:meth:`Geometry.rows_start`). The lattice
+    start's fallback: as dense as a square lattice of the mean diameter, and
     overlap-free by construction. InputError when the rows do not fit below L."""
-    gap = GAP_FRACTION * radii.mean()
-    x = np.empty((len(radii), 2))
-    k, base = 0, 0.0
-    while k < len(radii):
-        row: list[int] = []
-        y = base + float(radii[k]) + gap
-        lo, hi = geom.inner_x_limits(np.array([y]), np.array([radii[k]]))
-        cursor = float(lo[0]) + gap
-        while k < len(radii):
-            r = float(radii[k])
-            lo_k, hi_k = geom.inner_x_limits(np.array([y]), np.array([r]))
-            cx = max(cursor + r, float(lo_k[0]) + gap)
-            if cx > float(hi_k[0]) - gap:
-                break
-            row.append(k)
-            x[k] = (cx, 0.0)
-            cursor, k = cx + r + gap, k + 1
-        if not row:
-            raise InputError("particles.count: a disc is wider than the geometry")
-        top = max(float(radii[i]) for i in row)
-        x[row, 1] = base + top + gap
-        base += 2.0 * top + 2.0 * gap
-        if base > geom.length:
-            raise InputError(
-                f"particles.count={len(radii)} discs do not fit in rows below "
-                f"geometry.length = {geom.length:g}; reduce particles.count"
-            )
-    return x
-
-
-def _cos_theta(geom: Geometry) -> float:
-    """cos(theta): 1.0 exactly for a tube, so tube packings are unchanged bit for bit."""
-    return math.cos(math.radians(geom.half_angle_deg))
+    return geom.rows_start(radii, GAP_FRACTION * radii.mean())
 
 
 def close_pairs(x: np.ndarray, cutoff: float, length: float, periodic: bool) -> np.ndarray:
@@ -231,6 +189,7 @@ def relax_overlaps(x: np.ndarray, radii: np.ndarray, geom: Geometry, max_iter: i
     """Push overlapping discs apart (Jacobi sweeps of half-overlap displacements,
     walls enforced, y periodic) until every gap exceeds GAP_FRACTION of the mean radius."""
     x = x.copy()
+    axis = geom.axis
     gap = GAP_FRACTION * radii.mean()
     margin = 0.5 * radii.mean()  # Verlet-list skin: pairs are re-found after moves > margin/2
     cutoff = 2 * radii.max() + gap + margin
@@ -238,7 +197,7 @@ def relax_overlaps(x: np.ndarray, radii: np.ndarray, geom: Geometry, max_iter: i
     for _ in range(max_iter):
         if since_rebuild > 0.5 * margin:
             if geom.periodic:
-                x[:, 1] %= geom.length
+                x[:, axis] %= geom.length
             pairs = close_pairs(x, cutoff, geom.length, geom.periodic)
             anchor, since_rebuild = x.copy(), 0.0
         moved = False
@@ -247,7 +206,7 @@ def relax_overlaps(x: np.ndarray, radii: np.ndarray, geom: Geometry, max_iter: i
             i, j = pairs[:, 0], pairs[:, 1]
             d = x[i] - x[j]
             if geom.periodic:
-                d[:, 1] -= geom.length * np.round(d[:, 1] / geom.length)
+                d[:, axis] -= geom.length * np.round(d[:, axis] / geom.length)
             dist = np.linalg.norm(d, axis=1)
             overlap = radii[i] + radii[j] + gap - dist
             hit = overlap > 1e-6 * gap
@@ -258,26 +217,21 @@ def relax_overlaps(x: np.ndarray, radii: np.ndarray, geom: Geometry, max_iter: i
                 np.add.at(disp, i[hit], push)
                 np.add.at(disp, j[hit], -push)
         x += disp
-        left, right = geom.inner_x_limits(x[:, 1], radii)
-        left = left + gap / _cos_theta(geom)
-        right = right - gap / _cos_theta(geom)
-        if ((x[:, 0] < left) | (x[:, 0] > right)).any():
-            moved = True
-            x[:, 0] = np.clip(x[:, 0], left, right)
+        moved |= geom.confine(x, radii, gap)
         if geom.has_lid:
-            push = _off_the_lid(x, radii + gap, geom)
+            push = geom.off_the_lid(x, radii + gap)
             if push is not None:
                 moved = True
                 x += push
         if not geom.periodic:
             # an open bottom and top: keep the discs inside [0, L) where the bins are
             bottom, top = radii + gap, geom.length - radii - gap
-            if ((x[:, 1] < bottom) | (x[:, 1] > top)).any():
+            if ((x[:, axis] < bottom) | (x[:, axis] > top)).any():
                 moved = True
-                x[:, 1] = np.clip(x[:, 1], bottom, top)
+                x[:, axis] = np.clip(x[:, axis], bottom, top)
         if not moved:
             if geom.periodic:
-                x[:, 1] %= geom.length
+                x[:, axis] %= geom.length
             return x
         since_rebuild = float(np.abs(x - anchor).max())
     raise InputError(_no_packing_reason(radii, geom))
@@ -285,8 +239,7 @@ def relax_overlaps(x: np.ndarray, radii: np.ndarray, geom: Geometry, max_iter: i
 
 def _no_packing_reason(radii: np.ndarray, geom: Geometry) -> str:
     """Why the relaxation failed: too many discs, or (few discs) the walls' shape."""
-    tan = math.tan(math.radians(geom.half_angle_deg))
-    phi = float(np.pi * (radii**2).sum()) / (geom.width * geom.length + tan * geom.length**2)
+    phi = geom.covered_fraction(radii)
     if phi > 0.5:
         return (
             f"the initial packing cannot be made overlap-free (the discs would cover {phi:.2g} "
@@ -302,31 +255,11 @@ def _no_packing_reason(radii: np.ndarray, geom: Geometry) -> str:
     )
 
 
-def _off_the_lid(x: np.ndarray, clearance: np.ndarray, geom: Geometry) -> np.ndarray | None:
-    """Displacements that move discs touching a periodic hopper's lid (y = L over
-    the shoulders, corners at (0, L) and (W0, L)) just clear of it; None if none does."""
-    dist = geom.lid_clearance(x[:, 0], x[:, 1])
-    hit = dist < clearance
-    if not hit.any():
-        return None
-    push = np.zeros_like(x)
-    i = np.flatnonzero(hit)
-    for corner in (0.0, geom.width):
-        d = x[i] - np.array([corner, geom.length])
-        norm = np.hypot(d[:, 0], d[:, 1])
-        # above the opening (0 < x < W0) the nearest point of the lid is a corner
-        near = (x[i, 0] > 0.0) & (x[i, 0] < geom.width) & np.isclose(norm, dist[i])
-        k = i[near]
-        u = d[near] / np.maximum(norm[near], 1e-12)[:, None]
-        push[k] = u * (clearance[k] - norm[near])[:, None] * 1.01
-    flat = (x[i, 0] <= 0.0) | (x[i, 0] >= geom.width)
-    push[i[flat], 1] = -(clearance[i[flat]] - dist[i[flat]]) * 1.01
-    return push
-
-
-def read_packing_csv(path: Path, geom: Geometry, density: float) -> Packing:
-    """``init = "file"``: CSV with a header and columns x,y,vx,vy,radius."""
-    columns = ("x", "y", "vx", "vy", "radius")
+def read_packing_csv(path: Path, geom: Geometry, density: float, mass_convention: str) -> Packing:
+    """``init = "file"``: CSV with a header and columns x,y,vx,vy,radius; masses by
+    ``mass_convention`` (``particles.mass``)."""
+    names = geom.coordinates
+    columns = (*names, *(f"v{c}" for c in names), "radius")
     try:
         with path.open(newline="") as fh:
             rows = list(csv.DictReader(fh))
@@ -355,13 +288,14 @@ def read_packing_csv(path: Path, geom: Geometry, density: float) -> Packing:
             f"particles.init_file {path}, line {row + 2} (particle {row + 1}): "
             f"{columns[col]} = {data[row, col]} is not a finite number"
         )
-    x, v, radius = data[:, :2].copy(), data[:, 2:4].copy(), data[:, 4].copy()
+    dim = len(names)
+    x, v, radius = data[:, :dim].copy(), data[:, dim : 2 * dim].copy(), data[:, 2 * dim].copy()
     if (radius <= 0).any():
         raise InputError(f"particles.init_file {path}: every radius must be positive")
     tol = FILE_MAX_OVERLAP_FRACTION * 2.0 * float(radius.mean())
     check_inside(x, radius, geom, str(path), tol)
     check_no_overlap(x, radius, geom, str(path), tol)
-    return Packing(x=x, v=v, radius=radius, density=density)
+    return Packing(x=x, v=v, radius=radius, density=density, mass_convention=mass_convention)
 
 
 def _header(path: Path) -> list[str] | None:
@@ -374,14 +308,10 @@ def check_inside(
     x: np.ndarray, radius: np.ndarray, geom: Geometry, where: str, tol: float = 0.0
 ) -> None:
     """Every disc inside [0, L) and inside the walls (overlapping them by at most ``tol``)."""
-    y = x[:, 1]
-    reach = radius - tol
-    lo, hi = geom.inner_x_limits(y, reach)  # perpendicular clearance from inclined walls
-    bad = (y < 0) | (y >= geom.length) | (x[:, 0] < lo) | (x[:, 0] > hi)
-    bad |= geom.lid_clearance(x[:, 0], y) < reach  # a periodic hopper's lid
+    bad = geom.outside(x, radius - tol)
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
-        at = f"({float(x[k, 0]):.6g}, {float(x[k, 1]):.6g})"
+        at = "(" + ", ".join(f"{float(c):.6g}" for c in x[k]) + ")"
         raise InputError(f"{where}: particle {k + 1} at {at} is outside the geometry")
 
 

@@ -99,3 +99,41 @@ def test_prepare_does_not_change_the_spec(tmp_path):
     assert spec == before
     assert prepared.spec["particles"]["count"] == prepared.packing.count == 100
     assert prepared.deck.model.particles.count == 100
+
+
+def test_the_decks_dimension_lines_come_from_the_geometry():
+    """``dimension``, the ``boundary`` flags (deck line and the box's dump form) and the 2-d
+    commands are the geometry's: a shape with other flags and no 2-d template changes
+    exactly those lines, so a 3-d class needs no edit of flow.lmp or the renderer."""
+    from dataclasses import dataclass
+
+    from granwaves.geometry import Tube
+
+    model = ScenarioModel.from_spec(scenario.load(WORKFLOWS / "tube.toml"))
+    packing = make_packing(model)
+    text = render(build_model(model, packing)).input_text
+    assert "\ndimension       2\n" in text and "\nfix             plane all enforce2d\n" in text
+    assert "\nboundary        f p p           # x bounded by walls" in text
+
+    @dataclass(frozen=True)
+    class Flagged(Tube):  # the same tube, told its z is fixed, in "3" dimensions
+        dimension = 3
+        lammps_boundary = "f p f"
+
+    flagged = build_model(
+        ScenarioModel(
+            Flagged(15.0, 1.0),
+            *(getattr(model, k) for k in ("particles", "contact", "wall", "run")),
+        ),
+        packing,
+    )
+    assert flagged.box.boundary == "ff pp ff"
+    other = render(flagged).input_text
+    changed = [(a, b) for a, b in zip(text.splitlines(), other.splitlines(), strict=True) if a != b]
+    assert changed == [
+        ("dimension       2", "dimension       3"),
+        (
+            "boundary        f p p           # x bounded by walls, y periodic, z periodic (2-d)",
+            "boundary        f p f           # x bounded by walls, y periodic, z periodic (2-d)",
+        ),
+    ]

@@ -14,9 +14,10 @@ from conftest import granwaves
 from granwaves import scenario
 from granwaves.deck import build_deck, contact_mapping
 from granwaves.deck.reader import data_box
-from granwaves.dumpbins import fields_from_dump, open_dump
+from granwaves.dumpbins import fields_from_dump, open_dump, read_dump
 from granwaves.engines.lammps_engine import split_run
 from granwaves.engines.lammps_session import new_lammps
+from granwaves.errors import InputError
 from granwaves.fields import Fields
 from granwaves.model import ScenarioModel
 from granwaves.packing import make_packing
@@ -56,6 +57,29 @@ def test_fields_match_design(short_tube_run):
     assert np.allclose(f.time, np.arange(nt) * 100 * 5e-5)
     assert np.isnan(f.vy[f.count == 0]).all()
     assert f.wall_fy.shape == (nt, nb) and f.mass.shape == (nt, nb) and f.gravity == 981.0
+
+
+def test_read_dump_gives_the_text_in_double_precision(tmp_path, short_tube_run):
+    """The one dump reader (MDAnalysis) returns every column as the text says it, to the
+    last digit: positions agree with an independent parse of the frames to 0 ulp, where
+    MDAnalysis's own float32 positions do not; a dump cut short names its frame."""
+    path = short_tube_run / "dump.lammpstrj"
+    d = read_dump(path)
+    lines = path.read_text().splitlines()
+    n, columns = int(lines[3]), lines[8].split()[2:]
+    frames = len(lines) // (9 + n)
+    rows = [ln.split() for k in range(frames) for ln in lines[k * (9 + n) + 9 : (k + 1) * (9 + n)]]
+    text = np.array(rows, dtype=float).reshape(frames, n, len(columns))
+    assert list(d) == ["step", *columns] and d["x"].shape == (frames, n)
+    for c, name in enumerate(columns):
+        assert np.array_equal(d[name], text[:, :, c]), name
+    assert np.array_equal(d["step"], np.arange(frames) * 100)
+    last = open_dump(path, dt=1.0).trajectory[-1]
+    assert not np.array_equal(last.positions[:, 1].astype(float), d["y"][-1])  # float32
+    cut = tmp_path / "cut.lammpstrj"
+    cut.write_text("\n".join(lines[: 2 * (9 + n) + 20]) + "\n")
+    with pytest.raises(InputError, match="frame 3 is cut"):
+        read_dump(cut)
 
 
 def test_count_conserved_flow_downward_and_discs_stay_inside(short_tube_run):

@@ -187,7 +187,7 @@ def _wall_gaps(d):
 
 
 def test_hopper_discs_stay_inside_the_inclined_walls(hop_run):
-    from granwaves.validate.dumps import read_dump
+    from granwaves.dumpbins import read_dump
 
     _, out = hop_run
     d = read_dump(out / "dump.lammpstrj")
@@ -203,7 +203,7 @@ def test_hopper_discs_stay_inside_the_inclined_walls(hop_run):
 
 
 def test_hopper_wall_force_where_discs_touch_the_walls(hop_run):
-    from granwaves.validate.dumps import read_dump
+    from granwaves.dumpbins import read_dump
 
     _, out = hop_run
     d = read_dump(out / "dump.lammpstrj")
@@ -224,7 +224,7 @@ def test_hopper_wall_force_where_discs_touch_the_walls(hop_run):
 
 def test_hopper_conserves_discs_and_counts_the_outflow(hop_run):
     from granwaves.binsfile import read_outflow_file
-    from granwaves.validate.dumps import read_dump
+    from granwaves.dumpbins import read_dump
 
     kind, out = hop_run
     f = Fields.load(out / "fields.npz")

@@ -41,7 +41,8 @@ SPHERE_DT = "run.dt=2.5e-5"
 
 def test_particle_mass_closed_forms():
     r = np.array([0.05, 0.1, 0.137])
-    assert np.array_equal(particle_mass(r, 2.5), math.pi * r * r * 2.5)
+    # LAMMPS's density/disc order of operations, bit for bit
+    assert np.array_equal(particle_mass(r, 2.5, "disc"), math.pi * r * r * 2.5)
     np.testing.assert_allclose(particle_mass(r, 2.5, "disc"), 2.5 * np.pi * r**2, rtol=1e-15)
     np.testing.assert_allclose(
         particle_mass(r, 2.5, "sphere"), 2.5 * 4.0 / 3.0 * np.pi * r**3, rtol=1e-15

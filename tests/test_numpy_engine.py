@@ -13,12 +13,11 @@ from conftest import SHORT_TUBE, granwaves
 from granwaves import scenario
 from granwaves.deck import lammps_equal
 from granwaves.deck.reader import DeckOutputs
-from granwaves.dumpbins import fields_from_dump, open_dump
+from granwaves.dumpbins import fields_from_dump, open_dump, read_dump
 from granwaves.engines.numpy_engine import NumpyEngine, deck_contacts
 from granwaves.fields import Fields
 from granwaves.model import ScenarioModel
 from granwaves.rundir import read_spec
-from granwaves.validate.dumps import read_dump
 
 #: DESIGN.md "Run directory" (log.lammps is the lammps engine's own) plus the pictures.
 RUN_FILES = (

@@ -35,6 +35,7 @@ from granwaves.contact import (
 from granwaves.deck import lammps_equal
 from granwaves.deck.canonical import canonical_commands
 from granwaves.deck.reader import DeckOutputs, deck_type_coefficients
+from granwaves.dumpbins import read_dump
 from granwaves.engines.lammps_engine import split_run
 from granwaves.engines.lammps_session import load_lammps, new_lammps
 from granwaves.engines.numpy_engine import NumpyEngine
@@ -43,7 +44,6 @@ from granwaves.model import ScenarioModel
 from granwaves.overlaps import without_record
 from granwaves.packing import make_packing
 from granwaves.runner import prepare
-from granwaves.validate.dumps import read_dump
 
 #: sha256 of (the deck's LAMMPS commands, particles.data) rendered by the code *before*
 #: radius classes existed (commit 38966f3) from ``scenario.load(None, sets)`` (the third

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from granwaves.geometry import particle_mass
+from granwaves.model.schema import DEFAULT_MASS
 
 
 @dataclass(frozen=True)
@@ -47,7 +48,7 @@ def janssen_profile(
     density: float,
     gravity: float,
     bin_height: float = 1.0,
-    mass: str = "disc",
+    mass: str = DEFAULT_MASS,
 ) -> Profile:
     """The wall normal stress profile of a settled column (``settled.csv``)."""
 

@@ -77,7 +77,7 @@ class Box:
     x: tuple[float, float]
     y: tuple[float, float]
     z: tuple[float, float]  # the geometry's z_extent (2-d: a unit slab)
-    boundary: str = "ff pp pp"  # boundary f p p: walls in x, y periodic, z periodic (2-d)
+    boundary: str  # the geometry's dump_boundary, e.g. "ff pp pp" (boundary f p p)
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,7 +91,7 @@ class Particles:
     density: float  # disc: areal, m = density pi r^2; sphere: m = 4/3 density pi r^3
     types: np.ndarray
     ntypes: int
-    mass_convention: str = "disc"
+    mass_convention: str  # particles.mass
 
     @property
     def count(self) -> int:
@@ -410,4 +410,4 @@ def data_box(packing: Packing, geom: Geometry, y_high: float | None = None) -> B
     pad = max(4.0 * float(packing.radius.max()), 0.1 * (hi - lo))
     top = geom.length if y_high is None else y_high
     x = (lammps_number(lo - pad), lammps_number(hi + pad))
-    return Box(x, (0.0, lammps_number(top)), geom.z_extent)
+    return Box(x, (0.0, lammps_number(top)), geom.z_extent, geom.dump_boundary)

@@ -417,8 +417,8 @@ class ParsedDeck:
     types: np.ndarray
     pair_k_N: tuple[tuple[float, ...], ...] | None
     wall_k_N: tuple[float, ...] | None
-    mass_convention: str = "disc"  # from ``set group all <keyword> ${density}``
-    density: float = 1.0
+    mass_convention: str  # from ``set group all <keyword> ${density}``
+    density: float
 
 
 def deck_masses(input_text: str) -> tuple[str, float]:

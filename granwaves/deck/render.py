@@ -5,16 +5,17 @@ LAMMPS index variables, so ``lmp -in deck.lmp -var gamma_n 1000`` works on a clu
 without Python. The contact law is mapped as in :mod:`granwaves.contact`
 (docs/design.md, "The LAMMPS mapping").
 
-Recipes (``lammps_templates/``): ``flow.lmp`` is the skeleton of every deck;
-``walls_tube.lmp`` (``fix wall/gran xplane``) or ``walls_hopper.lmp`` (hoppers of any
-theta, periodic or open, and open tubes: two ``region plane`` half-planes under ``fix
-wall/gran/region``, the periodic hopper's lid, the open bottom's parking) fill its
-geometry places; ``contact.lmp`` names the contact model once (its ``[model]``
-section) and holds the classes: K = 0 is one class holding every disc at the mean
-mapping, K >= 1 radius classes (:func:`granwaves.contact.radius_classes`) one atom type
-per class, one ``pair_coeff a b`` per type pair (k_N computed inside LAMMPS from the
-classes' reference radii, so ``-var kn`` rescales them) and one wall fix per class,
-whose per-atom forces are summed into ``v_wall_fx`` / ``v_wall_fy``.
+Recipes (``lammps_templates/``): ``flow.lmp`` is the skeleton of every deck; the
+geometry names its space (``plane.lmp``: dimension, boundary, the 2-d-only commands) and
+its walls' recipe, ``walls_tube.lmp`` (``fix wall/gran xplane``) or ``walls_hopper.lmp``
+(hoppers of any theta, periodic or open, and open tubes: two ``region plane``
+half-planes under ``fix wall/gran/region``, the periodic hopper's lid, the open bottom's
+parking), which fill its geometry places; ``contact.lmp`` names the contact model once
+(its ``[model]`` section) and holds the classes: K = 0 is one class holding every disc
+at the mean mapping, K >= 1 radius classes (:func:`granwaves.contact.radius_classes`)
+one atom type per class, one ``pair_coeff a b`` per type pair (k_N computed inside
+LAMMPS from the classes' reference radii, so ``-var kn`` rescales them) and one wall fix
+per class, whose per-atom forces are summed into ``v_wall_fx`` / ``v_wall_fy``.
 """
 
 from __future__ import annotations
@@ -29,9 +30,6 @@ from granwaves.model import ScenarioModel
 from granwaves.normal_law import NormalLaw, normal_law
 from granwaves.packing import Packing
 from granwaves.rundir import DATA_FILE, DECK_FILE, atomic_write_text
-
-#: the walls' LAMMPS style -> their template (lammps_templates/)
-WALL_TEMPLATES = {"xplane": "walls_tube.lmp", "halfplanes": "walls_hopper.lmp"}
 
 #: ``particles.mass`` -> how the deck's comments and the data file's title say it
 MASS_NOTE = {"disc": "density*pi*r^2", "sphere": "4/3*density*pi*r^3"}
@@ -204,11 +202,11 @@ def _sum(classes: list[ContactClass], column: int, fixes: tuple[str, ...]) -> st
 
 
 def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, str]:
-    """The places of flow.lmp that the geometry's recipe fills."""
-    geom, recipe = (
-        model.geometry,
-        WALL_TEMPLATES[model.walls.style],
-    )
+    """The places of flow.lmp that the geometry's recipe (``Geometry.wall_template``) fills:
+    walls that need nothing more than their fixes (the periodic tube), or the half-planes
+    with the periodic hopper's lid and the open bottom's parking."""
+    geom, recipe = model.geometry, model.geometry.wall_template
+    numbers = {name: _num(value) for name, value in geom.deck_parameters().items()}
 
     def part(name: str, values: dict | None = None) -> str:
         return templates.section(recipe, name, values)
@@ -231,10 +229,10 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
             else "wall_fx, wall_fy = wall force on each disc"
         ),
     }
-    if model.walls.style == "xplane":
+    if model.walls.style != "halfplanes":
         walls_sums = "" if fx.startswith("f_") else part("sums", sums)
         values.update(
-            parameters=part("parameters", {"width": _num(geom.width)}),
+            parameters=part("parameters", numbers),
             system_note="",
             walls=part("walls", {"fixes": fixes, "sums": walls_sums}).rstrip("\n"),
             boundary="",
@@ -249,12 +247,7 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
     else:
         extra = {"y_out": _num(park.y_out), "park_x0": _num(park.x0)}
         extra.update(park_y0=_num(park.y0), park_pitch=_num(park.pitch), park_cols=park.cols)
-    extra.update(
-        length=_num(geom.length),
-        width=_num(geom.width),
-        half_angle=_num(geom.half_angle_deg),
-        open=0 if park is None else 1,
-    )
+    extra.update(numbers, open=0 if park is None else 1)
     lid = ("walls", "lid_left", "lid_right")
     lid_fixes = "\n".join(
         part("lid_fix", {"suffix": c.suffix, "group": c.group, "model": _wall_model(model, c)})
@@ -279,6 +272,18 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
         thermo="v_n_in ",
     )
     return values
+
+
+def space_values(model: DeckModel) -> dict[str, object]:
+    """The places of flow.lmp that the geometry's dimension fills (its space template:
+    ``plane.lmp`` in 2-d): ``dimension``, the ``boundary`` line, the 2-d-only commands."""
+    geom = model.geometry
+    flags = {"flags": geom.lammps_boundary}
+    return {
+        "dimension": geom.dimension,
+        "space_boundary": templates.section(geom.space_template, "boundary", flags),
+        "space_planar": templates.section(geom.space_template, "planar"),
+    }
 
 
 def render(model: DeckModel) -> Deck:
@@ -334,6 +339,7 @@ def render(model: DeckModel) -> Deck:
         "dump_colnames": colnames,
         "dump_format": DUMP_FORMAT,
         **geometry_values(model, classes),
+        **space_values(model),
     }
     text = templates.render("flow.lmp", values)
     return Deck(text, data_file_text(model), model)
@@ -370,8 +376,9 @@ def data_file_text(model: DeckModel) -> str:
     """LAMMPS data file, ``atom_style sphere``: id type diameter density x y z + velocities,
     the box of ``model.box`` (:func:`granwaves.deck.model.data_box`)."""
     p, box = model.particles, model.box
+    what = templates.section(model.geometry.space_template, "particles")
     lines = [
-        f"granwaves particles (2-d discs; mass set in the deck as {MASS_NOTE[p.mass_convention]})",
+        f"granwaves particles ({what}; mass set in the deck as {MASS_NOTE[p.mass_convention]})",
         "",
         f"{p.count} atoms",
         f"{p.ntypes} atom types",

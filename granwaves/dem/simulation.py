@@ -35,6 +35,7 @@ from granwaves.dem.neighbors import (
 )
 from granwaves.dem.state import ParticleState
 from granwaves.dem.walls import WALL_GRAN_REGION, StraightWall, tube_walls
+from granwaves.model.schema import DEFAULT_MASS
 from granwaves.normal_law import normal_law
 
 ExternalForce = Callable[["ReferenceDEM"], np.ndarray] | np.ndarray | None
@@ -94,7 +95,7 @@ class ReferenceDEM:
         types: np.ndarray | None = None,
         pair_k_N: np.ndarray | None = None,
         wall_k_N: np.ndarray | None = None,
-        mass_convention: str = "disc",
+        mass_convention: str = DEFAULT_MASS,
         tangential: tuple[str, str] = ("lammps", "lammps"),
     ) -> None:
         self.state = ParticleState.from_arrays(

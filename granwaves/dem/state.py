@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from granwaves.geometry import particle_mass
+from granwaves.model.schema import DEFAULT_MASS
 
 
 @dataclass
@@ -39,7 +40,7 @@ class ParticleState:
         density: float = 1.0,
         ids: np.ndarray | None = None,
         types: np.ndarray | None = None,
-        mass_convention: str = "disc",
+        mass_convention: str = DEFAULT_MASS,
     ) -> ParticleState:
         """Copy and validate arrays; ``mass`` defaults to :func:`particle_mass` of ``density``
         and ``mass_convention`` (``particles.mass``: disc or sphere), ``types`` to 1."""

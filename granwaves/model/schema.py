@@ -173,6 +173,10 @@ DEFAULTS: dict[str, dict[str, Any]] = {
     section: {name: key.default for name, key in table.items()} for section, table in SCHEMA.items()
 }
 
+#: ``particles.mass`` of a scenario that does not say (the default of functions that work on
+#: particles outside a scenario: the reference DEM, validation cases, the Janssen profile)
+DEFAULT_MASS: str = DEFAULTS["particles"]["mass"]
+
 #: dotted key -> allowed values, for the keys that take one of a few names.
 CHOICES: dict[str, tuple[str, ...]] = {
     f"{section}.{name}": key.choices

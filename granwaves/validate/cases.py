@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granwaves.model.schema import DEFAULT_MASS
 from granwaves.rundir import DUMP_FILE
 from granwaves.validate.common import collision_spec as _collision_spec
 from granwaves.validate.common import contact_crossings as _crossings
@@ -80,7 +81,7 @@ def collision(
     gear: bool = True,
     tol: float = COLLISION_TOL,
     labels: tuple[str, ...] | None = None,
-    mass: str = "disc",
+    mass: str = DEFAULT_MASS,
 ) -> dict:
     """Head-on collision of two mean discs (``kind="pair"``) or a mean disc on a side wall
     (``"wall"``), no gravity, every engine (or those in ``labels``) against the contact
@@ -206,7 +207,11 @@ def friction(workdir: Path, kind: str = "sticking", gear: bool = True) -> dict:
     delta = (load / (lammps_equal(wall.k_N) * math.sqrt(r))) ** (2.0 / 3.0)
     y0 = 0.5 * length
     packing = Packing(
-        x=np.array([[r - delta, y0]]), v=np.zeros((1, 2)), radius=np.array([r]), density=1.0
+        x=np.array([[r - delta, y0]]),
+        v=np.zeros((1, 2)),
+        radius=np.array([r]),
+        density=1.0,
+        mass_convention=scenario.particles.mass,
     )
     deck = build_deck(scenario, packing)
     trajs = {

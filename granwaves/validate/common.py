@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from granwaves.model.schema import DEFAULT_MASS
+
 
 def load_spec(sets: list[str]) -> dict:
     """The default scenario with ``--set``-style overrides."""
@@ -56,7 +58,7 @@ def write_init_csv(path: Path, rows: list[tuple[float, ...]]) -> Path:
 
 
 def collision_spec(
-    csv: Path, length: float, r: float, dt: float, steps: int, mass: str = "disc"
+    csv: Path, length: float, r: float, dt: float, steps: int, mass: str = DEFAULT_MASS
 ) -> dict:
     """Two discs (or one and a wall) from ``csv``: no gravity, every step sampled."""
     return load_spec(
@@ -79,7 +81,7 @@ def collision_spec(
 def measure_collision(dump: Path, kind: str, r: float) -> dict:
     """Overlap per step and restitution of a two-disc (``pair``, along y) or a
     disc-wall (``wall``, the wall x = 0) collision from its dump."""
-    from granwaves.validate.dumps import read_dump
+    from granwaves.dumpbins import read_dump
 
     d = read_dump(dump)
     t = d["step"] * 1.0

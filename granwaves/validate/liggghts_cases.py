@@ -179,7 +179,7 @@ MEASURED = ("flow_velocity", "velocity_fluctuation", "transverse_profile")
 def wall_contacts(dump: Path, scenario: ScenarioModel) -> dict:
     """Disc-wall contacts per dump frame after the transient, and their mean
     sqrt(R* delta) (the factor LIGGGHTS' damping carries), time-averaged."""
-    from granwaves.validate.dumps import read_dump
+    from granwaves.dumpbins import read_dump
 
     d = read_dump(dump)
     keep = d["step"] * scenario.run.dt >= cases.TRANSIENT_S
@@ -213,9 +213,9 @@ def impact_speeds(dump: Path, scenario: ScenarioModel) -> dict:
     error (LIGGGHTS - paper) at them (:func:`granwaves.liggghts.mapping.restitution_table`)."""
     from scipy.spatial import cKDTree
 
+    from granwaves.dumpbins import read_dump
     from granwaves.geometry import disc_mass
     from granwaves.liggghts.mapping import map_contact, reference_speed, restitution_table
-    from granwaves.validate.dumps import read_dump
 
     d = read_dump(dump)
     r_mean, rho = scenario.particles.radius_mean, scenario.particles.density

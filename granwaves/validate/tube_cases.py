@@ -39,8 +39,8 @@ def tube_statistics(run_dir: Path, scenario: ScenarioModel, blocks: int) -> dict
     |v - <v>| per frame (dump); ``density_profile``: mean discs per bin along y (fields);
     ``transverse_profile``: discs per unit width in X_BINS bins across the tube (dump).
     """
+    from granwaves.dumpbins import read_dump
     from granwaves.fields import Fields
-    from granwaves.validate.dumps import read_dump
 
     f = Fields.load(run_dir / FIELDS_FILE)
     keep = f.time >= TRANSIENT_S
