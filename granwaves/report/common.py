@@ -20,7 +20,7 @@ from granwaves.analysis.options import AnalysisOptions
 from granwaves.analysis.pipeline import analyze_point
 from granwaves.analysis.result import Analysis
 from granwaves.model import ScenarioModel
-from granwaves.rundir import MANIFEST_FILE
+from granwaves.rundir import MANIFEST_FILE, read_manifest
 from granwaves.stats import AGREE_SIGMA, RunMean, mean_over_runs, z_score
 from granwaves.sweep.plan import Point
 
@@ -113,8 +113,7 @@ class PointGroup:
     def failures(self, wf) -> list[str]:
         out = []
         for p in self.points:
-            m = wf.run_dir(p) / MANIFEST_FILE
-            manifest = json.loads(m.read_text()) if m.exists() else {}
+            manifest = read_manifest(wf.run_dir(p)) or {}
             if manifest.get("status") == "failed":
                 out.append(str(manifest.get("error") or "failed"))
         return out

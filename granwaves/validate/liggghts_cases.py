@@ -44,10 +44,8 @@ def liggghts_available() -> str | None:
 
 def collision(workdir: Path, kind: str = "pair", speeds=SPEEDS, dt: float = COLLISION_DT) -> dict:
     """LIGGGHTS collisions vs solve_ivp of hertz/stiffness, and vs the paper's law."""
-    import json
-
     from granwaves.liggghts.mapping import collision as ode
-    from granwaves.model import ScenarioModel
+    from granwaves.rundir import read_manifest
 
     t_start = time.perf_counter()
     base = ScenarioModel.from_spec({})  # the defaults: the paper's discs
@@ -70,7 +68,7 @@ def collision(workdir: Path, kind: str = "pair", speeds=SPEEDS, dt: float = COLL
         spec = common.collision_spec(csv, 2.0, r, dt, steps)
         run_dir = work / "run"
         common.run_engine(spec, run_dir, "liggghts", "verlet")
-        coeff = json.loads((run_dir / "manifest.json").read_text())["liggghts_coefficients"]
+        coeff = (read_manifest(run_dir, strict=True) or {})["liggghts_coefficients"]
         c = coeff["1-1"] if kind == "pair" else coeff["1-2"]
         ref = ode("liggghts", c["k_n"], c["gamma_n"], r_eff, m_eff, v)
         got = common.measure_collision(run_dir / "dump.lammpstrj", kind, r)
