@@ -60,6 +60,8 @@ def _specs():
     sphere = ['particles.mass="sphere"', "particles.density=2.5", "run.dt=2e-5"]
     yield "tube_sphere", scenario.load(WORKFLOWS / "tube.toml", sphere)
     yield "open_hopper_sphere", scenario.load(WORKFLOWS / "open_hopper.toml", sphere)
+    linear = ['contact.normal="linear"', "contact.kn=1e5", "wall.kn=1e5", "run.radius_classes=3"]
+    yield "hopper_linear_classes3", scenario.load(WORKFLOWS / "hopper.toml", linear)
 
 
 CASES = dict(_specs())

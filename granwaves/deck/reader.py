@@ -20,6 +20,7 @@ import numpy as np
 
 from granwaves.deck.model import LAMMPS_MASS_KEYWORD, Bins, Box, Dump, Parking, Walls, lammps_equal
 from granwaves.errors import RunFailed
+from granwaves.normal_law import NORMAL_LAWS
 
 _AVE_CHUNK_KEYWORDS = {
     "norm",
@@ -112,8 +113,12 @@ def deck_type_coefficients(text: str) -> TypeCoefficients | None:
     coeffs = [ln.split() for ln in lines if re.match(r"^pair_coeff\s", ln)]
     if all(c[1:3] == ["*", "*"] for c in coeffs):
         return None
-    if any("*" in c[1] or "*" in c[2] or c[3] != "hertz" for c in coeffs):
-        raise RunFailed("deck.lmp: expected 'pair_coeff a b hertz k_N ...' for every type pair")
+    words = {law.lammps_word for law in NORMAL_LAWS.values()}
+    if any("*" in c[1] or "*" in c[2] or c[3] not in words for c in coeffs):
+        raise RunFailed(
+            "deck.lmp: expected 'pair_coeff a b <normal law> k_N ...' for every type pair "
+            f"(the laws: {', '.join(sorted(words))})"
+        )
     if len({tuple(c[5:]) for c in coeffs}) != 1:
         raise RunFailed("deck.lmp: pair_coeff lines that differ in more than k_N")
     k = max(max(int(c[1]), int(c[2])) for c in coeffs)
@@ -130,13 +135,13 @@ def deck_type_coefficients(text: str) -> TypeCoefficients | None:
     rest = set()
     for ln in lines:
         m = re.match(
-            r"^fix\s+\S+\s+(\S+)\s+wall/gran(?:/region)?\s+granular\s+hertz\s+(\S+)\s+(.*)$", ln
+            r"^fix\s+\S+\s+(\S+)\s+wall/gran(?:/region)?\s+granular\s+(\S+)\s+(\S+)\s+(.*)$", ln
         )
-        if m:
-            rest.add(m.group(3))
+        if m and m.group(2) in words:
+            rest.add(m.group(4))
             if m.group(1) not in groups:
                 raise RunFailed(f"deck.lmp: a wall fix on group {m.group(1)}, not one class")
-            wall[groups[m.group(1)] - 1] = _coefficient(m.group(2), formulas, variables)
+            wall[groups[m.group(1)] - 1] = _coefficient(m.group(3), formulas, variables)
     if len(rest) > 1:
         raise RunFailed("deck.lmp: class wall fixes that differ in more than k_N")
     if np.isnan(pair).any() or np.isnan(wall).any():

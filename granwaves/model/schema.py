@@ -10,13 +10,15 @@ from dataclasses import dataclass
 from typing import Any
 
 from granwaves.geometry import MASS_CONVENTIONS
+from granwaves.normal_law import NORMAL_LAWS
 
 #: contact.tangential / wall.tangential: LAMMPS's truncated linear_history spring, or the
 #: paper's total-shear-displacement law (eq. eq:fshear; the numpy engine only)
 TANGENTIAL_LAWS = ("lammps", "paper")
 
-#: contact.normal: the names of granwaves.normal_law.NORMAL_LAWS
-NORMAL_LAW_NAMES = ("hertz", "linear")
+#: contact.normal: the names of granwaves.normal_law.NORMAL_LAWS (a law added there is a
+#: choice here)
+NORMAL_LAW_NAMES = tuple(NORMAL_LAWS)
 
 
 @dataclass(frozen=True)
