@@ -94,6 +94,32 @@ class Geometry(ABC):
         """Walls parallel to the flow: a start with no agitation never has a contact."""
         return self.half_angle_deg == 0
 
+    #: what ``geometry.width`` is for the shape (in error messages)
+    width_name: ClassVar[str] = "width"
+
+    @classmethod
+    def check_section(cls, table: dict, largest_diameter: float) -> None:
+        """InputError naming the key when a resolved ``[geometry]`` table of this kind is
+        impossible: its angle (:meth:`check_angle`), or no room across for the largest
+        particle (``largest_diameter`` = 2 (radius_mean + 3 radius_sd))."""
+        cls.check_angle(table["half_angle_deg"])
+        if table["width"] <= largest_diameter:
+            raise InputError(
+                f"geometry.width={table['width']} ({cls.width_name}) is not wider than the "
+                f"largest particle (diameter {largest_diameter:.4g} = 2 (radius_mean + 3 "
+                "radius_sd))"
+            )
+
+    @classmethod
+    @abstractmethod
+    def check_angle(cls, theta: float) -> None:
+        """InputError unless ``geometry.half_angle_deg`` suits the shape."""
+
+    @property
+    def area(self) -> float:
+        """The domain's area over [0, L): W0 L + tan(theta) L^2 (a trapezoid for hoppers)."""
+        return self.width * self.length + self.tan_theta * self.length**2
+
     @classmethod
     def from_section(cls, table: dict) -> Geometry:
         """The shape of a resolved ``[geometry]`` table of its kind."""
@@ -226,8 +252,7 @@ class Geometry(ABC):
     def covered_fraction(self, radii: np.ndarray) -> float:
         """The fraction of the domain's area the discs cover (the sum of pi r^2 over
         W0 L + tan(theta) L^2)."""
-        area = self.width * self.length + self.tan_theta * self.length**2
-        return float(np.pi * (radii**2).sum()) / area
+        return float(np.pi * (radii**2).sum()) / self.area
 
     def touches_lid(self, x: np.ndarray, clearance: np.ndarray) -> np.ndarray:
         """Which centres ``x`` are closer than ``clearance`` to a periodic hopper's lid."""
@@ -287,6 +312,11 @@ class Tube(Geometry):
 
     kind: ClassVar[str] = "tube"
 
+    @classmethod
+    def check_angle(cls, theta: float) -> None:
+        if theta != 0:
+            raise InputError('geometry.half_angle_deg must be 0 for a tube; use kind = "hopper"')
+
     @property
     def half_angle_deg(self) -> float:
         return 0.0
@@ -303,6 +333,12 @@ class Hopper(Geometry):
 
     half_angle: float = 0.0
     kind: ClassVar[str] = "hopper"
+    width_name: ClassVar[str] = "bottom opening"
+
+    @classmethod
+    def check_angle(cls, theta: float) -> None:
+        if not 0 <= theta < 90:
+            raise InputError(f"geometry.half_angle_deg must be in [0, 90), got {theta}")
 
     @property
     def half_angle_deg(self) -> float:

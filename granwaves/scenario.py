@@ -249,18 +249,8 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
         raise InputError(
             f"run.bin_height={run['bin_height']} is larger than geometry.length={g['length']}"
         )
-    theta = g["half_angle_deg"]
-    if g["kind"] == "tube" and theta != 0:
-        raise InputError('geometry.half_angle_deg must be 0 for a tube; use kind = "hopper"')
-    if g["kind"] == "hopper" and not 0 <= theta < 90:
-        raise InputError(f"geometry.half_angle_deg must be in [0, 90), got {theta}")
     _, r_max = radius_bounds(p["radius_mean"], p["radius_sd"])
-    if g["width"] <= 2 * r_max:
-        what = "width" if g["kind"] == "tube" else "bottom opening"
-        raise InputError(
-            f"geometry.width={g['width']} ({what}) is not wider than the largest particle "
-            f"(diameter {2 * r_max:.4g} = 2 (radius_mean + 3 radius_sd))"
-        )
+    type(model.geometry).check_section(g, 2 * r_max)  # the shape's own rules
     check_area_fraction(model)
     if p["init"] == "file":
         if not p["init_file"]:
@@ -278,9 +268,8 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
 def area_fraction(model: ScenarioModel) -> float:
     """Expected area fraction of ``particles.count`` discs, pi N <r^2> / area."""
     g, p = model.geometry, model.particles
-    area = g.width * g.length + g.tan_theta * g.length**2  # a trapezoid for hoppers
     mean_sq = p.radius_mean**2 + p.radius_sd**2
-    return p.count * math.pi * mean_sq / area
+    return p.count * math.pi * mean_sq / g.area
 
 
 def check_area_fraction(model: ScenarioModel) -> None:

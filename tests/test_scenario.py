@@ -160,3 +160,23 @@ def test_dt_from_contact_gives_the_papers_dt_and_keeps_durations():
     assert hard["run"]["steps"] % hard["run"]["sample_every"] == 0
     with pytest.raises(InputError, match="run.steps_per_contact"):
         scenario.load(None, ["run.dt_from_contact=true", "run.steps_per_contact=0"])
+
+
+@pytest.mark.parametrize(
+    ("sets", "message"),
+    [
+        (["geometry.half_angle_deg=5.0"], "must be 0 for a tube"),
+        (['geometry.kind="hopper"', "geometry.half_angle_deg=90.0"], r"in \[0, 90\), got 90"),
+        (['geometry.kind="hopper"', "geometry.half_angle_deg=-1.0"], r"in \[0, 90\), got -1"),
+        (["geometry.width=0.3"], r"geometry.width=0.3 \(width\) is not wider"),
+        (['geometry.kind="hopper"', "geometry.width=0.3"], r"\(bottom opening\) is not wider"),
+    ],
+)
+def test_each_geometry_checks_its_own_numbers(sets, message):
+    """The shape's rules (Geometry.check_section): a tube's angle is 0, a hopper's in
+    [0, 90); the width (a hopper's bottom opening) wider than the largest particle,
+    2 (0.1 + 3 * 0.02) = 0.32 cm."""
+    with pytest.raises(InputError, match=message):
+        scenario.load(None, sets)
+    if any("width" in s for s in sets):  # just wide enough: accepted
+        scenario.load(None, [s.replace("0.3", "0.33") for s in sets] + ["particles.count=50"])

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from granwaves.geometry import MASS_CONVENTIONS
+from granwaves.geometry import GEOMETRIES, MASS_CONVENTIONS
 from granwaves.normal_law import NORMAL_LAWS
 
 #: contact.tangential / wall.tangential: LAMMPS's truncated linear_history spring, or the
@@ -39,7 +39,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "",
             "tube: a vertical channel of constant width; hopper: two walls opening "
             "upward at geometry.half_angle_deg",
-            ("tube", "hopper"),
+            tuple(GEOMETRIES),
         ),
         "length": Key(15.0, "cm", "height L of the domain (paper: L = 15)"),
         "width": Key(1.0, "cm", "tube width W, or the hopper's bottom opening W0 (paper: 1)"),
