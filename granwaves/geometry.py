@@ -279,6 +279,11 @@ class Geometry(ABC):
         push[i[flat], 1] = -(clearance[i[flat]] - dist[i[flat]]) * 1.01
         return push
 
+    def expected_fraction(self, count: int, radius_mean: float, radius_sd: float) -> float:
+        """The fraction of the area ``count`` discs of Gaussian radii would cover:
+        pi N <r^2> / area, <r^2> = mean^2 + sd^2 (:func:`granwaves.scenario.area_fraction`)."""
+        return count * math.pi * (radius_mean**2 + radius_sd**2) / self.area
+
     @property
     def _cos_theta(self) -> float:
         """cos(theta): 1.0 exactly for a tube, so tube packings are unchanged bit for bit."""

@@ -268,8 +268,7 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
 def area_fraction(model: ScenarioModel) -> float:
     """Expected area fraction of ``particles.count`` discs, pi N <r^2> / area."""
     g, p = model.geometry, model.particles
-    mean_sq = p.radius_mean**2 + p.radius_sd**2
-    return p.count * math.pi * mean_sq / g.area
+    return g.expected_fraction(p.count, p.radius_mean, p.radius_sd)
 
 
 def check_area_fraction(model: ScenarioModel) -> None:

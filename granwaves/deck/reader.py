@@ -115,10 +115,7 @@ def deck_type_coefficients(text: str) -> TypeCoefficients | None:
         return None
     words = {law.lammps_word for law in NORMAL_LAWS.values()}
     if any("*" in c[1] or "*" in c[2] or c[3] not in words for c in coeffs):
-        raise RunFailed(
-            "deck.lmp: expected 'pair_coeff a b <normal law> k_N ...' for every type pair "
-            f"(the laws: {', '.join(sorted(words))})"
-        )
+        raise RunFailed(f"deck.lmp: expected 'pair_coeff a b <{'|'.join(sorted(words))}> k_N ...'")
     if len({tuple(c[5:]) for c in coeffs}) != 1:
         raise RunFailed("deck.lmp: pair_coeff lines that differ in more than k_N")
     k = max(max(int(c[1]), int(c[2])) for c in coeffs)
