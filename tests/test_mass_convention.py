@@ -23,7 +23,8 @@ from granwaves.contact import hertz_contact_time
 from granwaves.deck import build_deck
 from granwaves.deck.reader import parse
 from granwaves.dumpbins import fields_from_dump
-from granwaves.engines.lammps_engine import new_lammps, split_run
+from granwaves.engines.lammps_engine import split_run
+from granwaves.engines.lammps_session import new_lammps
 from granwaves.engines.numpy_engine import NumpyEngine
 from granwaves.errors import InputError
 from granwaves.fields import Fields
@@ -41,7 +42,8 @@ SPHERE_DT = "run.dt=2.5e-5"
 
 def test_particle_mass_closed_forms():
     r = np.array([0.05, 0.1, 0.137])
-    assert np.array_equal(particle_mass(r, 2.5), math.pi * r * r * 2.5)
+    # LAMMPS's density/disc order of operations, bit for bit
+    assert np.array_equal(particle_mass(r, 2.5, "disc"), math.pi * r * r * 2.5)
     np.testing.assert_allclose(particle_mass(r, 2.5, "disc"), 2.5 * np.pi * r**2, rtol=1e-15)
     np.testing.assert_allclose(
         particle_mass(r, 2.5, "sphere"), 2.5 * 4.0 / 3.0 * np.pi * r**3, rtol=1e-15

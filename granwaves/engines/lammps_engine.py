@@ -30,12 +30,7 @@ from granwaves.engines.base import (
     chunks,
 )
 from granwaves.engines.decks import DeckCache, deck_facts
-from granwaves.engines.lammps_session import (  # noqa: F401  (re-exported)
-    LammpsSession,
-    error_line,
-    load_lammps,
-    new_lammps,
-)
+from granwaves.engines.lammps_session import LammpsSession, error_line
 from granwaves.errors import InputError, RunFailed
 from granwaves.model import ScenarioModel
 from granwaves.overlaps import lammps_record, record

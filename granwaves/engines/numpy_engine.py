@@ -36,7 +36,7 @@ import numpy as np
 import granwaves
 from granwaves import overlaps
 from granwaves.contact import LammpsContact
-from granwaves.deck import Deck, DeckModel, lammps_equal  # noqa: F401  (lammps_equal: re-export)
+from granwaves.deck import Deck, DeckModel
 from granwaves.dem import ReferenceDEM
 from granwaves.dem.parking import parking_hook, run_sampled
 from granwaves.dem.walls import WALL_GRAN, WALL_GRAN_REGION, StraightWall

@@ -9,14 +9,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from granwaves.geometry import MASS_CONVENTIONS
+from granwaves.geometry import GEOMETRIES, MASS_CONVENTIONS
+from granwaves.normal_law import NORMAL_LAWS
 
 #: contact.tangential / wall.tangential: LAMMPS's truncated linear_history spring, or the
 #: paper's total-shear-displacement law (eq. eq:fshear; the numpy engine only)
 TANGENTIAL_LAWS = ("lammps", "paper")
 
-#: contact.normal: the names of granwaves.normal_law.NORMAL_LAWS
-NORMAL_LAW_NAMES = ("hertz", "linear")
+#: contact.normal: the names of granwaves.normal_law.NORMAL_LAWS (a law added there is a
+#: choice here)
+NORMAL_LAW_NAMES = tuple(NORMAL_LAWS)
 
 
 #: Radii are Gaussian, redrawn until inside [max(mean - 3 sd, 0.2 mean), mean + 3 sd].
@@ -48,7 +50,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "",
             "tube: a vertical channel of constant width; hopper: two walls opening "
             "upward at geometry.half_angle_deg",
-            ("tube", "hopper"),
+            tuple(GEOMETRIES),
         ),
         "length": Key(15.0, "cm", "height L of the domain (paper: L = 15)"),
         "width": Key(1.0, "cm", "tube width W, or the hopper's bottom opening W0 (paper: 1)"),
@@ -200,6 +202,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
 DEFAULTS: dict[str, dict[str, Any]] = {
     section: {name: key.default for name, key in table.items()} for section, table in SCHEMA.items()
 }
+
+#: ``particles.mass`` of a scenario that does not say (the default of functions that work on
+#: particles outside a scenario: the reference DEM, validation cases, the Janssen profile)
+DEFAULT_MASS: str = DEFAULTS["particles"]["mass"]
 
 #: dotted key -> allowed values, for the keys that take one of a few names.
 CHOICES: dict[str, tuple[str, ...]] = {

@@ -44,10 +44,8 @@ def liggghts_available() -> str | None:
 
 def collision(workdir: Path, kind: str = "pair", speeds=SPEEDS, dt: float = COLLISION_DT) -> dict:
     """LIGGGHTS collisions vs solve_ivp of hertz/stiffness, and vs the paper's law."""
-    import json
-
     from granwaves.liggghts.mapping import collision as ode
-    from granwaves.model import ScenarioModel
+    from granwaves.rundir import read_manifest
 
     t_start = time.perf_counter()
     base = ScenarioModel.from_spec({})  # the defaults: the paper's discs
@@ -70,7 +68,7 @@ def collision(workdir: Path, kind: str = "pair", speeds=SPEEDS, dt: float = COLL
         spec = common.collision_spec(csv, 2.0, r, dt, steps)
         run_dir = work / "run"
         common.run_engine(spec, run_dir, "liggghts", "verlet")
-        coeff = json.loads((run_dir / "manifest.json").read_text())["liggghts_coefficients"]
+        coeff = (read_manifest(run_dir, strict=True) or {})["liggghts_coefficients"]
         c = coeff["1-1"] if kind == "pair" else coeff["1-2"]
         ref = ode("liggghts", c["k_n"], c["gamma_n"], r_eff, m_eff, v)
         got = common.measure_collision(run_dir / "dump.lammpstrj", kind, r)
@@ -179,7 +177,7 @@ MEASURED = ("flow_velocity", "velocity_fluctuation", "transverse_profile")
 def wall_contacts(dump: Path, scenario: ScenarioModel) -> dict:
     """Disc-wall contacts per dump frame after the transient, and their mean
     sqrt(R* delta) (the factor LIGGGHTS' damping carries), time-averaged."""
-    from granwaves.validate.dumps import read_dump
+    from granwaves.dumpbins import read_dump
 
     d = read_dump(dump)
     keep = d["step"] * scenario.run.dt >= cases.TRANSIENT_S
@@ -213,9 +211,9 @@ def impact_speeds(dump: Path, scenario: ScenarioModel) -> dict:
     error (LIGGGHTS - paper) at them (:func:`granwaves.liggghts.mapping.restitution_table`)."""
     from scipy.spatial import cKDTree
 
+    from granwaves.dumpbins import read_dump
     from granwaves.geometry import disc_mass
     from granwaves.liggghts.mapping import map_contact, reference_speed, restitution_table
-    from granwaves.validate.dumps import read_dump
 
     d = read_dump(dump)
     r_mean, rho = scenario.particles.radius_mean, scenario.particles.density
