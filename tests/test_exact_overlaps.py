@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from granwaves.dem.reference import normal_collision
+from granwaves.dumpbins import read_dump
 from granwaves.engines import get_engine
 from granwaves.engines.exact_overlaps import ExactOverlaps
 from granwaves.errors import InputError
@@ -18,7 +19,6 @@ from granwaves.geometry import geometry_from_section
 from granwaves.model import ScenarioModel
 from granwaves.runner import run_scenario
 from granwaves.validate.common import collision_spec, load_spec, write_init_csv
-from granwaves.validate.dumps import read_dump
 
 TUBE = {"kind": "tube", "length": 6.0, "width": 1.0, "half_angle_deg": 0.0}
 
