@@ -73,7 +73,11 @@ def make_packing(model: ScenarioModel) -> Packing:
         return packing
     rng = np.random.default_rng(p.seed)
     radii = draw_radii(rng, p.count, p.radius_mean, p.radius_sd)
-    if p.init in ("spaced", "settled"):  # settled: poured from the spaced start
+    if p.init == "settled":  # poured from a spaced start, in a taller column if needed
+        from granwaves.settle import pour_positions
+
+        x = pour_positions(geom, radii, rng)
+    elif p.init == "spaced":
         x = spaced_positions(geom, radii, rng)
     else:
         x = lattice_positions(geom, radii, 2.0 * p.radius_mean)

@@ -6,11 +6,16 @@ column starts with: a column that settled against walls with friction starts wit
 walls carrying part of its weight (issue 21: 42-54 % at mu_wp = 1.2). The settling is
 part of the run:
 
-* the pour: the spaced start (seeded, :func:`granwaves.packing.spaced_positions`) in the
-  same geometry, kept clear of the floor at y = 0 and of the top, with the run's initial
-  velocities;
+* the pour: the spaced start (seeded, :func:`granwaves.packing.spaced_positions`) with
+  the run's initial velocities, kept clear of the floor at y = 0 and of the top, in the
+  same geometry when its discs cover at most :data:`POUR_MAX_FRACTION` of its area, else
+  in a taller temporary column (:func:`pour_length`: the same walls continued above
+  y = L, e.g. the open hoppers of Fig. mdohop, whose lattice starts fill 74-76 % of the
+  area); the settled column must then lie below y = L (an InputError naming
+  ``particles.count`` otherwise);
 * the settling: the run's own deck (same pair_style, same wall fixes) with y made
-  non-periodic and a floor ``fix wall/gran ... yplane 0.0 NULL`` of the wall law
+  non-periodic (shrink-wrapped above: a disc kicked upwards is not lost) and a floor
+  ``fix wall/gran ... yplane 0.0 NULL`` of the wall law
   (``lammps_templates/settle.lmp``), or the reference DEM with the same floor (numpy
   engine), until the kinetic energy per disc falls below :data:`KE_FRACTION` m g d (m, d
   of the mean disc: a speed of about 0.2 cm/s for the paper's discs), checked every
@@ -54,18 +59,80 @@ MAX_STEPS = 30000
 #: bump when the settling procedure changes (old cache entries are then not reused)
 SETTLE_VERSION = 2
 
+#: the pour covers at most this fraction of its column's area (else the column is taller)
+POUR_MAX_FRACTION = 0.5
+#: a pour from a taller column first falls against a drag, at this terminal speed (cm/s)
+POUR_SPEED = 50.0
+
 SETTLE_LOG = "settle.log"
 SETTLED_CSV = "settled.csv"
 SETTLED_JSON = "settled.json"
 
 
+def pour_length(geom: Geometry, radii: np.ndarray) -> float:
+    """The pour column's height: ``geom.length`` when the discs cover at most
+    :data:`POUR_MAX_FRACTION` of the geometry's area, else the height h (a whole number of
+    centimetres) whose area, the walls continued above L, holds them at that fraction:
+    h W0 + h^2 tan(theta) = sum(pi r^2) / POUR_MAX_FRACTION."""
+    need = float(np.sum(np.pi * np.asarray(radii) ** 2)) / POUR_MAX_FRACTION
+    w0, t = geom.width, geom.tan_theta
+    if geom.dimension != 2 or need <= geom.length * (w0 + geom.length * t):
+        return float(geom.length)
+    h = need / w0 if t == 0 else (-w0 + np.sqrt(w0 * w0 + 4.0 * t * need)) / (2.0 * t)
+    return float(np.ceil(h))
+
+
+def pour_geometry(geom: Geometry, radii: np.ndarray) -> Geometry:
+    """The column the discs are poured into (:func:`pour_length`): the run's geometry,
+    taller when needed (its walls continued above y = L)."""
+    from dataclasses import replace
+
+    length = pour_length(geom, radii)
+    return geom if length == geom.length else replace(geom, length=length)
+
+
+def pour_positions(geom: Geometry, radii: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """The pour's disc centres (``make_packing`` for ``init = "settled"``). A tube: the
+    spaced start in :func:`pour_geometry` (unchanged when the tube holds the pour). A
+    hopper: the same golden-ratio x across the width, but y at equal steps of the area
+    below (y_i solves W0 y + tan(theta) y^2 = (i + 1/2) A / N), so the narrow bottom is
+    not filled N / h per unit height like the wide top; then relaxed overlap-free."""
+    from dataclasses import replace
+
+    from granwaves.packing import GAP_FRACTION, GOLDEN, relax_overlaps, spaced_positions
+
+    column = pour_geometry(geom, radii)
+    t = column.tan_theta
+    if t == 0:
+        return spaced_positions(column, radii, rng)
+    n, w0, h = len(radii), column.width, column.length
+    area = (np.arange(n) + 0.5) / n * h * (w0 + h * t)
+    ys = (-w0 + np.sqrt(w0 * w0 + 4.0 * t * area)) / (2.0 * t)
+    lo, hi = column.x_limits(ys)
+    inset = (radii + GAP_FRACTION * radii.mean()) / np.cos(np.radians(column.half_angle_deg))
+    frac = (np.arange(n) * GOLDEN + rng.random()) % 1.0
+    xs = lo + inset + frac * (hi - lo - 2 * inset)
+    return relax_overlaps(np.column_stack([xs, ys]), radii, replace(column, periodic=False))
+
+
 def settle_inputs(model: ScenarioModel, engine: str) -> dict:
     """Everything that decides the settled discs (the cache key's contents: the resolved
-    tables as ``spec.toml`` holds them, so the keys of earlier runs stay valid)."""
+    tables as ``spec.toml`` holds them, so the keys of earlier runs stay valid; a taller
+    pour column adds its height)."""
     tables = model.to_spec()
     particles = {k: v for k, v in tables["particles"].items() if k not in ("init", "init_file")}
     run = model.run
+    extra = {}
+    if model.particles.init == "settled":
+        from granwaves.packing import draw_radii
+
+        p = model.particles
+        radii = draw_radii(np.random.default_rng(p.seed), p.count, p.radius_mean, p.radius_sd)
+        length = pour_length(model.geometry, radii)
+        if length != model.geometry.length:
+            extra.update(pour_length=length, pour_speed=POUR_SPEED)
     return {
+        **extra,
         "version": SETTLE_VERSION,
         "engine": engine,
         "geometry": tables["geometry"],
@@ -94,13 +161,14 @@ def cache_root() -> Path:
 
 
 def pour_packing(geom: Geometry, packing):
-    """The pour: ``packing`` (the spaced start of make_packing) moved clear of the floor
-    y = 0 and of the top y = L (an open geometry's relaxation keeps y in [r, L - r])."""
+    """The pour: ``packing`` (the spaced start of make_packing, in the pour column
+    :func:`pour_geometry`) moved clear of the floor y = 0 and of the column's top (an open
+    geometry's relaxation keeps y in [r, h - r])."""
     from dataclasses import replace
 
     from granwaves.packing import relax_overlaps
 
-    open_geom = replace(geom, periodic=False)
+    open_geom = replace(pour_geometry(geom, packing.radius), periodic=False)
     x = relax_overlaps(packing.x, packing.radius, open_geom)
     return replace(packing, x=x)
 
@@ -117,7 +185,7 @@ def settled_packing(model: ScenarioModel, engine: str, packing, deck_builder):
     entry = cache_root() / key
     reused = (entry / SETTLED_CSV).exists()
     if not reused:
-        _settle_into(entry, geom, engine, packing, deck_builder)
+        _settle_into(entry, model, engine, packing, deck_builder)
     info = json.loads((entry / SETTLED_JSON).read_text())
     info["reused"] = reused  # settled by an earlier run with the same settling inputs
     data = np.loadtxt(entry / SETTLED_CSV, delimiter=",", skiprows=1, ndmin=2)
@@ -127,30 +195,48 @@ def settled_packing(model: ScenarioModel, engine: str, packing, deck_builder):
         packing, x=data[:, :2].copy(), v=data[:, 2:4].copy(), radius=data[:, 4].copy()
     )
     top = float(np.max(settled.x[:, 1] + settled.radius))
-    if geom.periodic and top >= geom.length:
+    if top >= geom.length:
+        why = (
+            "periodic in y, its top would overlap its bottom"
+            if geom.periodic
+            else "its discs must start inside the geometry"
+        )
         raise InputError(
-            f'particles.init = "settled": the settled column reaches y = {top:.4g}, above '
-            f"geometry.length = {geom.length:g}: periodic in y, its top would overlap its "
-            "bottom; use fewer discs or a longer geometry"
+            f'particles.init = "settled": the settled column of particles.count = '
+            f"{len(settled.radius)} discs reaches y = {top:.4g}, above geometry.length = "
+            f"{geom.length:g} ({why}); use fewer discs or a longer geometry"
         )
     info["cache_key"] = key
     return settled, info, entry / SETTLE_LOG
 
 
-def _settle_into(entry: Path, geom, engine, packing, deck_builder) -> None:
+def _settle_into(entry: Path, model: ScenarioModel, engine, packing, deck_builder) -> None:
     """Settle and write the cache entry atomically (a temporary folder renamed)."""
+    geom = model.geometry
     entry.parent.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=".settling-", dir=entry.parent))
     try:
         pour = pour_packing(geom, packing)
-        deck = deck_builder(pour)
+        column = pour_geometry(geom, packing.radius)
+        if column is geom:
+            deck = deck_builder(pour)
+        else:  # the run's deck in the taller column (the same walls, continued)
+            from dataclasses import replace
+
+            from granwaves.deck import build_deck
+
+            deck = build_deck(replace(model, geometry=column), pour)
         t0 = time.perf_counter()
-        if engine == "numpy":
-            x, v, fw, info = _settle_numpy(deck, work)
-        else:
-            x, v, fw, info = _settle_lammps(deck, work)
+        try:
+            if engine == "numpy":
+                x, v, fw, info = _settle_numpy(deck, work, geom.length)
+            else:
+                x, v, fw, info = _settle_lammps(deck, work, geom.length)
+        except RunFailed as exc:
+            raise RunFailed(f'the settling (particles.init = "settled") failed: {exc}') from exc
         info["wall_s"] = time.perf_counter() - t0
         info["ke_fraction"] = KE_FRACTION
+        info["pour_length"] = column.length  # the pour column's height (cm)
         rows = np.column_stack([x, v, pour.radius, fw])
         np.savetxt(
             work / SETTLED_CSV,
@@ -179,7 +265,20 @@ def _mgd(deck) -> float:
     return float(np.mean(p.mass)) * run.gravity * 2.0 * float(np.mean(p.radius))
 
 
-def _settle_lammps(deck, work: Path):
+def _pour_drag(deck, geom_length: float) -> dict:
+    """The drag stage of a pour from a column taller than the geometry (settle.lmp): the
+    drag coefficient m g / POUR_SPEED of the mean disc, and the steps to fall the whole
+    column at that speed (none when the geometry holds the pour)."""
+    model = deck.model
+    column = model.geometry.length
+    if column <= geom_length:
+        return {"pour_steps": 0, "pour_gamma": "0.0", "pour_speed": POUR_SPEED}
+    mg = float(np.mean(model.particles.mass)) * model.run.gravity
+    steps = int(np.ceil(column / POUR_SPEED / model.run.dt))
+    return {"pour_steps": steps, "pour_gamma": repr(mg / POUR_SPEED), "pour_speed": POUR_SPEED}
+
+
+def _settle_lammps(deck, work: Path, geom_length: float):
     from granwaves import templates
     from granwaves.engines.lammps_engine import split_run
     from granwaves.engines.lammps_session import LammpsSession
@@ -196,12 +295,14 @@ def _settle_lammps(deck, work: Path):
         "check_every": CHECK_EVERY,
         "max_steps": MAX_STEPS,
         "wall_fy": fy,
+        **_pour_drag(deck, geom_length),
     }
     stage = templates.render("settle.lmp", values)
     setup = split_run(deck.input_text) + stage
     session = LammpsSession(work, setup, log_file=SETTLE_LOG)
     session.close()
     info = json.loads((work / "settled.json").read_text())
+    info["pour_steps"] = values["pour_steps"]  # of info["steps"]: the drag stage's
     dump = (work / "settled.dump").read_text().splitlines()
     start = next(i for i, ln in enumerate(dump) if ln.startswith("ITEM: ATOMS")) + 1
     data = np.array([[float(w) for w in ln.split()] for ln in dump[start:]])
@@ -211,7 +312,7 @@ def _settle_lammps(deck, work: Path):
     return data[:, 1:3], data[:, 3:5], data[:, 6:8], info
 
 
-def _settle_numpy(deck, work: Path):
+def _settle_numpy(deck, work: Path, geom_length: float):
     from granwaves.dem.walls import WALL_GRAN, StraightWall
     from granwaves.engines.numpy_engine import build_dem
 
@@ -222,8 +323,17 @@ def _settle_numpy(deck, work: Path):
     dem = build_dem(model, walls=[*side, floor], periodic_length=None)
     mgd, n = _mgd(deck), dem.n
     lines, done, ratio = [], 0, np.inf
-    while done < MAX_STEPS:
-        dem.run(CHECK_EVERY, setup=done == 0)
+    drag = _pour_drag(deck, geom_length)  # settle.lmp's drag stage, the same force -gamma v
+    if drag["pour_steps"]:
+        gamma = float(drag["pour_gamma"])
+        dem.external_force = lambda d: -gamma * d.velocities
+        dem.run(drag["pour_steps"], setup=True)
+        dem.external_force = None
+        done = drag["pour_steps"]
+        lines.append(f"{done} {dem.kinetic_energy():.10g} drag stage ends")
+    first = done
+    while done < first + MAX_STEPS:
+        dem.run(CHECK_EVERY, setup=done == first)  # a new setup after the drag, as LAMMPS
         done += CHECK_EVERY
         ratio = dem.kinetic_energy() / (n * mgd)
         lines.append(f"{done} {dem.kinetic_energy():.10g} {ratio:.10g}")
@@ -237,6 +347,7 @@ def _settle_numpy(deck, work: Path):
         "# granwaves settling (numpy engine): step ke ke/(N m g d)\n" + "\n".join(lines) + "\n"
     )
     info = {"steps": done, "ke_ratio": ratio, "wall_fraction": side_fy / weight}
+    info["pour_steps"] = drag["pour_steps"]
     if ratio >= KE_FRACTION:
         info["note"] = f"stopped at {MAX_STEPS} steps before the kinetic energy threshold"
     walls = dem.wall_forces_per_wall[: len(side)].sum(axis=0)

@@ -14,7 +14,14 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from granwaves.errors import InputError, RunFailed
-from granwaves.rundir import MANIFEST_FILE, atomic_write_json, run_lock
+from granwaves.rundir import (
+    LOCK_FILE,
+    MANIFEST_FILE,
+    atomic_write_json,
+    clear_stale_outputs,
+    read_manifest,
+    run_lock,
+)
 from granwaves.runner import run_scenario
 from granwaves.scenario import spec_hash
 from granwaves.sweep.collect import ensure_analysis, write_run_analysis
@@ -32,25 +39,42 @@ def run_point(sweep_dir: Path, point: Point, engine: str = "lammps", plot: bool 
 
     Returns the point's summary row plus ``"skipped": True`` when nothing was done.
     A failing run is recorded (manifest ``failed``) and not raised; so is a point
-    refused before it started (e.g. discs that cannot be packed), with its reason.
+    refused before it started (e.g. discs that cannot be packed), with its reason, and
+    one that failed before its run directory was written (the settling of
+    ``init = "settled"``, which runs before: its error would otherwise leave the
+    directory empty and the point uncounted, "pending", on every resume).
+
+    Holding the lock, nothing else writes the directory (the lock is an ``flock``: a
+    dead process holds none), so the leftovers of an interrupted run of this point
+    (its files without a manifest, or with an unreadable one) are cleared and the point
+    runs again. A lock held by a live process (another sweep running this point) is
+    respected: the point is skipped, said on stderr, and stays "pending" in the table.
     """
     run_dir = Path(sweep_dir) / "runs" / point.run_id
     if _STOPPING:
         return {"run_id": point.run_id, "status": "pending", "skipped": True}
     with run_lock(run_dir) as mine:
         if not mine:
+            sys.stderr.write(
+                f"granwaves sweep: {point.run_id}: skipped, another live process holds "
+                f"{run_dir / LOCK_FILE} (it is running this point); resume when it ends\n"
+            )
             return {"run_id": point.run_id, "status": "busy", "skipped": True}
         if is_finished(run_dir, point):
             reanalysed = ensure_analysis(run_dir)  # one set of analysis options per table
             return {"run_id": point.run_id, **summarize_run(run_dir), "skipped": not reanalysed}
+        if read_manifest(run_dir) is None:  # an interrupted run's leftovers, if any
+            clear_stale_outputs(run_dir)
 
         global _RUNNING
         _RUNNING = True
         try:
             run_scenario(point.spec, run_dir, engine, quiet=True, plot=plot)
             write_run_analysis(run_dir)
-        except RunFailed:
-            pass  # the manifest says failed, with the reason
+        except RunFailed as exc:
+            if read_manifest(run_dir) is None:  # failed before the run wrote anything
+                record_refused(run_dir, point, engine, str(exc), "failed before the run")
+            # else the manifest says failed, with the reason
         except InputError as exc:
             record_refused(run_dir, point, engine, str(exc))
         finally:
@@ -58,15 +82,17 @@ def run_point(sweep_dir: Path, point: Point, engine: str = "lammps", plot: bool 
         return {"run_id": point.run_id, **summarize_run(run_dir), "skipped": False}
 
 
-def record_refused(run_dir: Path, point: Point, engine: str, reason: str) -> None:
-    """A ``failed`` manifest for a point refused before its run started."""
+def record_refused(
+    run_dir: Path, point: Point, engine: str, reason: str, how: str = "refused before the run"
+) -> None:
+    """A ``failed`` manifest for a point refused (or failed) before its run started."""
 
     manifest = {
         "status": "failed",
         "engine": engine,
         "spec_hash": spec_hash(point.spec),
         "seed": point.scenario.particles.seed,
-        "error": f"refused before the run: {reason}",
+        "error": f"{how}: {reason}",
     }
     atomic_write_json(run_dir / MANIFEST_FILE, manifest)
 
