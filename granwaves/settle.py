@@ -130,7 +130,7 @@ def settle_inputs(model: ScenarioModel, engine: str) -> dict:
         radii = draw_radii(np.random.default_rng(p.seed), p.count, p.radius_mean, p.radius_sd)
         length = pour_length(model.geometry, radii)
         if length != model.geometry.length:
-            extra.update(pour_length=length, pour_speed=POUR_SPEED)
+            extra.update(pour_length=length, pour_speed=POUR_SPEED, pour_fall="hexagonal")
     return {
         **extra,
         "version": SETTLE_VERSION,
@@ -265,16 +265,27 @@ def _mgd(deck) -> float:
     return float(np.mean(p.mass)) * run.gravity * 2.0 * float(np.mean(p.radius))
 
 
+#: no packing of discs is denser than the hexagonal one
+HEXAGONAL_FRACTION = np.pi / (2.0 * np.sqrt(3.0))
+
+
 def _pour_drag(deck, geom_length: float) -> dict:
     """The drag stage of a pour from a column taller than the geometry (settle.lmp): the
-    drag coefficient m g / POUR_SPEED of the mean disc, and the steps to fall the whole
-    column at that speed (none when the geometry holds the pour)."""
+    drag coefficient m g / POUR_SPEED of the mean disc, and the steps for the longest fall
+    at that speed, plus the time to reach it (POUR_SPEED / g): the area-spaced pour
+    puts a disc at the same area fraction of the column it ends at in the pile, so no
+    disc falls further than from the column's top to the top of the densest possible
+    pile (hexagonal). None when the geometry holds the pour."""
     model = deck.model
-    column = model.geometry.length
-    if column <= geom_length:
+    geom = model.geometry
+    if geom.length <= geom_length:
         return {"pour_steps": 0, "pour_gamma": "0.0", "pour_speed": POUR_SPEED}
     mg = float(np.mean(model.particles.mass)) * model.run.gravity
-    steps = int(np.ceil(column / POUR_SPEED / model.run.dt))
+    need = float(np.sum(np.pi * model.particles.radius**2)) / HEXAGONAL_FRACTION
+    w0, t = geom.width, geom.tan_theta
+    pile = need / w0 if t == 0 else (-w0 + np.sqrt(w0 * w0 + 4.0 * t * need)) / (2.0 * t)
+    fall = (geom.length - pile) / POUR_SPEED + POUR_SPEED / model.run.gravity
+    steps = int(np.ceil(fall / model.run.dt))
     return {"pour_steps": steps, "pour_gamma": repr(mg / POUR_SPEED), "pour_speed": POUR_SPEED}
 
 

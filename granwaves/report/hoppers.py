@@ -180,6 +180,7 @@ def _fig_mdohop(ctx: Context) -> Section:
             {
                 "theta": theta,
                 "mu": mu,
+                "start": g.scenario.particles.init,  # the frictional hoppers: settled
                 "seeds": len(g.analysis.runs),
                 "density contrast": pm(c, ce, 3),
                 "upward branch": _branch_text(up) if up else "none",
@@ -205,7 +206,8 @@ def _fig_mdohop(ctx: Context) -> Section:
         "Fig. mdohop — open hoppers with and without static friction",
         "without friction hardly any density fluctuation; with mu = 0.5 upward kinetic waves",
         "; ".join(
-            f"theta={r['theta']:g}, mu={r['mu']:g}: contrast {r['density contrast']}, "
+            f"theta={r['theta']:g}, mu={r['mu']:g} ({r['start']}): contrast "
+            f"{r['density contrast']}, "
             f"up {r['upward branch']}"
             for r in rows
         ),
