@@ -169,6 +169,22 @@ def _fig_dhopper(ctx: Context) -> Section:
     )
 
 
+def _discharged(wf, g) -> str:
+    """How far each seed's hopper emptied: the seeds that left < 99 % of their discs
+    out by the end are "clogged" (an arch over the opening stopped the flow)."""
+    from granwaves.binsfile import read_outflow_file
+
+    out = []
+    for p in g.points:
+        path = wf.run_dir(p) / "outflow.dat"
+        if path.exists():
+            flow = read_outflow_file(path)
+            out.append(float(flow["n_out"][-1]) / p.scenario.particles.count)
+    clogged = sum(f < 0.99 for f in out)
+    shown = ", ".join(f"{100 * f:.0f} %" for f in out)
+    return f"{shown} out (clogged {clogged}/{len(out)})" if out else "n/a"
+
+
 def _fig_mdohop(ctx: Context) -> Section:
     wf = run_workflow("fig_mdohop", ctx.out, ctx.jobs, ctx.quick)
     rows, figs = [], []
@@ -182,6 +198,7 @@ def _fig_mdohop(ctx: Context) -> Section:
                 "mu": mu,
                 "start": g.scenario.particles.init,  # the frictional hoppers: settled
                 "seeds": len(g.analysis.runs),
+                "discharged": _discharged(wf, g),
                 "density contrast": pm(c, ce, 3),
                 "upward branch": _branch_text(up) if up else "none",
                 "_c": c,
@@ -206,8 +223,8 @@ def _fig_mdohop(ctx: Context) -> Section:
         "Fig. mdohop — open hoppers with and without static friction",
         "without friction hardly any density fluctuation; with mu = 0.5 upward kinetic waves",
         "; ".join(
-            f"theta={r['theta']:g}, mu={r['mu']:g} ({r['start']}): contrast "
-            f"{r['density contrast']}, "
+            f"theta={r['theta']:g}, mu={r['mu']:g} ({r['start']}): {r['discharged']}, "
+            f"contrast {r['density contrast']}, "
             f"up {r['upward branch']}"
             for r in rows
         ),
