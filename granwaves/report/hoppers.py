@@ -13,8 +13,9 @@ from granwaves.report.common import (
     pm,
     point_groups,
 )
-from granwaves.report.runs import run_workflow
+from granwaves.report.runs import run_points, run_workflow, workflow_file
 from granwaves.report.wave_rows import shown_waves, wave_row, wave_text
+from granwaves.sweep.plan import load_plan
 
 
 def _contrast(g: PointGroup) -> tuple[float | None, float | None]:
@@ -186,7 +187,11 @@ def _discharged(wf, g) -> str:
 
 
 def _fig_mdohop(ctx: Context) -> Section:
-    wf = run_workflow("fig_mdohop", ctx.out, ctx.jobs, ctx.quick)
+    source = workflow_file("fig_mdohop")
+    points = load_plan(source)
+    if ctx.quick:  # the 5-degree hopper's settling (2640 discs, ~35 s) is not in --quick
+        points = [p for p in points if p.scenario.geometry.half_angle_deg == 1.0]
+    wf = run_points("fig_mdohop", source, points, ctx.out, ctx.jobs, ctx.quick)
     rows, figs = [], []
     for g in point_groups(wf):
         theta, mu = g.scenario.geometry.half_angle_deg, g.scenario.contact.mu
