@@ -6,13 +6,15 @@ column starts with: a column that settled against walls with friction starts wit
 walls carrying part of its weight (issue 21: 42-54 % at mu_wp = 1.2). The settling is
 part of the run:
 
-* the pour: the spaced start (seeded, :func:`granwaves.packing.spaced_positions`) with
-  the run's initial velocities, kept clear of the floor at y = 0 and of the top, in the
+* the pour (:func:`pour_positions`): the spaced start (seeded,
+  :func:`granwaves.packing.spaced_positions`; in a hopper spaced by area, not by height)
+  with the run's initial velocities, kept clear of the floor at y = 0 and of the top, in the
   same geometry when its discs cover at most :data:`POUR_MAX_FRACTION` of its area, else
   in a taller temporary column (:func:`pour_length`: the same walls continued above
   y = L, e.g. the open hoppers of Fig. mdohop, whose lattice starts fill 74-76 % of the
-  area); the settled column must then lie below y = L (an InputError naming
-  ``particles.count`` otherwise);
+  area), where the discs first fall against a drag (terminal speed :data:`POUR_SPEED`)
+  so that they land gently; the settled column must lie below y = L (an InputError
+  naming ``particles.count`` otherwise);
 * the settling: the run's own deck (same pair_style, same wall fixes) with y made
   non-periodic (shrink-wrapped above: a disc kicked upwards is not lost) and a floor
   ``fix wall/gran ... yplane 0.0 NULL`` of the wall law
@@ -131,6 +133,8 @@ def settle_inputs(model: ScenarioModel, engine: str) -> dict:
         length = pour_length(model.geometry, radii)
         if length != model.geometry.length:
             extra.update(pour_length=length, pour_speed=POUR_SPEED, pour_fall="hexagonal")
+        if model.geometry.tan_theta > 0:  # hoppers' pours are spaced by area
+            extra["pour_spacing"] = "area"
     return {
         **extra,
         "version": SETTLE_VERSION,
