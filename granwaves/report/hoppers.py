@@ -171,17 +171,19 @@ def _fig_dhopper(ctx: Context) -> Section:
 
 
 def _discharged(wf, g) -> str:
-    """How far each seed's hopper emptied: the seeds that left < 99 % of their discs
-    out by the end are "clogged" (an arch over the opening stopped the flow)."""
+    """How far each seed's hopper emptied by the end; "clogged": the outflow stopped (no
+    disc left in the last fifth of the run) with >= 1 % of the discs still inside (an
+    arch over the opening)."""
     from granwaves.binsfile import read_outflow_file
 
-    out = []
+    out, clogged = [], 0
     for p in g.points:
         path = wf.run_dir(p) / "outflow.dat"
         if path.exists():
-            flow = read_outflow_file(path)
-            out.append(float(flow["n_out"][-1]) / p.scenario.particles.count)
-    clogged = sum(f < 0.99 for f in out)
+            n_out = read_outflow_file(path)["n_out"]
+            out.append(float(n_out[-1]) / p.scenario.particles.count)
+            stopped = n_out[-1] == n_out[int(0.8 * (len(n_out) - 1))]
+            clogged += bool(stopped and out[-1] < 0.99)
     shown = ", ".join(f"{100 * f:.0f} %" for f in out)
     return f"{shown} out (clogged {clogged}/{len(out)})" if out else "n/a"
 
