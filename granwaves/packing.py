@@ -21,6 +21,7 @@ import numpy as np
 from granwaves.errors import InputError
 from granwaves.geometry import Geometry, particle_mass
 from granwaves.model import ScenarioModel
+from granwaves.pour import area_heights, pour_geometry
 from granwaves.scenario import radius_bounds
 
 #: ``init = "file"`` accepts discs overlapping each other or a wall by up to this fraction
@@ -74,9 +75,7 @@ def make_packing(model: ScenarioModel) -> Packing:
     rng = np.random.default_rng(p.seed)
     radii = draw_radii(rng, p.count, p.radius_mean, p.radius_sd)
     if p.init == "settled":  # poured from a spaced start, in a taller column if needed
-        from granwaves.settle import pour_positions
-
-        x = pour_positions(geom, radii, rng)
+        x = spaced_positions(pour_geometry(geom, radii), radii, rng, by_area=True)
     elif p.init == "spaced":
         x = spaced_positions(geom, radii, rng)
     else:
@@ -101,7 +100,9 @@ def initial_velocities(
     return v
 
 
-def spaced_positions(geom: Geometry, radii: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+def spaced_positions(
+    geom: Geometry, radii: np.ndarray, rng: np.random.Generator, by_area: bool = False
+) -> np.ndarray:
     """The paper's tube start: particles equally spaced along y, y_i = (i + 1/2) L / N.
 
     With N / L above 1 / diameter, vertical neighbours overlap unless offset
@@ -109,10 +110,15 @@ def spaced_positions(geom: Geometry, radii: np.ndarray, rng: np.random.Generator
     (x_i ~ frac(i phi + u0), u0 seeded): consecutive particles land far apart.
     Discs that still overlap (large radii, dense tubes) are pushed apart by
     :func:`relax_overlaps`; the y spacing is then only nearly equal (the largest
-    shift from y_i is reported by :func:`max_y_shift`).
+    shift from y_i is reported by :func:`max_y_shift`). ``by_area`` (the pour of a
+    settled start, :mod:`granwaves.pour`): y at equal steps of the area below instead,
+    the same in a tube, sparser at a hopper's narrow bottom.
     """
     n = len(radii)
-    ys = (np.arange(n) + 0.5) * geom.length / n
+    if by_area and geom.tan_theta > 0:
+        ys = area_heights(geom, n)
+    else:
+        ys = (np.arange(n) + 0.5) * geom.length / n
     gap = GAP_FRACTION * radii.mean()
     lo, hi = geom.x_limits(ys)
     inset = (radii + gap) / _cos_theta(geom)  # horizontal clearance of an inclined wall

@@ -6,11 +6,11 @@ column starts with: a column that settled against walls with friction starts wit
 walls carrying part of its weight (issue 21: 42-54 % at mu_wp = 1.2). The settling is
 part of the run:
 
-* the pour (:func:`pour_positions`): the spaced start (seeded,
+* the pour (:mod:`granwaves.pour`): the spaced start (seeded,
   :func:`granwaves.packing.spaced_positions`; in a hopper spaced by area, not by height)
   with the run's initial velocities, kept clear of the floor at y = 0 and of the top, in the
-  same geometry when its discs cover at most :data:`POUR_MAX_FRACTION` of its area, else
-  in a taller temporary column (:func:`pour_length`: the same walls continued above
+  same geometry when its discs cover at most half its area, else in a taller temporary
+  column (:func:`granwaves.pour.pour_length`: the same walls continued above
   y = L, e.g. the open hoppers of Fig. mdohop, whose lattice starts fill 74-76 % of the
   area), where the discs first fall against a drag (terminal speed :data:`POUR_SPEED`)
   so that they land gently; the settled column must lie below y = L (an InputError
@@ -51,6 +51,7 @@ from granwaves.errors import InputError, RunFailed
 from granwaves.geometry import Geometry
 from granwaves.model import ScenarioModel
 from granwaves.normal_law import normal_law
+from granwaves.pour import height_of_area, pour_geometry, pour_length
 
 #: the settling ends when the kinetic energy per disc is below this x m g d (mean disc)
 KE_FRACTION = 1e-4
@@ -61,60 +62,12 @@ MAX_STEPS = 30000
 #: bump when the settling procedure changes (old cache entries are then not reused)
 SETTLE_VERSION = 2
 
-#: the pour covers at most this fraction of its column's area (else the column is taller)
-POUR_MAX_FRACTION = 0.5
 #: a pour from a taller column first falls against a drag, at this terminal speed (cm/s)
 POUR_SPEED = 50.0
 
 SETTLE_LOG = "settle.log"
 SETTLED_CSV = "settled.csv"
 SETTLED_JSON = "settled.json"
-
-
-def pour_length(geom: Geometry, radii: np.ndarray) -> float:
-    """The pour column's height: ``geom.length`` when the discs cover at most
-    :data:`POUR_MAX_FRACTION` of the geometry's area, else the height h (a whole number of
-    centimetres) whose area, the walls continued above L, holds them at that fraction:
-    h W0 + h^2 tan(theta) = sum(pi r^2) / POUR_MAX_FRACTION."""
-    need = float(np.sum(np.pi * np.asarray(radii) ** 2)) / POUR_MAX_FRACTION
-    w0, t = geom.width, geom.tan_theta
-    if geom.dimension != 2 or need <= geom.length * (w0 + geom.length * t):
-        return float(geom.length)
-    h = need / w0 if t == 0 else (-w0 + np.sqrt(w0 * w0 + 4.0 * t * need)) / (2.0 * t)
-    return float(np.ceil(h))
-
-
-def pour_geometry(geom: Geometry, radii: np.ndarray) -> Geometry:
-    """The column the discs are poured into (:func:`pour_length`): the run's geometry,
-    taller when needed (its walls continued above y = L)."""
-    from dataclasses import replace
-
-    length = pour_length(geom, radii)
-    return geom if length == geom.length else replace(geom, length=length)
-
-
-def pour_positions(geom: Geometry, radii: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """The pour's disc centres (``make_packing`` for ``init = "settled"``). A tube: the
-    spaced start in :func:`pour_geometry` (unchanged when the tube holds the pour). A
-    hopper: the same golden-ratio x across the width, but y at equal steps of the area
-    below (y_i solves W0 y + tan(theta) y^2 = (i + 1/2) A / N), so the narrow bottom is
-    not filled N / h per unit height like the wide top; then relaxed overlap-free."""
-    from dataclasses import replace
-
-    from granwaves.packing import GAP_FRACTION, GOLDEN, relax_overlaps, spaced_positions
-
-    column = pour_geometry(geom, radii)
-    t = column.tan_theta
-    if t == 0:
-        return spaced_positions(column, radii, rng)
-    n, w0, h = len(radii), column.width, column.length
-    area = (np.arange(n) + 0.5) / n * h * (w0 + h * t)
-    ys = (-w0 + np.sqrt(w0 * w0 + 4.0 * t * area)) / (2.0 * t)
-    lo, hi = column.x_limits(ys)
-    inset = (radii + GAP_FRACTION * radii.mean()) / np.cos(np.radians(column.half_angle_deg))
-    frac = (np.arange(n) * GOLDEN + rng.random()) % 1.0
-    xs = lo + inset + frac * (hi - lo - 2 * inset)
-    return relax_overlaps(np.column_stack([xs, ys]), radii, replace(column, periodic=False))
 
 
 def settle_inputs(model: ScenarioModel, engine: str) -> dict:
@@ -286,8 +239,7 @@ def _pour_drag(deck, geom_length: float) -> dict:
         return {"pour_steps": 0, "pour_gamma": "0.0", "pour_speed": POUR_SPEED}
     mg = float(np.mean(model.particles.mass)) * model.run.gravity
     need = float(np.sum(np.pi * model.particles.radius**2)) / HEXAGONAL_FRACTION
-    w0, t = geom.width, geom.tan_theta
-    pile = need / w0 if t == 0 else (-w0 + np.sqrt(w0 * w0 + 4.0 * t * need)) / (2.0 * t)
+    pile = float(height_of_area(geom, need))
     fall = (geom.length - pile) / POUR_SPEED + POUR_SPEED / model.run.gravity
     steps = int(np.ceil(fall / model.run.dt))
     return {"pour_steps": steps, "pour_gamma": repr(mg / POUR_SPEED), "pour_speed": POUR_SPEED}

@@ -21,7 +21,7 @@ first matching prefix decides, so the more specific prefix comes first):
 ====  ==========================================================================
  0    the package root ``granwaves``, errors, _version, stats, templates
  1    theory, geometry, contact                      (the paper's laws and objects)
- 2    scenario, timestep, limits, overlaps, rundir, integrity
+ 2    scenario, timestep, limits, overlaps, rundir, integrity, pour
  3    deck, dem, packing, fields, fields_mean, dumpbins, bins_follower, plot_axes, plot
  4    engines                                        (LAMMPS, numpy)
  5    liggghts, settle, runner, bundle               (running a scenario)
@@ -61,6 +61,7 @@ LAYERS: tuple[tuple[str, int], ...] = (
     ("overlaps", 2),
     ("rundir", 2),
     ("integrity", 2),
+    ("pour", 2),
     ("deck", 3),
     ("dem", 3),
     ("packing", 3),
