@@ -21,6 +21,7 @@ from granwaves.errors import InputError
 from granwaves.geometry import Geometry, particle_mass
 from granwaves.model import ScenarioModel
 from granwaves.model.schema import radius_bounds
+from granwaves.pour import area_heights, pour_geometry
 
 #: ``init = "file"`` accepts discs overlapping each other or a wall by up to this fraction
 #: of the mean diameter: a settled column's contacts (``init = "settled"``; the paper's
@@ -70,7 +71,9 @@ def make_packing(model: ScenarioModel) -> Packing:
         return read_packing_csv(Path(p.init_file), geom, p.density, p.mass)
     rng = np.random.default_rng(p.seed)
     radii = draw_radii(rng, p.count, p.radius_mean, p.radius_sd)
-    if p.init in ("spaced", "settled"):  # settled: poured from the spaced start
+    if p.init == "settled":  # poured from a spaced start, in a taller column if needed
+        x = spaced_positions(pour_geometry(geom, radii), radii, rng, by_area=True)
+    elif p.init == "spaced":
         x = spaced_positions(geom, radii, rng)
     else:
         x = lattice_positions(geom, radii, 2.0 * p.radius_mean)
@@ -94,7 +97,9 @@ def initial_velocities(
     return v
 
 
-def spaced_positions(geom: Geometry, radii: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+def spaced_positions(
+    geom: Geometry, radii: np.ndarray, rng: np.random.Generator, by_area: bool = False
+) -> np.ndarray:
     """The paper's tube start: particles equally spaced along y, y_i = (i + 1/2) L / N.
 
     With N / L above 1 / diameter, vertical neighbours overlap unless offset
@@ -102,10 +107,15 @@ def spaced_positions(geom: Geometry, radii: np.ndarray, rng: np.random.Generator
     (x_i ~ frac(i phi + u0), u0 seeded): consecutive particles land far apart.
     Discs that still overlap (large radii, dense tubes) are pushed apart by
     :func:`relax_overlaps`; the y spacing is then only nearly equal (the largest
-    shift from y_i is reported by :func:`max_y_shift`).
+    shift from y_i is reported by :func:`max_y_shift`). ``by_area`` (the pour of a
+    settled start, :mod:`granwaves.pour`): y at equal steps of the area below instead,
+    the same in a tube, sparser at a hopper's narrow bottom.
     """
     n = len(radii)
-    ys = (np.arange(n) + 0.5) * geom.length / n
+    if by_area and geom.tan_theta > 0:
+        ys = area_heights(geom, n)
+    else:
+        ys = (np.arange(n) + 0.5) * geom.length / n
     gap = GAP_FRACTION * radii.mean()
     frac = (np.arange(n) * GOLDEN + rng.random()) % 1.0
     placed = geom.spaced_start(ys, radii + gap, frac)

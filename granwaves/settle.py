@@ -6,11 +6,18 @@ column starts with: a column that settled against walls with friction starts wit
 walls carrying part of its weight (issue 21: 42-54 % at mu_wp = 1.2). The settling is
 part of the run:
 
-* the pour: the spaced start (seeded, :func:`granwaves.packing.spaced_positions`) in the
-  same geometry, kept clear of the floor at y = 0 and of the top, with the run's initial
-  velocities;
+* the pour (:mod:`granwaves.pour`): the spaced start (seeded,
+  :func:`granwaves.packing.spaced_positions`; in a hopper spaced by area, not by height)
+  with the run's initial velocities, kept clear of the floor at y = 0 and of the top, in the
+  same geometry when its discs cover at most half its area, else in a taller temporary
+  column (:func:`granwaves.pour.pour_length`: the same walls continued above
+  y = L, e.g. the open hoppers of Fig. mdohop, whose lattice starts fill 74-76 % of the
+  area), where the discs first fall against a drag (terminal speed :data:`POUR_SPEED`)
+  so that they land gently; the settled column must lie below y = L (an InputError
+  naming ``particles.count`` otherwise);
 * the settling: the run's own deck (same pair_style, same wall fixes) with y made
-  non-periodic and a floor ``fix wall/gran ... yplane 0.0 NULL`` of the wall law
+  non-periodic (shrink-wrapped above: a disc kicked upwards is not lost) and a floor
+  ``fix wall/gran ... yplane 0.0 NULL`` of the wall law
   (``lammps_templates/settle.lmp``), or the reference DEM with the same floor (numpy
   engine), until the kinetic energy per disc falls below :data:`KE_FRACTION` m g d (m, d
   of the mean disc: a speed of about 0.2 cm/s for the paper's discs), checked every
@@ -36,6 +43,7 @@ import os
 import shutil
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +53,7 @@ from granwaves.errors import InputError, RunFailed
 from granwaves.geometry import Geometry
 from granwaves.model import ScenarioModel
 from granwaves.normal_law import normal_law
+from granwaves.pour import height_of_area, pour_geometry, pour_length
 
 #: the settling ends when the kinetic energy per disc is below this x m g d (mean disc)
 KE_FRACTION = 1e-4
@@ -55,6 +64,9 @@ MAX_STEPS = 30000
 #: bump when the settling procedure changes (old cache entries are then not reused)
 SETTLE_VERSION = 2
 
+#: a pour from a taller column first falls against a drag, at this terminal speed (cm/s)
+POUR_SPEED = 50.0
+
 SETTLE_LOG = "settle.log"
 SETTLED_CSV = "settled.csv"
 SETTLED_JSON = "settled.json"
@@ -62,11 +74,24 @@ SETTLED_JSON = "settled.json"
 
 def settle_inputs(model: ScenarioModel, engine: str) -> dict:
     """Everything that decides the settled discs (the cache key's contents: the resolved
-    tables as ``spec.toml`` holds them, so the keys of earlier runs stay valid)."""
+    tables as ``spec.toml`` holds them, so the keys of earlier runs stay valid; a taller
+    pour column adds its height)."""
     tables = model.to_spec()
     particles = {k: v for k, v in tables["particles"].items() if k not in ("init", "init_file")}
     run = model.run
+    extra = {}
+    if model.particles.init == "settled":
+        from granwaves.packing import draw_radii
+
+        p = model.particles
+        radii = draw_radii(np.random.default_rng(p.seed), p.count, p.radius_mean, p.radius_sd)
+        length = pour_length(model.geometry, radii)
+        if length != model.geometry.length:
+            extra.update(pour_length=length, pour_speed=POUR_SPEED, pour_fall="hexagonal")
+        if model.geometry.tan_theta > 0:  # hoppers' pours are spaced by area
+            extra["pour_spacing"] = "area"
     return {
+        **extra,
         "version": SETTLE_VERSION,
         "engine": engine,
         "geometry": tables["geometry"],
@@ -95,13 +120,14 @@ def cache_root() -> Path:
 
 
 def pour_packing(geom: Geometry, packing):
-    """The pour: ``packing`` (the spaced start of make_packing) moved clear of the floor
-    y = 0 and of the top y = L (an open geometry's relaxation keeps y in [r, L - r])."""
+    """The pour: ``packing`` (the spaced start of make_packing, in the pour column
+    :func:`pour_geometry`) moved clear of the floor y = 0 and of the column's top (an open
+    geometry's relaxation keeps y in [r, h - r])."""
     from dataclasses import replace
 
     from granwaves.packing import relax_overlaps
 
-    open_geom = replace(geom, periodic=False)
+    open_geom = replace(pour_geometry(geom, packing.radius), periodic=False)
     x = relax_overlaps(packing.x, packing.radius, open_geom)
     return replace(packing, x=x)
 
@@ -118,7 +144,7 @@ def settled_packing(model: ScenarioModel, engine: str, packing):
     entry = cache_root() / key
     reused = (entry / SETTLED_CSV).exists()
     if not reused:
-        _settle_into(entry, geom, engine, packing, model)
+        _settle_into(entry, model, engine, packing)
     info = json.loads((entry / SETTLED_JSON).read_text())
     info["reused"] = reused  # settled by an earlier run with the same settling inputs
     data = np.loadtxt(entry / SETTLED_CSV, delimiter=",", skiprows=1, ndmin=2)
@@ -128,30 +154,43 @@ def settled_packing(model: ScenarioModel, engine: str, packing):
         packing, x=data[:, :2].copy(), v=data[:, 2:4].copy(), radius=data[:, 4].copy()
     )
     top = float(np.max(settled.x[:, 1] + settled.radius))
-    if geom.periodic and top >= geom.length:
+    if top >= geom.length:
+        why = (
+            "periodic in y, its top would overlap its bottom"
+            if geom.periodic
+            else "its discs must start inside the geometry"
+        )
         raise InputError(
-            f'particles.init = "settled": the settled column reaches y = {top:.4g}, above '
-            f"geometry.length = {geom.length:g}: periodic in y, its top would overlap its "
-            "bottom; use fewer discs or a longer geometry"
+            f'particles.init = "settled": the settled column of particles.count = '
+            f"{len(settled.radius)} discs reaches y = {top:.4g}, above geometry.length = "
+            f"{geom.length:g} ({why}); use fewer discs or a longer geometry"
         )
     info["cache_key"] = key
     return settled, info, entry / SETTLE_LOG
 
 
-def _settle_into(entry: Path, geom, engine, packing, model: ScenarioModel) -> None:
+def _settle_into(entry: Path, model: ScenarioModel, engine, packing) -> None:
     """Settle and write the cache entry atomically (a temporary folder renamed)."""
+    geom = model.geometry
     entry.parent.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=".settling-", dir=entry.parent))
     try:
         pour = pour_packing(geom, packing)
-        deck = build_deck(model, pour)  # the run's own deck, from the pour
+        column = pour_geometry(geom, packing.radius)
+        # the run's own deck from the pour; in a taller column when the geometry cannot
+        # hold the pour (the same walls, continued)
+        deck = build_deck(model if column is geom else replace(model, geometry=column), pour)
         t0 = time.perf_counter()
-        if engine == "numpy":
-            x, v, fw, info = _settle_numpy(deck, work)
-        else:
-            x, v, fw, info = _settle_lammps(deck, work)
+        try:
+            if engine == "numpy":
+                x, v, fw, info = _settle_numpy(deck, work, geom.length)
+            else:
+                x, v, fw, info = _settle_lammps(deck, work, geom.length)
+        except RunFailed as exc:
+            raise RunFailed(f'the settling (particles.init = "settled") failed: {exc}') from exc
         info["wall_s"] = time.perf_counter() - t0
         info["ke_fraction"] = KE_FRACTION
+        info["pour_length"] = column.length  # the pour column's height (cm)
         rows = np.column_stack([x, v, pour.radius, fw])
         np.savetxt(
             work / SETTLED_CSV,
@@ -180,7 +219,30 @@ def _mgd(deck) -> float:
     return float(np.mean(p.mass)) * run.gravity * 2.0 * float(np.mean(p.radius))
 
 
-def _settle_lammps(deck, work: Path):
+#: no packing of discs is denser than the hexagonal one
+HEXAGONAL_FRACTION = np.pi / (2.0 * np.sqrt(3.0))
+
+
+def _pour_drag(deck, geom_length: float) -> dict:
+    """The drag stage of a pour from a column taller than the geometry (settle.lmp): the
+    drag coefficient m g / POUR_SPEED of the mean disc, and the steps for the longest fall
+    at that speed, plus the time to reach it (POUR_SPEED / g): the area-spaced pour
+    puts a disc at the same area fraction of the column it ends at in the pile, so no
+    disc falls further than from the column's top to the top of the densest possible
+    pile (hexagonal). None when the geometry holds the pour."""
+    model = deck.model
+    geom = model.geometry
+    if geom.length <= geom_length:
+        return {"pour_steps": 0, "pour_gamma": "0.0", "pour_speed": POUR_SPEED}
+    mg = float(np.mean(model.particles.mass)) * model.run.gravity
+    need = float(np.sum(np.pi * model.particles.radius**2)) / HEXAGONAL_FRACTION
+    pile = float(height_of_area(geom, need))
+    fall = (geom.length - pile) / POUR_SPEED + POUR_SPEED / model.run.gravity
+    steps = int(np.ceil(fall / model.run.dt))
+    return {"pour_steps": steps, "pour_gamma": repr(mg / POUR_SPEED), "pour_speed": POUR_SPEED}
+
+
+def _settle_lammps(deck, work: Path, geom_length: float):
     from granwaves import templates
     from granwaves.engines.lammps_engine import split_run
     from granwaves.engines.lammps_session import LammpsSession
@@ -197,12 +259,14 @@ def _settle_lammps(deck, work: Path):
         "check_every": CHECK_EVERY,
         "max_steps": MAX_STEPS,
         "wall_fy": fy,
+        **_pour_drag(deck, geom_length),
     }
     stage = templates.render("settle.lmp", values)
     setup = split_run(deck.input_text) + stage
     session = LammpsSession(work, setup, log_file=SETTLE_LOG)
     session.close()
     info = json.loads((work / "settled.json").read_text())
+    info["pour_steps"] = values["pour_steps"]  # of info["steps"]: the drag stage's
     dump = (work / "settled.dump").read_text().splitlines()
     start = next(i for i, ln in enumerate(dump) if ln.startswith("ITEM: ATOMS")) + 1
     data = np.array([[float(w) for w in ln.split()] for ln in dump[start:]])
@@ -212,7 +276,7 @@ def _settle_lammps(deck, work: Path):
     return data[:, 1:3], data[:, 3:5], data[:, 6:8], info
 
 
-def _settle_numpy(deck, work: Path):
+def _settle_numpy(deck, work: Path, geom_length: float):
     from granwaves.dem.walls import WALL_GRAN, StraightWall
     from granwaves.engines.numpy_engine import build_dem
 
@@ -223,8 +287,17 @@ def _settle_numpy(deck, work: Path):
     dem = build_dem(model, walls=[*side, floor], periodic_length=None)
     mgd, n = _mgd(deck), dem.n
     lines, done, ratio = [], 0, np.inf
-    while done < MAX_STEPS:
-        dem.run(CHECK_EVERY, setup=done == 0)
+    drag = _pour_drag(deck, geom_length)  # settle.lmp's drag stage, the same force -gamma v
+    if drag["pour_steps"]:
+        gamma = float(drag["pour_gamma"])
+        dem.external_force = lambda d: -gamma * d.velocities
+        dem.run(drag["pour_steps"], setup=True)
+        dem.external_force = None
+        done = drag["pour_steps"]
+        lines.append(f"{done} {dem.kinetic_energy():.10g} drag stage ends")
+    first = done
+    while done < first + MAX_STEPS:
+        dem.run(CHECK_EVERY, setup=done == first)  # a new setup after the drag, as LAMMPS
         done += CHECK_EVERY
         ratio = dem.kinetic_energy() / (n * mgd)
         lines.append(f"{done} {dem.kinetic_energy():.10g} {ratio:.10g}")
@@ -238,6 +311,7 @@ def _settle_numpy(deck, work: Path):
         "# granwaves settling (numpy engine): step ke ke/(N m g d)\n" + "\n".join(lines) + "\n"
     )
     info = {"steps": done, "ke_ratio": ratio, "wall_fraction": side_fy / weight}
+    info["pour_steps"] = drag["pour_steps"]
     if ratio >= KE_FRACTION:
         info["note"] = f"stopped at {MAX_STEPS} steps before the kinetic energy threshold"
     walls = dem.wall_forces_per_wall[: len(side)].sum(axis=0)

@@ -13,8 +13,9 @@ from granwaves.report.common import (
     pm,
     point_groups,
 )
-from granwaves.report.runs import run_workflow
+from granwaves.report.runs import run_points, run_workflow, workflow_file
 from granwaves.report.wave_rows import shown_waves, wave_row, wave_text
+from granwaves.sweep.plan import load_plan
 
 
 def _contrast(g: PointGroup) -> tuple[float | None, float | None]:
@@ -169,8 +170,30 @@ def _fig_dhopper(ctx: Context) -> Section:
     )
 
 
+def _discharged(wf, g) -> str:
+    """How far each seed's hopper emptied by the end; "clogged": the outflow stopped (no
+    disc left in the last fifth of the run) with >= 1 % of the discs still inside (an
+    arch over the opening)."""
+    from granwaves.binsfile import read_outflow_file
+
+    out, clogged = [], 0
+    for p in g.points:
+        path = wf.run_dir(p) / "outflow.dat"
+        if path.exists():
+            n_out = read_outflow_file(path)["n_out"]
+            out.append(float(n_out[-1]) / p.scenario.particles.count)
+            stopped = n_out[-1] == n_out[int(0.8 * (len(n_out) - 1))]
+            clogged += bool(stopped and out[-1] < 0.99)
+    shown = ", ".join(f"{100 * f:.0f} %" for f in out)
+    return f"{shown} out (clogged {clogged}/{len(out)})" if out else "n/a"
+
+
 def _fig_mdohop(ctx: Context) -> Section:
-    wf = run_workflow("fig_mdohop", ctx.out, ctx.jobs, ctx.quick)
+    source = workflow_file("fig_mdohop")
+    points = load_plan(source)
+    if ctx.quick:  # the 5-degree hopper's settling (2640 discs, ~35 s) is not in --quick
+        points = [p for p in points if p.scenario.geometry.half_angle_deg == 1.0]
+    wf = run_points("fig_mdohop", source, points, ctx.out, ctx.jobs, ctx.quick)
     rows, figs = [], []
     for g in point_groups(wf):
         theta, mu = g.scenario.geometry.half_angle_deg, g.scenario.contact.mu
@@ -180,7 +203,9 @@ def _fig_mdohop(ctx: Context) -> Section:
             {
                 "theta": theta,
                 "mu": mu,
+                "start": g.scenario.particles.init,  # the frictional hoppers: settled
                 "seeds": len(g.analysis.runs),
+                "discharged": _discharged(wf, g),
                 "density contrast": pm(c, ce, 3),
                 "upward branch": _branch_text(up) if up else "none",
                 "_c": c,
@@ -205,7 +230,8 @@ def _fig_mdohop(ctx: Context) -> Section:
         "Fig. mdohop — open hoppers with and without static friction",
         "without friction hardly any density fluctuation; with mu = 0.5 upward kinetic waves",
         "; ".join(
-            f"theta={r['theta']:g}, mu={r['mu']:g}: contrast {r['density contrast']}, "
+            f"theta={r['theta']:g}, mu={r['mu']:g} ({r['start']}): {r['discharged']}, "
+            f"contrast {r['density contrast']}, "
             f"up {r['upward branch']}"
             for r in rows
         ),
