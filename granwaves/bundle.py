@@ -24,13 +24,13 @@ from granwaves.collection import (
 )
 from granwaves.deck import build_deck, contact_mapping
 from granwaves.engines.base import ENGINE_CAPABILITIES, check_capabilities
+from granwaves.engines.start import make_start
 from granwaves.model import ScenarioModel
 from granwaves.rundir import (
     BINS_FILE,
     LOG_FILE,
 )
 from granwaves.scenario import spec_hash
-from granwaves.start import make_start
 
 JOB_SCRIPT = """#!/bin/bash
 #SBATCH --job-name=granwaves

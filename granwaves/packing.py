@@ -1,5 +1,5 @@
 """Initial packings: ``spaced``, ``lattice`` and ``file`` (docs/design.md, "The scenario");
-``settled`` starts from ``spaced`` and settles it (:mod:`granwaves.settle`).
+``settled`` starts from ``spaced`` and settles it (:mod:`granwaves.engines.settle`).
 
 All packings are seeded and reproducible (same spec => identical arrays) and
 overlap-free with a small gap, inside the walls (a ``file`` may hold the overlaps of a

@@ -1,4 +1,4 @@
-"""The pour of ``particles.init = "settled"`` (:mod:`granwaves.settle`): the column the
+"""The pour of ``particles.init = "settled"`` (:mod:`granwaves.engines.settle`): the column the
 discs are poured into, and where in it they start.
 
 A geometry whose discs cover more than :data:`POUR_MAX_FRACTION` of its area cannot

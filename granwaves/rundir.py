@@ -134,7 +134,7 @@ RUN_OUTPUTS = (
     OUTFLOW_FILE,
     FIELDS_FILE,
     "overlaps.dat",  # granwaves.overlaps.OVERLAP_FILE
-    "settle.log",  # granwaves.settle.SETTLE_LOG
+    "settle.log",  # granwaves.engines.settle.SETTLE_LOG
     "density.png",  # granwaves.plot
     "velocity.png",
     # the analysis of the run (granwaves.analysis.result.write_outputs)

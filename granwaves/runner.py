@@ -24,6 +24,7 @@ from granwaves import __version__
 from granwaves.bins_follower import BinsFollower
 from granwaves.binsfile import fields_from_chunks
 from granwaves.engines import get_engine
+from granwaves.engines.start import Start, make_start
 from granwaves.errors import InputError, RunFailed
 from granwaves.fields_mean import fields_mean_vy
 from granwaves.integrity import HASHES_KEY, output_hashes
@@ -31,7 +32,6 @@ from granwaves.model import ScenarioModel
 from granwaves.plot import plot_run, warm_up
 from granwaves.rundir import RunDir
 from granwaves.scenario import spec_hash, to_toml
-from granwaves.start import Start, make_start
 
 if TYPE_CHECKING:
     from granwaves.engines.base import Engine

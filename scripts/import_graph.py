@@ -24,7 +24,7 @@ first matching prefix decides, so the more specific prefix comes first):
  2    scenario, timestep, limits, overlaps, rundir, integrity, pour
  3    deck, dem, packing, fields, fields_mean, dumpbins, bins_follower, plot_axes, plot
  4    engines                                        (LAMMPS, numpy)
- 5    liggghts, settle, start, runner, bundle        (running a scenario)
+ 5    liggghts, runner, bundle                       (running a scenario)
  6    analysis, validate
  7    sweep
  8    calibrate, report
@@ -74,8 +74,6 @@ LAYERS: tuple[tuple[str, int], ...] = (
     ("plot", 3),
     ("engines", 4),
     ("liggghts", 5),
-    ("settle", 5),
-    ("start", 5),
     ("runner", 5),
     ("bundle", 5),
     ("collection", 5),

@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: the longest chain of imports between top-level modules and subpackages today (the
 #: issue's aim: 10; see test_layers)
-LAYERS_NOW = 12
+LAYERS_NOW = 10
 
 
 @pytest.fixture(scope="module")
@@ -71,11 +71,10 @@ def test_no_cycles_between_top_level_modules_and_subpackages(graph_module, graph
 
 
 def test_layers(graph_module, graph):
-    """The longest chain of imports between top-level modules and subpackages (12):
-    commands > report > calibrate > validate > runner > start > settle > engines >
-    packing > model > contact > normal_law. The issue's aim is 10, not met yet: settle.py
-    running LAMMPS and the reference DEM itself (instead of asking the engine to settle)
-    is one layer, report.unstated's use of calibrate another."""
+    """The longest chain of imports between top-level modules and subpackages (10):
+    commands > report > calibrate > sweep > runner > engines > packing > model > geometry >
+    errors. The issue's aim, met since the start and the settling (which runs an engine's
+    own deck) moved into engines."""
     assert graph_module.layer_count(graph_module.rooms(graph)) <= LAYERS_NOW
 
 
@@ -93,9 +92,10 @@ def test_the_runner_knows_no_engine_internals(graph):
     """Issue 22 item 4: the runner asks the engine (``granwaves.engines.get_engine`` and
     the Engine interface); it neither renders a deck nor names an engine's modules."""
     engine_side = ("granwaves.deck", "granwaves.engines.", "granwaves.liggghts")
-    for module in ("granwaves.runner", "granwaves.start"):
+    for module in ("granwaves.runner",):
         found = graph.edges[module] | graph.typing_edges[module]
-        inside = sorted(
-            m for m in found if m.startswith(engine_side) and m != "granwaves.engines.base"
-        )
+        # engines.base: the interface; engines.start: the start of a run (a settled start
+        # settles through the engine's own deck; the runner asks it for a packing only)
+        allowed = ("granwaves.engines.base", "granwaves.engines.start")
+        inside = sorted(m for m in found if m.startswith(engine_side) and m not in allowed)
         assert inside == [], (module, inside)

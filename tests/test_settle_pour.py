@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from conftest import granwaves
 
+from granwaves.engines.settle import KE_FRACTION, SETTLED_CSV, cache_root
 from granwaves.geometry import Hopper, Tube
 from granwaves.packing import FILE_MAX_OVERLAP_FRACTION, overlapping_pairs
 from granwaves.pour import POUR_MAX_FRACTION, pour_length
-from granwaves.settle import KE_FRACTION, SETTLED_CSV, cache_root
 
 #: a small open hopper (L = 5, W0 = 1, theta = 5 deg) with mu = 0.5, gamma_s = 0: 160
 #: discs of r = 0.1 +- 0.02 cover 0.70 of its area, more than a pour can start from

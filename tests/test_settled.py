@@ -11,9 +11,9 @@ import pytest
 from conftest import granwaves
 
 from granwaves import scenario
+from granwaves.engines.settle import KE_FRACTION, SETTLED_CSV, cache_root
 from granwaves.model import ScenarioModel
 from granwaves.packing import make_packing, overlapping_pairs
-from granwaves.settle import KE_FRACTION, SETTLED_CSV, cache_root
 
 FRICTION = ["contact.mu=0.5", "contact.gamma_t=0.0", "wall.gamma_t=0.0", "run.dump=false"]
 

@@ -12,7 +12,7 @@ wall normal stress saturates at
 
 with rho_b the column's mass per area. :func:`janssen_profile` measures sigma_w(z) from
 the side walls' force on each disc of a settled column (``settled.csv`` of
-:mod:`granwaves.settle`: the sum of |F_x| of the discs of a depth bin over the two walls'
+:mod:`granwaves.engines.settle`: the sum of |F_x| of the discs of a depth bin over the two walls'
 length 2 h); :func:`fit_janssen` fits ``P_s (1 - exp(-z / lambda))`` (least squares,
 errors from the fit's covariance) and gives K = W / (2 mu_w lambda) and the mobilised
 friction mu_eff = rho_b g W / (2 P_s). The paper's criterion (section "Waves with static

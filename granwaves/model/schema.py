@@ -90,7 +90,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "start: spaced (disc i at y = (i + 1/2) L / N), lattice (spacing = mean "
             "diameter, relaxed overlap-free), file (particles.init_file) or settled "
             "(poured onto a temporary floor and settled with the run's own contact law "
-            "and friction, the floor removed at t = 0: granwaves.settle)",
+            "and friction, the floor removed at t = 0: granwaves.engines.settle)",
             ("spaced", "lattice", "file", "settled"),
         ),
         "init_file": Key(

@@ -23,11 +23,11 @@ from granwaves.analysis.binomial import fraction_with_interval
 from granwaves.analysis.janssen import criterion, derived, fit_janssen, janssen_profile
 from granwaves.analysis.pipeline import analyze_point
 from granwaves.analysis.regimes import REGIMES
+from granwaves.engines.settle import SETTLED_CSV, cache_root
 from granwaves.model import ScenarioModel
 from granwaves.report.common import REPORT_OPTIONS, Context, Section, pm, seedless
 from granwaves.report.runs import WorkflowRuns, run_points, workflow_file
 from granwaves.rundir import read_manifest
-from granwaves.settle import SETTLED_CSV, cache_root
 from granwaves.sweep.execute import run_local
 from granwaves.sweep.plan import load_plan, swept_keys
 from granwaves.sweep.table import write_table
