@@ -1,9 +1,10 @@
 """The start of a run, whatever runs it: the scenario as run and the discs it starts from.
 
 ``particles.init`` decides the packing (:func:`granwaves.packing.make_packing`: spaced,
-lattice, a file) or settles one (``"settled"``, :mod:`granwaves.settle`); a ``file``
-start decides ``particles.count``. The runner (:func:`granwaves.runner.prepare`) and the
-cluster bundles (:mod:`granwaves.bundle`) both begin here, before any file is written.
+lattice, a file) or settles one (``"settled"``, :mod:`granwaves.engines.settle`: with the
+run's own engine and deck, which is why the start sits with the engines); a ``file`` start
+decides ``particles.count``. The runner (:func:`granwaves.runner.prepare`) and the cluster
+bundles (:mod:`granwaves.bundle`) both begin here, before any file is written.
 """
 
 from __future__ import annotations
@@ -12,9 +13,9 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from granwaves.engines.settle import settled_packing
 from granwaves.model import ScenarioModel
 from granwaves.packing import Packing, make_packing
-from granwaves.settle import settled_packing
 
 
 @dataclass(frozen=True)
