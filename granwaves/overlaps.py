@@ -33,6 +33,11 @@ trajectories at round-off), but such records are still read. Where the per-step 
 bound exceeds the validity limit and no sampled estimate exists, the record is
 inconclusive (:mod:`granwaves.analysis.validity` then infers).
 
+With ``run.overlap_record = "exact"`` the LAMMPS engine also takes the exact largest
+overlaps every step (:mod:`granwaves.engines.exact_overlaps`, a ``fix external`` callback
+that leaves the trajectory alone); they decide, and this bound stands beside them
+(``bound``).
+
 The manifest and ``analysis.json`` carry ``max_overlap_over_diameter`` = {"pair",
 "wall", "method"}, overlaps over the mean diameter 2 ``particles.radius_mean``.
 """
