@@ -26,6 +26,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.spatial import cKDTree
 
+from granwaves.overlaps import record
+
 if TYPE_CHECKING:
     from granwaves.geometry import Geometry
 
@@ -150,9 +152,10 @@ class ExactOverlaps:
             gap = np.minimum(gap, g.lid_clearance(x, y))
         return max(0.0, float(np.max(r - gap)))
 
-    def result(self) -> dict:
-        """The record in cm, as the runner's ``recorded_overlaps`` (granwaves.overlaps)."""
-        return {"pair": self.pair, "wall": self.wall, "method": METHOD, "builds": self.builds}
+    def record(self, r_mean: float) -> dict:
+        """The manifest's ``max_overlap_over_diameter`` (:func:`granwaves.overlaps.record`:
+        over the mean diameter ``2 r_mean``), as the numpy engine gives it."""
+        return record(self.pair, self.wall, r_mean, METHOD)
 
 
 def attach(lmp, geometry: Geometry) -> ExactOverlaps:

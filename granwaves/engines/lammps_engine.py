@@ -33,7 +33,7 @@ from granwaves.engines.decks import DeckCache, deck_facts
 from granwaves.engines.lammps_session import LammpsSession, error_line
 from granwaves.errors import InputError, RunFailed
 from granwaves.model import ScenarioModel
-from granwaves.overlaps import lammps_record, record
+from granwaves.overlaps import lammps_record
 from granwaves.packing import Packing
 from granwaves.rundir import DECK_FILE, LOG_FILE
 
@@ -229,26 +229,22 @@ class LammpsEngine(Engine):
             exact = _exact_overlaps(scenario)
             setup = split_run(deck.input_text)
             result = worker.run(directory, setup, steps, progress, exact_overlaps=exact)
-        recorded = self.overlap_record(directory, scenario, packing)
-        exact_cm = result.info.pop("recorded_overlaps", None)
-        if exact_cm is not None:  # run.overlap_record = "exact": it decides, the bound beside
-            recorded = with_exact(exact_cm, recorded, scenario.particles.radius_mean)
-        if recorded is not None:
-            result.info["max_overlap_over_diameter"] = recorded
+        bound = self.overlap_record(directory, scenario, packing)
+        exact = result.info.get("max_overlap_over_diameter")
+        if exact is None:
+            if bound is not None:
+                result.info["max_overlap_over_diameter"] = bound
+        elif bound is not None:  # run.overlap_record = "exact": it decides, the bound beside
+            exact["bound"] = {k: bound[k] for k in ("pair", "wall", "method")}
         return result
 
 
 def _exact_overlaps(scenario: ScenarioModel) -> dict | None:
-    """The geometry table for the exact overlap record (``run.overlap_record = "exact"``),
-    else None (granwaves.engines.exact_overlaps)."""
+    """What the session needs for the exact overlap record (``run.overlap_record =
+    "exact"``, granwaves.engines.exact_overlaps), else None."""
     if scenario.run.overlap_record != "exact":
         return None
-    return scenario.geometry.to_section()
-
-
-def with_exact(exact_cm: dict, bound: dict | None, r_mean: float) -> dict:
-    """``max_overlap_over_diameter`` from the exact record (cm), the deck's bound beside."""
-    out = record(exact_cm["pair"], exact_cm["wall"], r_mean, exact_cm["method"])
-    if bound is not None:
-        out["bound"] = {k: bound[k] for k in ("pair", "wall", "method")}
-    return out
+    return {
+        "geometry": scenario.geometry.to_section(),
+        "r_mean": scenario.particles.radius_mean,
+    }

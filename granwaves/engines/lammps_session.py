@@ -88,8 +88,9 @@ class LammpsSession(Session):
 
     ``setup``: the commands that build the system (a deck without its final ``run``, or
     any LAMMPS input); ``wall_fixes``: the fixes whose per-atom arrays hold the wall force.
-    ``exact_overlaps``: the geometry's ``[geometry]`` table, to keep the exact overlap
-    record every step (:mod:`granwaves.engines.exact_overlaps`; numpy is loaded then).
+    ``exact_overlaps``: ``{"geometry": the [geometry] table, "r_mean": cm}``, to keep the
+    exact overlap record every step (:mod:`granwaves.engines.exact_overlaps`; numpy is
+    loaded then); :meth:`close` gives it as ``info["max_overlap_over_diameter"]``.
     ``advance(n)`` is ``run n pre yes post no`` the first time and ``run n pre no post no``
     after: the same integration as one ``run`` (tested against ``lmp -in deck.lmp``).
     :meth:`command`, :meth:`atoms`, :meth:`set_atoms` and :meth:`fix_array` reach the
@@ -115,7 +116,10 @@ class LammpsSession(Session):
             self.version = str(self.lmp.version())
             if setup:
                 self.command(setup)
-            self.exact = None if exact_overlaps is None else _attach_exact(self, exact_overlaps)
+            self.exact, self.r_mean = None, None
+            if exact_overlaps is not None:
+                self.exact = _attach_exact(self, exact_overlaps["geometry"])
+                self.r_mean = float(exact_overlaps["r_mean"])
         except BaseException:
             self.abort()
             raise
@@ -182,7 +186,8 @@ class LammpsSession(Session):
 
     def close(self) -> EngineResult:
         self.abort()
-        info = {} if self.exact is None else {"recorded_overlaps": self.exact.result()}
+        exact = self.exact
+        info = {} if exact is None else {"max_overlap_over_diameter": exact.record(self.r_mean)}
         return EngineResult(self.step, self.wall_s, {"lammps": self.version}, info)
 
     def abort(self) -> None:
