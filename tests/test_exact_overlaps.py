@@ -18,7 +18,7 @@ from granwaves.errors import InputError
 from granwaves.geometry import geometry_from_section
 from granwaves.model import ScenarioModel
 from granwaves.runner import run_scenario
-from granwaves.validate.common import collision_spec, load_spec, write_init_csv
+from granwaves.validate.common import collision_rows, collision_spec, load_spec, write_init_csv
 
 TUBE = {"kind": "tube", "length": 6.0, "width": 1.0, "half_angle_deg": 0.0}
 
@@ -68,13 +68,7 @@ def _collision(tmp_path, kind: str, v_impact: float = 100.0) -> tuple[dict, floa
     dt = 2.0e-6
     gap = 20 * dt * v_impact
     steps = math.ceil((gap / v_impact + 1.4 * ref.contact_time) / dt)
-    if kind == "pair":
-        rows = [
-            (0.5, 0.5, 0.0, 0.5 * v_impact, r),
-            (0.5, 0.5 + 2 * r + gap, 0.0, -0.5 * v_impact, r),
-        ]
-    else:
-        rows = [(r + gap, 1.0, -v_impact, 0.0, r)]
+    rows = collision_rows(kind, r, v_impact, gap)
     spec = collision_spec(write_init_csv(tmp_path / "start.csv", rows), 2.0, r, dt, steps)
     spec["run"].update(sample_every=steps, overlap_every=1, overlap_record="exact", dump=False)
     manifest = run_scenario(spec, tmp_path / kind, "lammps", quiet=True, plot=False)

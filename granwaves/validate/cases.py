@@ -23,6 +23,7 @@ import numpy as np
 
 from granwaves.model.schema import DEFAULT_MASS
 from granwaves.rundir import DUMP_FILE
+from granwaves.validate.common import collision_rows
 from granwaves.validate.common import collision_spec as _collision_spec
 from granwaves.validate.common import contact_crossings as _crossings
 from granwaves.validate.common import load_spec as _load
@@ -104,13 +105,7 @@ def collision(
     length = 2.0
     work = Path(workdir) / f"collision_{kind}_{dt:g}{'' if mass == 'disc' else '_' + mass}"
     work.mkdir(parents=True, exist_ok=True)
-    if kind == "pair":
-        rows = [
-            (0.5, 0.5, 0.0, 0.5 * v_impact, r),
-            (0.5, 0.5 + 2 * r + gap, 0.0, -0.5 * v_impact, r),
-        ]
-    else:
-        rows = [(r + gap, 1.0, -v_impact, 0.0, r)]
+    rows = collision_rows(kind, r, v_impact, gap)
     spec = _collision_spec(_write_csv(work / "start.csv", rows), length, r, dt, steps, mass)
     engines = {}
     passed = True

@@ -57,6 +57,18 @@ def write_init_csv(path: Path, rows: list[tuple[float, ...]]) -> Path:
     return path
 
 
+def collision_rows(kind: str, r: float, v_impact: float, gap: float) -> list[tuple]:
+    """The start (x, y, vx, vy, radius rows) of a head-on collision of two discs of radius
+    ``r`` along y (``kind="pair"``, each at half ``v_impact``) or of one disc onto the wall
+    x = 0 (``"wall"``), ``gap`` apart."""
+    if kind == "pair":
+        return [
+            (0.5, 0.5, 0.0, 0.5 * v_impact, r),
+            (0.5, 0.5 + 2 * r + gap, 0.0, -0.5 * v_impact, r),
+        ]
+    return [(r + gap, 1.0, -v_impact, 0.0, r)]
+
+
 def collision_spec(
     csv: Path, length: float, r: float, dt: float, steps: int, mass: str = DEFAULT_MASS
 ) -> dict:
