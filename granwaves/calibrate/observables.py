@@ -17,7 +17,7 @@ analysis as the ``analyze`` command and the sweep) and combines the runs:
 * **growth rates**: the density-contrast growth rate of each branch (and of each run's
   dominant wave), mean and between-run error.
 
-Failed runs are counted (``n_failed``) and excluded.
+Failed and invalid runs are counted together (``n_failed``) and excluded.
 """
 
 from __future__ import annotations

@@ -112,7 +112,7 @@ def _report(result: Calibration) -> int:
             hi = ("> " if iv["high_open"] else "") + f"{iv['high']:.4g}"
             sys.stderr.write(f"  {k}: {iv['best']:.4g}  [{lo}, {hi}]\n")
     if failed:
-        sys.stderr.write(f"  {failed} runs failed or are pending (excluded; see the sweeps)\n")
+        sys.stderr.write(f"  {failed} runs failed or were invalid (excluded; see the sweeps)\n")
     return 0
 
 

@@ -121,7 +121,7 @@ def landscape_section(ctx: Context, paper: Found) -> Section:
     ]
     if s.get("best") is None:
         ours = "no parameter point has every target evaluated"
-        why = f"{paper.result.failed_runs} runs failed or are pending"
+        why = f"{paper.result.failed_runs} runs failed or were invalid; the others are pending"
     else:
         p_value = g.get("p_value")
         ours = (
