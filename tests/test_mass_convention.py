@@ -251,13 +251,13 @@ def test_sphere_masses_full_precision_snapshots_agree_with_lammps(tmp_path):
     spec = scenario.load(None, [SPHERE, SPHERE_DT, "run.steps=1000", "run.dump=false"])
     prepared = prepare(spec, "numpy")
     deck = build_deck(prepared.scenario, prepared.packing)
-    a = lammps_trajectory(spec, deck, 1000, 50, workdir=tmp_path).arrays()
-    b = numpy_trajectory(spec, deck, prepared.packing, 1000, 50, engine=NumpyEngine()).arrays()
+    a = lammps_trajectory(deck, 1000, 50, workdir=tmp_path).arrays()
+    b = numpy_trajectory(deck, prepared.packing, 1000, 50, engine=NumpyEngine()).arrays()
     assert np.array_equal(a["x"], b["x"]) and np.array_equal(a["v"], b["v"])
     assert np.array_equal(a["fwall"], b["fwall"])
     assert (a["fwall"] != 0).any()  # wall contacts happened
     # the same start with disc masses parts from the sphere-mass trajectory
     disc = prepare(scenario.load(None, [SPHERE_DT, "run.steps=1000", "run.dump=false"]), "numpy")
     disc_deck = build_deck(disc.scenario, disc.packing)
-    c = numpy_trajectory(spec, disc_deck, disc.packing, 1000, 50, engine=NumpyEngine()).arrays()
+    c = numpy_trajectory(disc_deck, disc.packing, 1000, 50, engine=NumpyEngine()).arrays()
     assert np.abs(c["v"][-1] - b["v"][-1]).max() > 1.0

@@ -153,8 +153,8 @@ def test_numpy_engine_matches_lammps_bit_for_bit_on_a_short_run(tmp_path):
     spec = scenario.load(None, ["run.steps=20", "run.dump=false"])
     prepared = prepare(spec, "numpy")
     packing, deck = prepared.packing, build_deck(prepared.scenario, prepared.packing)
-    a = lammps_trajectory(spec, deck, 20, 5, workdir=tmp_path).arrays()
-    b = numpy_trajectory(spec, deck, packing, 20, 5, engine=NumpyEngine()).arrays()
+    a = lammps_trajectory(deck, 20, 5, workdir=tmp_path).arrays()
+    b = numpy_trajectory(deck, packing, 20, 5, engine=NumpyEngine()).arrays()
     assert np.array_equal(a["x"], b["x"]) and np.array_equal(a["v"], b["v"])
     assert np.array_equal(a["fwall"], b["fwall"])
 

@@ -222,8 +222,28 @@ def test_trajectory_drivers_sum_the_class_wall_fixes():
         ]
     )
     packing, deck = prepare_both(spec)
-    a = lammps_trajectory(spec, deck, 400, 20, workdir=tempfile.mkdtemp()).arrays()
-    b = numpy_trajectory(spec, deck, packing, 400, 20).arrays()
+    a = lammps_trajectory(deck, 400, 20, workdir=tempfile.mkdtemp()).arrays()
+    b = numpy_trajectory(deck, packing, 400, 20).arrays()
     assert np.abs(a["fwall"]).max() > 100.0  # discs did hit the walls
     assert np.abs(a["fwall"] - b["fwall"]).max() <= 1e-9 * np.abs(a["fwall"]).max()
     assert np.abs(a["x"] - b["x"]).max() <= 1e-12
+
+
+def test_numpy_trajectory_runs_the_scenario_it_is_given():
+    """The drivers' numpy session integrates the scenario passed (here the paper's
+    fifth-order Gear), not the deck's: validate's numpy-gear5 column once ran Verlet."""
+    import numpy as np
+
+    from granwaves.model import ScenarioModel
+    from granwaves.validate.common import with_run
+    from granwaves.validate.drivers import numpy_trajectory, prepare_both
+
+    spec = cases._load(["particles.count=30", "geometry.length=2.0", "run.steps=200"])
+    packing, deck = prepare_both(spec)
+    gear = ScenarioModel.from_spec(with_run(spec, integrator="gear5"))
+    verlet = numpy_trajectory(deck, packing, 200, 50).arrays()
+    again = numpy_trajectory(deck, packing, 200, 50, scenario=deck.model.scenario).arrays()
+    gear5 = numpy_trajectory(deck, packing, 200, 50, scenario=gear).arrays()
+    assert np.array_equal(verlet["x"], again["x"])
+    # two integrators of the same ODE: close, but not the same numbers
+    assert 0.0 < np.abs(gear5["x"] - verlet["x"]).max() < 1e-3

@@ -211,7 +211,6 @@ def friction(workdir: Path, kind: str = "sticking", gear: bool = True) -> dict:
     deck = build_deck(scenario, packing)
     trajs = {
         "lammps": lammps_trajectory(
-            spec,
             deck,
             steps,
             every,
@@ -222,8 +221,9 @@ def friction(workdir: Path, kind: str = "sticking", gear: bool = True) -> dict:
     labels = {"numpy": "verlet", **({"numpy-gear5": "gear5"} if gear else {})}
     for label, integrator in labels.items():
         engine = NumpyEngine(external_force=np.array([[-load, 0.0]]))
+        scenario = ScenarioModel.from_spec(_with(spec, integrator=integrator))
         trajs[label] = numpy_trajectory(
-            _with(spec, integrator=integrator), deck, packing, steps, every, engine=engine
+            deck, packing, steps, every, engine=engine, scenario=scenario
         ).arrays()
     t = trajs["lammps"]["steps"] * dt
     w = math.sqrt(k_t / m)
@@ -360,13 +360,13 @@ def engines_agree(
     t_start = time.perf_counter()
     spec = _load(sets + [f"run.steps={steps}"])
     packing, deck = prepare_both(spec)
-    a = lammps_trajectory(spec, deck, steps, every, workdir=workdir).arrays()
-    b = numpy_trajectory(spec, deck, packing, steps, every).arrays()
+    a = lammps_trajectory(deck, steps, every, workdir=workdir).arrays()
+    b = numpy_trajectory(deck, packing, steps, every).arrays()
     # the same run with one disc moved by SEED_CM: how fast this system amplifies a
     # difference, measured even when the engines happen to stay bit for bit equal
     seeded = copy.deepcopy(packing)
     seeded.x[0, 0] += SEED_CM
-    c = numpy_trajectory(spec, deck, seeded, steps, every).arrays()
+    c = numpy_trajectory(deck, seeded, steps, every).arrays()
     length, dt = deck.model.geometry.length, deck.model.run.dt
     periodic = deck.model.geometry.periodic
     dx, dv = divergence(a, b, length, periodic)

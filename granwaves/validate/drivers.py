@@ -56,7 +56,6 @@ def prepare_both(spec: dict):
 
 
 def lammps_trajectory(
-    spec: dict,
     deck,
     steps: int,
     every: int,
@@ -82,14 +81,15 @@ def lammps_trajectory(
 
 
 def numpy_trajectory(
-    spec: dict, deck, packing, steps: int, every: int, engine=None, **overrides
+    deck, packing, steps: int, every: int, engine=None, scenario=None, **overrides
 ) -> Trajectory:
-    """The numpy engine's session on the same deck, snapshots as above (no files)."""
+    """The numpy engine's session on the same deck, snapshots as above (no files);
+    ``scenario``: the deck's scenario with another run section (e.g. the integrator)."""
     from granwaves.engines.numpy_engine import NumpyEngine
 
     engine = engine or NumpyEngine()
     traj = Trajectory()
-    scenario = deck.model.scenario
+    scenario = scenario or deck.model.scenario
     with engine.open(scenario, packing, Path("."), write_files=False, **overrides) as session:
         traj.add_snapshot(session.snapshot())
         snap = lambda _dem: traj.add_snapshot(session.snapshot())  # noqa: E731
