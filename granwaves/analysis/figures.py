@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granwaves.analysis.wave_methods import per_run_methods
 from granwaves.analysis.wavecore import density_fluctuations
 from granwaves.analysis.xcorr import correlation_map
 from granwaves.rundir import atomic_write_bytes
@@ -152,15 +153,15 @@ def plot_waves(run, path: str | Path | None = None, ax=None):
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4.2))
     draw_correlation(run, ax)
     for i, w in enumerate(res.waves):
-        for j, m in enumerate(("xcorr", "fourier")):
-            d = w[m]
+        for j, method in enumerate(per_run_methods()):
+            m, d = method.name, w.get(method.name)
             if not d or d["speed"] is None:
                 continue
             speeds = np.asarray(d["block_speeds"], dtype=float)
             t = np.arange(speeds.size)
             label = f"wave {i + 1} {m}: {d['speed']:.3g} ± {d['stderr'] or np.nan:.2g}"
             mfc = "none" if j else None
-            bx.plot(t + 0.1 * j, speeds, "os"[j], color=f"C{i}", mfc=mfc, label=label)
+            bx.plot(t + 0.1 * j, speeds, method.marker, color=f"C{i}", mfc=mfc, label=label)
             bx.axhline(d["speed"], color=f"C{i}", ls="-" if j == 0 else ":", lw=0.8)
     bx.set_xlabel("time block")
     bx.set_ylabel("speed (cm/s)")

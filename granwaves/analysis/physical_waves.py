@@ -47,10 +47,9 @@ import numpy as np
 from granwaves.analysis.equilibrium import Equilibrium, judge_front, judge_population
 from granwaves.analysis.fieldsio import Fields
 from granwaves.analysis.kinetic import UNDETERMINED
+from granwaves.analysis.wave_methods import methods as wave_methods
 from granwaves.stats import RunMean, mean_over_runs
 
-#: methods of a physical wave, in the order they are shown
-METHODS = ("tracking", "fourier", "fourier_group", "xcorr")
 #: two methods "disagree" beyond this many combined errors
 DISAGREE_SIGMA = 3.0
 #: a peak joins a pattern's line only if its SNR is at least this fraction of the
@@ -305,7 +304,7 @@ class PhysicalWave:
 
 def _disagreements(methods: dict[str, RunMean]) -> list[str]:
     out = []
-    names = [m for m in ("tracking", "fourier", "xcorr") if m in methods]
+    names = [m.name for m in wave_methods() if m.has_error and m.name in methods]
     for i, a in enumerate(names):
         for b in names[i + 1 :]:
             ma, mb = methods[a], methods[b]
@@ -345,8 +344,9 @@ def _tracked_populations(run) -> list[tuple[object, float | None]]:
 
 
 def _per_run_parts(run, eq: Equilibrium | None):
-    """A run's spectral waves (one per omega(k) pattern), tracked populations and xcorr
-    waves, each as RunWave objects (a tracked one carries its kinetic front test)."""
+    """A run's spectral waves (one per omega(k) pattern), tracked populations and the
+    waves of each joining method (xcorr, ...: .wave_methods), each as RunWave objects
+    (a tracked one carries its kinetic front test)."""
     res = run.waves
     spectral = [rw for rw in _spectral_waves(run) if rw.speeds]
     flow = (run.mean_flow.mean, run.mean_flow.err)
@@ -356,12 +356,16 @@ def _per_run_parts(run, eq: Equilibrium | None):
         rw.front = judge_population(pop, flow, eq)
         rw.power_share = share
         tracked.append(rw)
-    xcorr = [
-        RunWave({"xcorr": (float(w.speed), w.stderr)}, float(w.strength))
-        for w in (res.xcorr if res else [])
-        if _finite(w.speed)
-    ]
-    return spectral, tracked, xcorr
+    joined = {
+        m.name: [
+            RunWave({m.name: (float(w.speed), w.stderr)}, float(w.strength))
+            for w in (res.measured.get(m.name, []) if res else [])
+            if _finite(w.speed)
+        ]
+        for m in wave_methods()
+        if m.per_run and m.joins
+    }
+    return spectral, tracked, joined
 
 
 def _group_speed(group: list) -> float:
@@ -414,23 +418,25 @@ def build_waves(runs: list, eq: Equilibrium | None) -> list[PhysicalWave]:
     The runs' spectral waves are grouped across runs by their Fourier speed, the
     tracked populations likewise by theirs; each group of tracks joins the spectral
     wave whose phase or group velocity it matches (or stands alone: a tracked wave of
-    its own), and the cross-correlation waves join the nearest wave."""
+    its own), and the cross-correlation waves (and any joining method's) join the
+    nearest wave."""
     from granwaves.analysis.branches import group_waves
 
     valid = [r for r in runs if r.valid]
     parts = [_per_run_parts(r, eq) for r in valid]
     spectral = group_waves([(i, rw) for i, p in enumerate(parts) for rw in p[0]])
     tracked = group_waves([(i, rw) for i, p in enumerate(parts) for rw in p[1]])
-    xcorr = group_waves([(i, rw) for i, p in enumerate(parts) for rw in p[2]])
     combined = _attach(spectral, tracked)
     n_primary = len(combined)
-    combined = _attach(combined, xcorr)[:n_primary]  # an xcorr-only wave is not a wave
+    for name in parts[0][2] if parts else ():  # an xcorr-only wave is not a wave
+        joined = group_waves([(i, rw) for i, p in enumerate(parts) for rw in p[2][name]])
+        combined = _attach(combined, joined)[:n_primary]
     point_flow = mean_over_runs([r.mean_flow.mean for r in valid], [r.mean_flow.err for r in valid])
     out = []
     for members in combined:
         rws = [rw for _, rw in members]
         methods = {}
-        for m in METHODS:
+        for m in [method.name for method in wave_methods()]:
             got = [rw.speeds[m] for rw in rws if m in rw.speeds]
             if got:
                 methods[m] = mean_over_runs([v for v, _ in got], [e for _, e in got])

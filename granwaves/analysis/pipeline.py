@@ -46,6 +46,7 @@ from granwaves.analysis.regimes import (
 from granwaves.analysis.result import Analysis, FluxDensity, RunAnalysis, WaveTest, write_outputs
 from granwaves.analysis.tracking import track_regions
 from granwaves.analysis.validity import check_validity
+from granwaves.analysis.wave_methods import column_methods
 from granwaves.analysis.wavecore import NotEnoughData
 from granwaves.analysis.waves import WaveResult, measure_waves
 from granwaves.errors import InputError
@@ -96,7 +97,7 @@ def _wave_tests(
     tests = []
     for rank, (w, c) in enumerate(zip(strong + weak, chars, strict=True)):
         is_weak = rank >= len(strong)
-        f = (w.get("fourier") or {}) if not is_weak else {}
+        each = {m.name: ({} if is_weak else w.get(m.name) or {}) for m in column_methods()}
         speed, err = float(w["speed"]), w["stderr"]
         vs_flow = compare(speed, err, *flow)
         vs_tan = compare(speed, err, *tangent)
@@ -113,8 +114,7 @@ def _wave_tests(
                 method=w["method"],
                 strength=1.0 / (1.0 + rank),
                 weak=is_weak,
-                fourier_speed=f.get("speed"),
-                fourier_speed_err=f.get("stderr"),
+                method_speeds={m: (f.get("speed"), f.get("stderr")) for m, f in each.items()},
                 methods_agree=w.get("agree"),
                 vs_flow=vs_flow,
                 vs_tangent=vs_tan,

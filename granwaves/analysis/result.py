@@ -21,6 +21,7 @@ from granwaves.analysis.flux import FluxDensityCurve
 from granwaves.analysis.kinetic import Comparison, compare
 from granwaves.analysis.tracking_plot import plot_tracks
 from granwaves.analysis.validity import Validity
+from granwaves.analysis.wave_methods import method_columns
 from granwaves.analysis.waves import WaveResult
 from granwaves.errors import InputError
 from granwaves.fields import Fields
@@ -42,8 +43,8 @@ class WaveTest:
     method: str
     strength: float
     weak: bool  # a weak single-method candidate (no block error)
-    fourier_speed: float | None
-    fourier_speed_err: float | None
+    # column method (.wave_methods) -> its (speed, error) of this wave: "fourier", ...
+    method_speeds: dict[str, tuple[float | None, float | None]]
     methods_agree: bool | None
     vs_flow: Comparison
     vs_tangent: Comparison
@@ -66,8 +67,7 @@ class WaveTest:
             "method": self.method,
             "strength": self.strength,
             "weak": self.weak,
-            "fourier_speed": self.fourier_speed,
-            "fourier_speed_err": self.fourier_speed_err,
+            **method_columns(self.method_speeds),
             "methods_agree": self.methods_agree,
             "mean_flow": self.vs_flow.to_json(),
             "tangent": self.vs_tangent.to_json(),

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from granwaves.analysis.flux import FluxDensityCurve
+from granwaves.analysis.wave_methods import column_methods, method_columns
 
 
 def fmt(v: Any, digits: int = 4) -> str:
@@ -101,8 +102,7 @@ def run_rows(analysis) -> list[dict[str, Any]]:
                 "wave_speed": d.speed if d else None,
                 "wave_speed_err": d.speed_err if d else None,
                 "method": d.method if d else None,
-                "fourier_speed": d.fourier_speed if d else None,
-                "fourier_speed_err": d.fourier_speed_err if d else None,
+                **method_columns(d.method_speeds if d else None),
                 "methods_agree": d.methods_agree if d else None,
                 "n_waves": len([t for t in r.tests if not t.weak]),
                 "flux_slope": r.flux_slope,
@@ -136,10 +136,12 @@ def to_csv(rows: list[dict[str, Any]]) -> str:
 
 def run_markdown(rows: list[dict[str, Any]]) -> str:
     """The per-run table as Markdown, laid out like the paper's Table table:vdense."""
+    each = column_methods()
     lines = [
-        "| N | ⟨n_i⟩ | wave speed (cm/s) | Fourier (cm/s) | dj/dn at ⟨n_i⟩, own run (cm/s) "
-        "| dj/dn, pooled (cm/s) | agree | verdict |",
-        "|---|---|---|---|---|---|---|---|",
+        "| N | ⟨n_i⟩ | wave speed (cm/s) "
+        + "".join(f"| {m.table_label} (cm/s) " for m in each)
+        + "| dj/dn at ⟨n_i⟩, own run (cm/s) | dj/dn, pooled (cm/s) | agree | verdict |",
+        "|---|---|---" + "|---" * len(each) + "|---|---|---|---|",
     ]
     for r in rows:
         agree = {True: "yes", False: "no", None: "–"}[r["speed_slope_agree"]]
@@ -148,8 +150,8 @@ def run_markdown(rows: list[dict[str, Any]]) -> str:
             f"| {int(n) if n is not None and float(n).is_integer() else fmt(n)} "
             f"| {fmt(r['mean_density'], 3)} "
             f"| {pm(r['wave_speed'], r['wave_speed_err'])} "
-            f"| {pm(r['fourier_speed'], r['fourier_speed_err'])} "
-            f"| {pm(r['flux_slope'], r['flux_slope_err'])} "
+            + "".join(f"| {pm(*(r[c] for c in m.columns()))} " for m in each)
+            + f"| {pm(r['flux_slope'], r['flux_slope_err'])} "
             f"| {pm(r['flux_slope_pooled'], r['flux_slope_pooled_err'])} "
             f"| {agree} | {r['verdict'] or '–'} |"
         )
@@ -208,8 +210,7 @@ def summary(analysis) -> dict[str, Any]:
         "contrast_growth_rate": d.growth_rate if d else None,
         "contrast_growth_rate_err": d.growth_rate_err if d else None,
         "verdict": d.verdict if d else None,
-        "fourier_speed": d.fourier_speed if d else None,
-        "fourier_speed_err": d.fourier_speed_err if d else None,
+        **method_columns(d.method_speeds if d else None),
         "methods_agree": d.methods_agree if d else None,
         "n_waves": len([t for t in r.tests if not t.weak]),
         "speed_slope_z": vs.z,

@@ -1,4 +1,5 @@
-"""Shared pieces of the wave analysis: options, fluctuations, blocks, fan filter.
+"""Shared pieces of the wave analysis: options, fluctuations, blocks, fan filter, and
+the record of one wave measured by one method (:class:`Wave`).
 
 Used by :mod:`.xcorr` (space-time correlation), :mod:`.spectral` (2-D Fourier) and
 :mod:`.waves` (both, with block statistics), and by :mod:`.character`.
@@ -7,10 +8,11 @@ Used by :mod:`.xcorr` (space-time correlation), :mod:`.spectral` (2-D Fourier) a
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from granwaves.analysis import direction_of
 from granwaves.errors import InputError
 from granwaves.fields import Fields
 from granwaves.stats import autocorrelation_time
@@ -168,3 +170,32 @@ def block_windows(speeds: list[float], base: float) -> list[float]:
         gaps = [abs(c - d) for j, d in enumerate(speeds) if j != i]
         out.append(min([base] + [0.5 * g for g in gaps]))
     return out
+
+
+@dataclass
+class Wave:
+    """One wave measured by one method."""
+
+    method: str
+    speed: float | None  # cm/s, lab frame; None if aliased
+    stderr: float | None
+    full_record_speed: float
+    strength: float  # xcorr: normalised correlation on the ridge; fourier: power fraction
+    support: float  # fraction of blocks in which it was found
+    n_blocks: int
+    block_speeds: list[float]
+    bins_per_sample: float
+    aliased: bool = False
+    note: str = ""
+
+    @property
+    def direction(self) -> str:
+        # the reported speed's sign (the block mean), not the full-record fit's: a slow
+        # wave's two can differ in sign, and "up" must mean speed > 0 everywhere
+
+        return direction_of(self.speed if self.speed is not None else self.full_record_speed)
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["direction"] = self.direction
+        return d

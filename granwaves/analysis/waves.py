@@ -1,4 +1,5 @@
-"""Speeds of density waves from binned fields, by two independent methods.
+"""Speeds of density waves from binned fields, by two independent methods (and any
+further one of the registry, :mod:`.wave_methods`, each measured alone and paired).
 
 * ``xcorr``: the space-time correlation ``C(s, tau) = <dn(y, t) dn(y + s, t + tau)>``
   (periodic wrap in s for periodic runs, band-limited sub-bin interpolation), and its
@@ -21,15 +22,16 @@ criterion for a kinetic wave's speed is eq. ``eq:kvel``.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from granwaves.analysis import direction_of
 from granwaves.analysis.spectral import fourier_block_speed, fourier_detect, open_detect
+from granwaves.analysis.wave_methods import MethodInput, per_run_methods
 from granwaves.analysis.wavecore import (
     Candidate,
     NotEnoughData,
+    Wave,
     WaveOptions,
     density_fluctuations,
     fan_bands,
@@ -47,41 +49,11 @@ from granwaves.stats import BLOCK_TAUS, MIN_BLOCKS, block_bounds, block_error, s
 
 
 @dataclass
-class Wave:
-    """One wave measured by one method."""
-
-    method: str
-    speed: float | None  # cm/s, lab frame; None if aliased
-    stderr: float | None
-    full_record_speed: float
-    strength: float  # xcorr: normalised correlation on the ridge; fourier: power fraction
-    support: float  # fraction of blocks in which it was found
-    n_blocks: int
-    block_speeds: list[float]
-    bins_per_sample: float
-    aliased: bool = False
-    note: str = ""
-
-    @property
-    def direction(self) -> str:
-        # the reported speed's sign (the block mean), not the full-record fit's: a slow
-        # wave's two can differ in sign, and "up" must mean speed > 0 everywhere
-
-        return direction_of(self.speed if self.speed is not None else self.full_record_speed)
-
-    def as_dict(self) -> dict:
-        d = asdict(self)
-        d["direction"] = self.direction
-        return d
-
-
-@dataclass
 class WaveResult:
-    """Waves found by both methods, paired, with the dominant first."""
+    """Waves found by the per-run methods (:mod:`.wave_methods`), paired, the dominant
+    first; ``measured``: each method's own waves."""
 
     waves: list[dict]
-    xcorr: list[Wave]
-    fourier: list[Wave]
     status: str  # "ok", "no significant wave", "aliased"
     notes: list[str] = field(default_factory=list)
     weak: list[dict] = field(default_factory=list)  # candidates seen weakly by one method
@@ -90,6 +62,15 @@ class WaveResult:
     n_samples: int = 0
     detrend: str = ""
     tau: float = math.nan  # samples: lifetime of the pattern (blocks >= 2 tau)
+    measured: dict[str, list[Wave]] = field(default_factory=dict)
+
+    @property
+    def xcorr(self) -> list[Wave]:
+        return self.measured.get("xcorr", [])
+
+    @property
+    def fourier(self) -> list[Wave]:
+        return self.measured.get("fourier", [])
 
     def dominant(self) -> dict | None:
         return self.waves[0] if self.waves else None
@@ -231,34 +212,40 @@ def _measure(
     return waves
 
 
-def _pair(xw: list[Wave], fw: list[Wave]) -> list[dict]:
-    """Pair the two methods' waves by speed; the xcorr waves lead."""
-    pairs: list[tuple[Wave | None, Wave | None]] = []
-    used: set[int] = set()
-    for a in xw:
-        best, best_d = None, math.inf
-        for j, b in enumerate(fw):
-            if j in used:
-                continue
-            d = abs(a.full_record_speed - b.full_record_speed)
-            tol = max(0.3 * abs(a.full_record_speed), 3.0 * _combined(a, b), 5.0)
-            if d <= tol and d < best_d:
-                best, best_d = j, d
-        if best is not None:
-            used.add(best)
-            pairs.append((a, fw[best]))
-        else:
-            pairs.append((a, None))
-    pairs += [(None, b) for j, b in enumerate(fw) if j not in used]
+def _pair(measured: dict[str, list[Wave]]) -> list[dict]:
+    """Pair the methods' waves by speed (``measured``: in the order of
+    :func:`.wave_methods.per_run_methods`, the lead's waves first): each row takes the
+    nearest unused wave of each further method, whose unmatched waves are rows of their
+    own. ``agree``: every two methods' speeds within 2 combined errors; ``z_difference``:
+    the largest of their z."""
+    rows: list[dict[str, Wave]] = []
+    for name, found in measured.items():
+        used: set[int] = set()
+        for row in list(rows):
+            a = next(iter(row.values()))
+            best, best_d = None, math.inf
+            for j, b in enumerate(found):
+                if j in used:
+                    continue
+                d = abs(a.full_record_speed - b.full_record_speed)
+                tol = max(0.3 * abs(a.full_record_speed), 3.0 * _combined(a, b), 5.0)
+                if d <= tol and d < best_d:
+                    best, best_d = j, d
+            if best is not None:
+                used.add(best)
+                row[name] = found[best]
+        rows += [{name: b} for j, b in enumerate(found) if j not in used]
     out = []
-    for a, b in pairs:
-        lead = a if a is not None else b
-        assert lead is not None
+    for row in rows:
+        lead = next(iter(row.values()))
         agree, z = None, None
-        if a is not None and b is not None and a.speed is not None and b.speed is not None:
-            se = _combined(a, b)
-            diff = a.speed - b.speed
-            z = diff / se if se > 0 else math.inf
+        timed = [w for w in row.values() if w.speed is not None]
+        for i, a in enumerate(timed):
+            for b in timed[i + 1 :]:
+                se = _combined(a, b)
+                zab = (a.speed - b.speed) / se if se > 0 else math.inf
+                z = zab if z is None or abs(zab) > abs(z) else z
+        if z is not None:
             agree = bool(abs(z) <= 2.0)
         out.append(
             {
@@ -266,11 +253,10 @@ def _pair(xw: list[Wave], fw: list[Wave]) -> list[dict]:
                 "stderr": lead.stderr,
                 "method": lead.method,
                 "direction": lead.direction,
-                "aliased": bool(lead.aliased or (b is not None and b.aliased)),
+                "aliased": any(w.aliased for w in row.values()),
                 "agree": agree,
                 "z_difference": z,
-                "xcorr": None if a is None else a.as_dict(),
-                "fourier": None if b is None else b.as_dict(),
+                **{m: (row[m].as_dict() if m in row else None) for m in measured},
             }
         )
     return out
@@ -357,7 +343,7 @@ def measure_waves(
     opts = opts or WaveOptions()
     fields, emptied = populated_part(fields)
     if emptied and fields.nt < minimum_samples(opts):
-        result = WaveResult([], [], [], "no significant wave", dt=fields.dt, dy=fields.dy)
+        result = WaveResult([], "no significant wave", dt=fields.dt, dy=fields.dy)
         result.notes.append(emptied)
         return result
     if fields.nt < minimum_samples(opts):
@@ -371,7 +357,7 @@ def measure_waves(
         raise NotEnoughData(f"{fields.source}: not enough bins for a wave speed ({fields.nb} < 4)")
     x, detrend = density_fluctuations(fields)
     dt, dy, periodic = fields.dt, fields.dy, fields.periodic
-    result = WaveResult([], [], [], "ok", dt=dt, dy=dy, n_samples=fields.nt, detrend=detrend)
+    result = WaveResult([], "ok", dt=dt, dy=dy, n_samples=fields.nt, detrend=detrend)
     if emptied:
         result.notes.append(emptied)
     if not np.any(x.std(axis=0) > 0):
@@ -400,12 +386,17 @@ def measure_waves(
     base_f = [math.inf for _ in fc]  # fourier_block_speed limits itself to +-3 bins
     tau = max(pattern_tau(x), fields_tau)
     result.tau = tau
-    result.xcorr = _measure("xcorr", xc, blocks, dt, dy, periodic, base_x, opts, tau)
     fblocks = _fourier_blocks(x, fc, dt, dy, opts)
-    result.fourier = _measure("fourier", fc, fblocks, dt, dy, periodic, base_f, opts, tau)
+    built_in = {
+        "xcorr": lambda: _measure("xcorr", xc, blocks, dt, dy, periodic, base_x, opts, tau),
+        "fourier": lambda: _measure("fourier", fc, fblocks, dt, dy, periodic, base_f, opts, tau),
+    }
+    given = MethodInput(fields, x, dt, dy, periodic, blocks, tau, opts)
+    for m in per_run_methods():
+        result.measured[m.name] = built_in[m.name]() if m.measure is None else m.measure(given)
     if short_record_note(fields.nt, tau):
         result.notes.append(short_record_note(fields.nt, tau))
-    result.waves = _pair(result.xcorr, result.fourier)
+    result.waves = _pair(result.measured)
     if not result.waves:
         result.status = "no significant wave"
         result.notes.append("no correlation ridge or spectral peak above the noise")
@@ -414,9 +405,12 @@ def measure_waves(
         result.notes.append("the dominant wave is too fast for the sampling: no speed reported")
     for w in result.waves:
         if w["agree"] is False:
+            each = [(m, w[m]) for m in result.measured if w[m] and w[m]["speed"] is not None]
             result.notes.append(
-                f"methods disagree on the {w['direction']} wave: xcorr "
-                f"{w['xcorr']['speed']:.4g} +- {w['xcorr']['stderr'] or math.nan:.2g}, fourier "
-                f"{w['fourier']['speed']:.4g} +- {w['fourier']['stderr'] or math.nan:.2g} cm/s"
+                f"methods disagree on the {w['direction']} wave: "
+                + ", ".join(
+                    f"{m} {d['speed']:.4g} +- {d['stderr'] or math.nan:.2g}" for m, d in each
+                )
+                + " cm/s"
             )
     return result

@@ -50,11 +50,13 @@ def _options(args: argparse.Namespace):
 
 
 def _describe(result: dict) -> str:
+    from granwaves.analysis.wave_methods import per_run_methods
+
     lines = [f"status: {result['status']}"]
     for i, w in enumerate(result["waves"]):
         tag = "dominant" if i == 0 else f"wave {i + 1}"
         parts = []
-        for m in ("xcorr", "fourier"):
+        for m in (method.name for method in per_run_methods()):
             d = w[m]
             if d is None:
                 parts.append(f"{m}: not found")

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+from granwaves.analysis.wave_methods import methods
 from granwaves.report.common import agree, pm
 
 
@@ -35,10 +36,7 @@ def wave_row(w, paper: tuple[float, float | None] | None = None) -> dict:
     row = {
         "wave": w.direction,
         "speed": pm(w.speed.mean, w.speed.err),
-        "tracking": _method(w, "tracking"),
-        "Fourier (phase)": _method(w, "fourier"),
-        "Fourier (group)": _method(w, "fourier_group"),
-        "xcorr": _method(w, "xcorr"),
+        **{m.label: _method(w, m.name) for m in methods()},
         "branches merged": ", ".join(f"{c:+.1f}" for c in w.merged_branches) or "—",
         "seeds": f"{w.n_runs}/{w.n_runs_total}",
         "evidence": w.evidence,
