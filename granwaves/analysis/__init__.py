@@ -10,7 +10,8 @@ Modules (matplotlib is imported only by figures; dumps are binned by granwaves.d
 * :mod:`.waves`      wave speeds by both methods, block errors, pairing, aliasing guard
 * :mod:`.xcorr`      method 1: space-time correlation, slant stack, ridge tracking
 * :mod:`.spectral`   method 2: 2-D Fourier phase velocities (phase steps if open)
-* :mod:`.wavecore`   shared: options, fluctuations, time blocks, fan filter
+* :mod:`.wavecore`   shared: options, fluctuations, time blocks, fan filter, the Wave record
+* :mod:`.wave_methods`  the registry of wave-speed methods every output loops over
 * :mod:`.flux`       steady-state filter, flux-density curve, fit, slope (eq. ``eq:kvel``)
 * :mod:`.character`  kinetic or dynamic (correlation, contrast growth)
 * fields from a LAMMPS dump: :class:`granwaves.dumpbins.DumpFields`, an MDAnalysis ``AnalysisBase``
