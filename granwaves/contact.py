@@ -38,7 +38,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from granwaves.normal_law import DampedContact, normal_law
+from granwaves.normal_law import DEFAULT_NORMAL, DampedContact, Hertz, normal_law
 
 #: "Effectively infinite" Coulomb coefficient for the mu = 0 viscous-shear mapping.
 NO_CAP_MU = 1.0e30
@@ -57,7 +57,7 @@ class ContactLaw:
     gamma_t: float
     mu: float
     tangential: str = "lammps"
-    normal: str = "hertz"
+    normal: str = DEFAULT_NORMAL
 
 
 @dataclass(frozen=True)
@@ -76,7 +76,7 @@ class LammpsContact:
     x_gammat: float
     mu: float
     r_ref: float
-    normal: str = "hertz"
+    normal: str = DEFAULT_NORMAL
 
     def lammps_args(self) -> str:
         """The model words after ``granular`` (pair_coeff or fix wall/gran)."""
@@ -129,23 +129,23 @@ def hertz_force_error(r_eff: float, r_ref: float) -> float:
 
 def hertz_contact_time(kn: float, m_eff: float, v_impact: float) -> float:
     """Duration of an undamped Hertz contact (:meth:`granwaves.normal_law.Hertz.contact_time`)."""
-    return normal_law("hertz").contact_time(kn, m_eff, v_impact)
+    return normal_law(Hertz.name).contact_time(kn, m_eff, v_impact)
 
 
 def hertz_max_overlap(kn: float, m_eff: float, v_impact: float) -> float:
     """Largest overlap of an undamped Hertz contact at impact speed ``v_impact``."""
-    return normal_law("hertz").max_overlap(kn, m_eff, v_impact)
+    return normal_law(Hertz.name).max_overlap(kn, m_eff, v_impact)
 
 
 def hertz_collision_ode(
     stiff: float, gamma: float, v_impact: float, horizon: float, rtol: float, atol: float
 ):
     """The Hertz collision ODE (:meth:`granwaves.normal_law.NormalLaw.collision_ode`)."""
-    return normal_law("hertz").collision_ode(stiff, gamma, v_impact, horizon, rtol, atol)
+    return normal_law(Hertz.name).collision_ode(stiff, gamma, v_impact, horizon, rtol, atol)
 
 
 def damped_contact(
-    kn: float, gamma_n: float, m_eff: float, v_impact: float, normal: str = "hertz"
+    kn: float, gamma_n: float, m_eff: float, v_impact: float, normal: str = DEFAULT_NORMAL
 ) -> DampedContact:
     """One head-on contact ``m_eff d'' = -F_e(d) - gamma_n m_eff d'`` of the normal law
     ``normal`` (:meth:`granwaves.normal_law.NormalLaw.collision`)."""
@@ -153,7 +153,7 @@ def damped_contact(
 
 
 def contact_timescale(
-    kn: float, gamma_n: float, m_eff: float, v_impact: float, normal: str = "hertz"
+    kn: float, gamma_n: float, m_eff: float, v_impact: float, normal: str = DEFAULT_NORMAL
 ) -> float:
     """The time a step must resolve: min(2 t_peak, 1 / (2 gamma_n)).
 
@@ -267,13 +267,13 @@ def effective_radius(r_i: float, r_j: float) -> float:
     return r_i * r_j / (r_i + r_j)
 
 
-def class_pair_k_N(kn: float, r_a: float, r_b: float, normal: str = "hertz") -> float:
+def class_pair_k_N(kn: float, r_a: float, r_b: float, normal: str = DEFAULT_NORMAL) -> float:
     """``kn / sqrt(R_ref(a, b))`` (Hertz): the operations of the deck's ``kN_a_b`` in their
     order."""
     return normal_law(normal).k_N(kn, r_a * r_b / (r_a + r_b))
 
 
-def class_wall_k_N(kn: float, r_c: float, normal: str = "hertz") -> float:
+def class_wall_k_N(kn: float, r_c: float, normal: str = DEFAULT_NORMAL) -> float:
     """``wall_kn / sqrt(r_c)`` (Hertz): the deck's ``kN_wall_c`` (R_eff = r_i at a wall)."""
     return normal_law(normal).k_N(kn, r_c)
 
@@ -291,7 +291,7 @@ class ClassErrors:
     wall: float
 
 
-def class_force_errors(classes: RadiusClasses, normal: str = "hertz") -> ClassErrors:
+def class_force_errors(classes: RadiusClasses, normal: str = DEFAULT_NORMAL) -> ClassErrors:
     """The largest relative elastic-force error the classes leave.
 
     Between discs of classes a and b, LAMMPS gives ``kn delta**1.5 sqrt(R_eff / R_ref(a, b))``.
@@ -321,7 +321,7 @@ def class_force_errors(classes: RadiusClasses, normal: str = "hertz") -> ClassEr
 
 
 def mean_mapping_errors(
-    r_min: float, r_max: float, r_mean: float, normal: str = "hertz"
+    r_min: float, r_max: float, r_mean: float, normal: str = DEFAULT_NORMAL
 ) -> tuple[float, float]:
     """(pair, wall) largest error of the single mapping at the mean radius (K = 0).
 
@@ -350,7 +350,7 @@ def contact_classes_summary(
     r_mean: float,
     kn: float | None = None,
     wall_kn: float | None = None,
-    normal: str = "hertz",
+    normal: str = DEFAULT_NORMAL,
 ) -> dict:
     """The manifest's ``contact_classes``: K, bounds, reference radii and largest errors.
 

@@ -15,7 +15,8 @@ LIGGGHTS model (None: LIGGGHTS refuses the law). The damping is always LAMMPS's
   (LAMMPS ``hooke``), ``k_N = kn`` at every radius; its collision is the damped
   harmonic oscillator, solved in closed form (:meth:`LinearSpringDashpot.collision`).
 
-:data:`NORMAL_LAWS` maps the key's values to the classes; :func:`normal_law` looks one up.
+:data:`NORMAL_LAWS` maps the key's values to the classes; :func:`normal_law` looks one up;
+:data:`DEFAULT_NORMAL` is the default (Hertz), written only here.
 """
 
 from __future__ import annotations
@@ -249,6 +250,9 @@ class LinearSpringDashpot(NormalLaw):
 
 #: contact.normal -> its law
 NORMAL_LAWS: dict[str, NormalLaw] = {law.name: law for law in (Hertz(), LinearSpringDashpot())}
+
+#: the default of ``contact.normal`` and of every ``normal`` argument: the paper's law
+DEFAULT_NORMAL: str = Hertz.name
 
 
 def normal_law(name: str) -> NormalLaw:

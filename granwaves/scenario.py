@@ -22,6 +22,7 @@ from granwaves.errors import InputError
 from granwaves.limits import check_spec_bounds
 from granwaves.model import ScenarioModel
 from granwaves.model.schema import CHOICES, DEFAULTS, radius_bounds
+from granwaves.normal_law import DEFAULT_NORMAL
 from granwaves.timestep import check_timestep, derived_timestep
 
 #: The densest area fraction each start can reach: relaxing the ``spaced`` start is a
@@ -298,7 +299,7 @@ def to_toml(spec: dict[str, dict[str, Any]]) -> str:
 HASH_NEUTRAL_DEFAULTS = {
     ("contact", "tangential"): "lammps",
     ("wall", "tangential"): "lammps",
-    ("contact", "normal"): "hertz",  # issue 22
+    ("contact", "normal"): DEFAULT_NORMAL,  # issue 22
     ("run", "overlap_every"): 0,
     ("run", "overlap_record"): "bound",  # issue 21: the exact LAMMPS record
     ("run", "dump_stress"): False,  # issue 26: the pair virial in the dump

@@ -51,6 +51,7 @@ import numpy as np
 
 from granwaves.analysis.fieldsio import Fields
 from granwaves.model import ScenarioModel
+from granwaves.normal_law import DEFAULT_NORMAL, normal_law
 
 #: invalid when the undamped Hertz overlap at the impact speed exceeds this x mean diameter
 MAX_OVERLAP_FRACTION = 0.25
@@ -111,11 +112,9 @@ def impact_speed(fields: Fields) -> float:
     return float(max(0.0, np.percentile(a, IMPACT_PERCENTILE)))
 
 
-def hertz_overlap(kn: float, m_eff: float, v: float, normal: str = "hertz") -> float:
+def hertz_overlap(kn: float, m_eff: float, v: float, normal: str = DEFAULT_NORMAL) -> float:
     """Undamped overlap at impact speed v of the normal law (Hertz by default:
     granwaves.normal_law.NormalLaw.max_overlap)."""
-    from granwaves.normal_law import normal_law
-
     return normal_law(normal).max_overlap(kn, m_eff, v) if v > 0 else 0.0
 
 

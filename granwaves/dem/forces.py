@@ -36,7 +36,7 @@ import numpy as np
 from granwaves.contact import LammpsContact
 from granwaves.dem.neighbors import PairList
 from granwaves.dem.walls import WALL_GRAN_REGION, StraightWall
-from granwaves.normal_law import normal_law
+from granwaves.normal_law import DEFAULT_NORMAL, normal_law
 
 #: gran_sub_mod_tangential.cpp: ``static constexpr double EPSILON = 1e-10``
 EPSILON = 1e-10
@@ -53,7 +53,7 @@ class ContactModel:
     x_gammat: float
     mu: float
     paper: bool = False  # eq:fshear's law (total shear displacement, spring never truncated)
-    normal: str = "hertz"  # the normal law (granwaves.normal_law): its elastic force
+    normal: str = DEFAULT_NORMAL  # the normal law (granwaves.normal_law): its elastic force
 
     @classmethod
     def from_lammps(cls, c: LammpsContact, law: str = "lammps") -> ContactModel:

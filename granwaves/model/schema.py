@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from granwaves.geometry import GEOMETRIES, MASS_CONVENTIONS
-from granwaves.normal_law import NORMAL_LAWS
+from granwaves.normal_law import DEFAULT_NORMAL, NORMAL_LAWS
 
 #: contact.tangential / wall.tangential: LAMMPS's truncated linear_history spring, or the
 #: paper's total-shear-displacement law (eq. eq:fshear; the numpy engine only)
@@ -120,7 +120,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
             TANGENTIAL_LAWS,
         ),
         "normal": Key(
-            "hertz",
+            DEFAULT_NORMAL,
             "",
             "normal elastic law of every contact, discs and walls (eq. eq:fnormal): hertz "
             "(kn delta^1.5, the paper's; LAMMPS hertz) or linear (a linear spring-dashpot, "
