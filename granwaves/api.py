@@ -234,6 +234,7 @@ class Run(RunBase):
         "lucy", standard deviation ``width`` cm, default two mean diameters) as one xarray
         Dataset (time x axial coordinate, units as attributes); ``write``: also
         ``fields.nc`` (issue 26, :func:`granwaves.coarse.coarse_grain_run`)."""
+        # lazy: granwaves.coarse +487 ms at import (bench_imports.py)
         from granwaves.coarse import CGOptions, coarse_grain_run
 
         return coarse_grain_run(self, CGOptions(kernel, width), write=write)
@@ -241,6 +242,7 @@ class Run(RunBase):
     def analyze(self, **options: Any) -> Analysis:
         """``granwaves.analyze(self, **options)``."""
         # imported here: the analysis (scipy, ...) adds 0.24 s to `import granwaves.api`
+        # lazy: granwaves.api_analysis +102 ms at import (bench_imports.py)
         from granwaves.api_analysis import analyze
 
         return analyze(self, **options)
@@ -320,6 +322,7 @@ def open_run(directory: PathLike) -> Run:
 
 def _plan_file(plan: Mapping[str, Any], directory: Path) -> Path:
     """Write a sweep given as a dict to ``directory/sweep.toml`` (base made absolute)."""
+    # lazy: tomli_w +0.6 ms at import (bench_imports.py)
     import tomli_w
 
     table = copy.deepcopy(dict(plan))
@@ -359,9 +362,11 @@ def run_sweep(
     A directory holding another sweep, a run or other files is refused unless
     ``overwrite``; a refused sweep given as a dict leaves no ``sweep.toml`` behind.
     """
+    # lazy: pandas +203 ms at import (bench_imports.py)
     import pandas as pd
 
     # imported here: the sweep machinery (and its analysis) adds 0.24 s to `import granwaves.api`
+    # lazy: granwaves.sweep.batch +126 ms at import (bench_imports.py)
     from granwaves.sweep.batch import run_points
 
     out = _path(directory, "the sweep directory")
@@ -417,6 +422,7 @@ def _remove_created(created: list[Path]) -> None:
 def _run_bar(total: int, progress: bool):
     if not progress:
         return lambda row: None
+    # lazy: tqdm.auto +43 ms at import (bench_imports.py)
     from tqdm.auto import tqdm
 
     bar = tqdm(total=total, unit="run")
@@ -433,6 +439,8 @@ def collect_sweep(directory: PathLike) -> pandas.DataFrame:
     """Rebuild and return ``directory/results.csv`` from what the runs (or a cluster
     running plain ``lmp`` on a bundle) left; finished runs without an analysis get one."""
     # imported here: collecting (and its analysis) adds 0.13 s to `import granwaves.api`
+    # lazy: granwaves.sweep.collect +115 ms, granwaves.sweep.table +2.4 ms at import
+    #   (bench_imports.py)
     from granwaves.sweep.collect import collect_points
     from granwaves.sweep.table import write_table
 

@@ -11,8 +11,11 @@ traceback), 1 a run that failed (with the engine's own message).
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
+import os
 import sys
+import warnings
 
 from granwaves import __version__
 from granwaves.errors import InputError, RunFailed
@@ -102,7 +105,6 @@ def console() -> None:
     collections at shut-down from walking every object of numpy, LAMMPS's wrapper and
     the run's arrays once more (25 ms of a default run's 40 ms exit).
     """
-    import gc
 
     code = main()
     gc.freeze()
@@ -116,14 +118,12 @@ def _one_blas_thread() -> None:
     OpenBLAS's default pool (one spinning thread per core) costs about 40 ms at import
     and competes with LAMMPS and with the other points of a parallel sweep.
     """
-    import os
 
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 def _quiet_library_warnings() -> None:
     """matplotlib's and MDAnalysis' UserWarnings are not for the user of a command."""
-    import warnings
 
     for module in ("matplotlib", "MDAnalysis"):
         warnings.filterwarnings("ignore", category=UserWarning, module=module)
@@ -133,6 +133,7 @@ def _terminate_as_interrupt() -> None:
     """SIGTERM (``kill``, SLURM's time limit) and SIGHUP (a closed terminal or ssh
     session) end a command like Ctrl-C: a started run is recorded ``failed``
     ("interrupted"), a sweep's table is rewritten; exit 130."""
+    # lazy: signal +0.5 ms at import (bench_imports.py)
     import signal
 
     def interrupt(signum, frame) -> None:
@@ -155,7 +156,6 @@ def _os_error_line(exc: OSError) -> str:
 
 def _closed_stdout() -> int:
     """The reader of stdout went away (``granwaves waves --json | head``): exit quietly."""
-    import os
 
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, sys.stdout.fileno())  # no second BrokenPipe when Python flushes

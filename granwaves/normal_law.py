@@ -105,6 +105,7 @@ class NormalLaw:
         ``k_N R_eff**p / m_eff`` as LAMMPS maps it) from first touch (d = 0,
         d' = v_impact), scipy's DOP853 up to ``horizon``. Returns the solution; its events
         are the separation (d back to 0, terminal) and the deepest overlap (d' = 0)."""
+        # lazy: scipy.integrate +368 ms at import (bench_imports.py)
         from scipy.integrate import solve_ivp
 
         e = self.exponent

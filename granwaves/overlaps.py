@@ -45,6 +45,7 @@ The manifest and ``analysis.json`` carry ``max_overlap_over_diameter`` = {"pair"
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -77,7 +78,6 @@ DECK_NAMES = (
 def without_record(commands: list[str]) -> list[str]:
     """Canonical deck commands (granwaves.deck.canonical) less those of the overlap record:
     the deck as it was before issue 21 (the golden-deck tests)."""
-    import re
 
     names = re.compile(r"\b(" + "|".join(DECK_NAMES) + r")\b")
     return [c for c in commands if not names.search(c)]

@@ -18,6 +18,7 @@ import functools
 import importlib
 import io
 import math
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -81,6 +82,7 @@ def _grey(values: np.ndarray, vmin: float, vmax: float, white_at_low: bool) -> n
 def warm_up() -> None:
     """Import Pillow and load its fonts ahead of drawing (a runner does this in a thread
     while the engine runs, so the pictures cost only their drawing at the end)."""
+    # lazy: PIL +8.9 ms at import (bench_imports.py)
     from PIL import Image
 
     importlib.import_module("PIL.ImageDraw")  # loaded now, used by the drawing
@@ -90,6 +92,7 @@ def warm_up() -> None:
 
 @functools.cache
 def _font(size: int):
+    # lazy: PIL +9.8 ms at import (bench_imports.py)
     from PIL import ImageFont
 
     try:
@@ -113,6 +116,7 @@ def spacetime_png(
 ) -> bytes:
     """A space-time picture (samples down, bins across) with axes, colour bar and
     title, as PNG bytes; NaN entries are drawn in :data:`MISSING_RGB`."""
+    # lazy: PIL +11 ms at import (bench_imports.py)
     from PIL import Image, ImageDraw
 
     width, height = SIZE
@@ -166,6 +170,7 @@ def spacetime_png(
 
 def _vertical_text(canvas, text: str, centre: tuple[float, float], font) -> None:
     """Draw ``text`` rotated by 90 degrees (reading upwards) centred at ``centre``."""
+    # lazy: PIL +11 ms at import (bench_imports.py)
     from PIL import Image, ImageDraw
 
     box = ImageDraw.Draw(canvas).textbbox((0, 0), text, font=font)
@@ -181,8 +186,7 @@ def run_title(directory: str | Path) -> str:
     directory = Path(directory)
     name = directory.resolve().name
     try:
-        import tomllib
-
+        # lazy: granwaves.model +21 ms at import (bench_imports.py)
         from granwaves.model import ScenarioModel
 
         spec = tomllib.loads((directory / SPEC_FILE).read_text())

@@ -34,6 +34,7 @@ def new_axes(ax=None):
     """``ax``, or the axes of a new figure (4 x 6 inches)."""
     if ax is not None:
         return ax
+    # lazy: matplotlib.pyplot +372 ms at import (bench_imports.py)
     import matplotlib.pyplot as plt  # only when a figure is drawn: pyplot takes 0.4 s
 
     return plt.figure(figsize=(4.0, 6.0)).add_subplot()
@@ -45,6 +46,7 @@ def missing_colour() -> tuple[float, float, float]:
 
 
 def _spacetime(ax, image, fields: Fields, cmap, vmin: float, vmax: float, label: str):
+    # lazy: matplotlib +97 ms at import (bench_imports.py)
     import matplotlib
 
     cm = matplotlib.colormaps[cmap].with_extremes(bad=missing_colour())

@@ -14,6 +14,7 @@ import hashlib
 import json
 import math
 import numbers
+import sys
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -69,7 +70,6 @@ def _coerce(key: str, value: Any, default: Any) -> Any:
 
 def np_bool() -> type:
     """numpy's bool type when numpy is loaded (a ``np.True_`` is no integer), else bool."""
-    import sys
 
     numpy = sys.modules.get("numpy")
     return numpy.bool_ if numpy is not None else bool
@@ -286,6 +286,7 @@ def check_area_fraction(model: ScenarioModel) -> None:
 
 def to_toml(spec: dict[str, dict[str, Any]]) -> str:
     """The resolved scenario as TOML text (sections in docs/design.md order)."""
+    # lazy: tomli_w +0.6 ms at import (bench_imports.py)
     import tomli_w
 
     ordered = {s: {k: spec[s][k] for k in DEFAULTS[s]} for s in DEFAULTS}

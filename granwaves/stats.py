@@ -189,6 +189,7 @@ def error_of_mean(x: np.ndarray, tau: float) -> float:
 def block_error(estimates: Sequence[float]) -> float | None:
     """Standard error of the mean of per-block estimates (blocks >= 2 tau long), scaled by
     Student's t so that +-1 error is a 68.3 % interval for few blocks."""
+    # lazy: scipy.stats +1006 ms at import (bench_imports.py)
     from scipy.stats import t as student
 
     e = np.asarray([v for v in estimates if v is not None and np.isfinite(v)], dtype=float)

@@ -38,6 +38,7 @@ def derived_timestep(model: ScenarioModel) -> dict[str, Any] | None:
     run, p = model.run, model.particles
     if not run.dt_from_contact:
         return None
+    # lazy: granwaves.contact +13 ms at import (bench_imports.py)
     from granwaves.contact import contact_timescale
 
     n = run.steps_per_contact
@@ -71,6 +72,7 @@ def derived_timestep(model: ScenarioModel) -> dict[str, Any] | None:
 def contact_times(model: ScenarioModel) -> dict[str, float]:
     """Undamped contact times (s) of a mean particle with another, and with a wall, of the
     normal law (contact.normal: :meth:`granwaves.normal_law.NormalLaw.contact_time`)."""
+    # lazy: granwaves.normal_law +5.1 ms at import (bench_imports.py)
     from granwaves.normal_law import normal_law
 
     mass = model.particles.mean_mass

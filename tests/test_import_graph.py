@@ -8,6 +8,7 @@ chain of imports comes back, and the pin is lowered as the chain falls.
 
 from __future__ import annotations
 
+import ast
 import importlib.util
 import sys
 from pathlib import Path
@@ -99,3 +100,45 @@ def test_the_runner_knows_no_engine_internals(graph):
         allowed = ("granwaves.engines.base", "granwaves.engines.start")
         inside = sorted(m for m in found if m.startswith(engine_side) and m not in allowed)
         assert inside == [], (module, inside)
+
+
+def lazy_imports_without_reason(root: Path) -> list[str]:
+    """``file:line`` of every import inside a function with no ``# lazy:`` comment on
+    its line or in the comments and imports directly above it (one comment may head a
+    run of imports)."""
+    missing = []
+    for path in sorted(root.rglob("*.py")):
+        text = path.read_text()
+        lines = text.splitlines()
+        tree = ast.parse(text)
+        nodes = [n for n in ast.walk(tree) if isinstance(n, ast.Import | ast.ImportFrom)]
+        import_lines = {i for n in nodes for i in range(n.lineno, n.end_lineno + 1)}
+        for fn in ast.walk(tree):
+            if not isinstance(fn, ast.FunctionDef | ast.AsyncFunctionDef):
+                continue
+            for node in ast.walk(fn):
+                if not isinstance(node, ast.Import | ast.ImportFrom):
+                    continue
+                above = []
+                i = node.lineno - 1  # 1-based line number of the line above
+                while i >= 1 and (lines[i - 1].strip().startswith("#") or i in import_lines):
+                    above.append(lines[i - 1])
+                    i -= 1
+                own = lines[node.lineno - 1 : node.end_lineno]
+                if not any("# lazy:" in line for line in own + above):
+                    missing.append(f"{path.relative_to(root.parent)}:{node.lineno}")
+    return missing
+
+
+def test_lazy_imports_say_why(tmp_path):
+    """Issue 22 item 6: an import inside a function is there for a measured start-up
+    cost (benchmarks/bench_imports.py) and says so in a ``# lazy:`` comment."""
+    pkg = tmp_path / "granwaves"
+    pkg.mkdir()
+    (pkg / "m.py").write_text(
+        "def f():\n    # lazy: scipy, 300 ms\n    import scipy\n    import os\n\n"
+        "def g():\n    import re  # lazy: a reason\n\n"
+        "def h():\n    import json\n"
+    )
+    assert lazy_imports_without_reason(pkg) == ["granwaves/m.py:10"]
+    assert lazy_imports_without_reason(ROOT / "granwaves") == []

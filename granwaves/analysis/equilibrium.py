@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from granwaves.analysis.kinetic import ADVECTED, DYNAMIC, KINETIC, UNDETERMINED, grows
-from granwaves.stats import AGREE_SIGMA
+from granwaves.stats import AGREE_SIGMA, mean_over_runs
 
 HOMOGENEOUS = "homogeneous states"
 BINS = "steady-state bins"
@@ -162,7 +162,6 @@ def fundamental_diagram(runs: Sequence) -> Equilibrium | None:
     """J(n) from the homogeneous states of valid runs (RunAnalysis) at several N: per N
     the mean over seeds of <n> and <n> v_cm, with the error between seeds (the run's
     block error if one seed)."""
-    from granwaves.stats import mean_over_runs
 
     by_n: dict[float, list] = {}
     for r in runs:
@@ -300,6 +299,7 @@ def population_growth(pop) -> tuple[float, float, float]:
     fitted by a line. Error: jackknife over tracks (the tracks are the independent
     units; samples of one track are correlated), or with fewer than three tracks the
     fit's own error with lag-1 inflation. Returns (rate, error, time span covered)."""
+    # lazy: granwaves.analysis.tracking +45 ms at import (bench_imports.py)
     from granwaves.analysis.tracking import line_fit
 
     ts = [tr.path[:, 0] for tr in pop.tracks]

@@ -126,6 +126,7 @@ class Run:
         if not dump.is_file():
             raise InputError(f"{self.path}: no dump.lammpstrj (run.dump = false?)")
         # imported here: MDAnalysis adds 0.6-0.8 s to importing this module
+        # lazy: granwaves.dumpbins +365 ms at import (bench_imports.py)
         from granwaves.dumpbins import open_dump
 
         return open_dump(dump, dt=model.run.dt * model.run.sample_every)
@@ -171,6 +172,7 @@ def load_run(run_dir: str | Path, accept_modified: bool = False) -> Run:
                 "(bin height, geometry, dt), which is missing"
             )
         # imported here, for the runs that have no fields.npz: MDAnalysis adds 0.6 s
+        # lazy: granwaves.dumpbins +365 ms at import (bench_imports.py)
         from granwaves.dumpbins import fields_from_dump
 
         fields = fields_from_dump(dump_path, ScenarioModel.from_spec(spec))

@@ -25,9 +25,11 @@ from granwaves.rundir import atomic_write_bytes
 
 
 def _pyplot():
+    # lazy: matplotlib +102 ms at import (bench_imports.py)
     import matplotlib
 
     matplotlib.use("Agg")
+    # lazy: matplotlib.pyplot +357 ms at import (bench_imports.py)
     import matplotlib.pyplot as plt
 
     return plt

@@ -69,6 +69,7 @@ def janssen_profile(
 
 def fit_janssen(profile: Profile) -> dict:
     """``sigma_w = P_s (1 - exp(-z / lambda))`` fitted; P_s, lambda with errors."""
+    # lazy: scipy.optimize +326 ms at import (bench_imports.py)
     from scipy.optimize import curve_fit
 
     z, s = profile.depth, profile.wall_stress

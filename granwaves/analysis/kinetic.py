@@ -105,6 +105,7 @@ class States:
 def neighbour_density(fields: Fields, reach: int = 2, samples: int = 5) -> np.ndarray:
     """Mean density of the ``reach`` bins each side (the bin itself left out), averaged
     over ``samples`` samples."""
+    # lazy: scipy.ndimage +272 ms at import (bench_imports.py)
     from scipy.ndimage import convolve1d, uniform_filter1d
 
     kernel = np.ones(2 * reach + 1)

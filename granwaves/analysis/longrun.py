@@ -52,6 +52,7 @@ class ChangePoints:
 
 def change_points(x: np.ndarray, tau: float) -> ChangePoints:
     """Significant shifts of the mean of ``x`` (module docstring)."""
+    # lazy: ruptures +993 ms at import (bench_imports.py)
     import ruptures
 
     x = np.asarray(x, dtype=float)
@@ -194,6 +195,7 @@ class LongPoint:
 
 
 def _spearman(x: np.ndarray, y: np.ndarray) -> float:
+    # lazy: scipy.stats +812 ms at import (bench_imports.py)
     from scipy.stats import spearmanr
 
     return float(spearmanr(x, y).statistic)

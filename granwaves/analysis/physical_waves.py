@@ -96,6 +96,7 @@ class Pattern:
 
 
 def _peaks(fields: Fields, snr: float) -> tuple[list[tuple[int, float, float, float]], float]:
+    # lazy: .spectral +11 ms, .wavecore +5.2 ms at import (bench_imports.py)
     from granwaves.analysis.spectral import _spectral_peaks, spectrum
     from granwaves.analysis.wavecore import density_fluctuations
 
@@ -330,6 +331,7 @@ def _tracked_populations(run) -> list[tuple[object, float | None]]:
     tracked in: each direction's component in a periodic run (:mod:`.components`; a
     population against its component's direction is noise of the filter and dropped),
     else the density itself (share None)."""
+    # lazy: .components +14 ms, .tracking +6.7 ms at import (bench_imports.py)
     from granwaves.analysis.components import DIRECTIONS
     from granwaves.analysis.tracking import populations
 
@@ -420,6 +422,7 @@ def build_waves(runs: list, eq: Equilibrium | None) -> list[PhysicalWave]:
     wave whose phase or group velocity it matches (or stands alone: a tracked wave of
     its own), and the cross-correlation waves (and any joining method's) join the
     nearest wave."""
+    # lazy: granwaves.analysis.branches +2.8 ms at import (bench_imports.py)
     from granwaves.analysis.branches import group_waves
 
     valid = [r for r in runs if r.valid]

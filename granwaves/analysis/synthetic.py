@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -198,7 +198,6 @@ def synthetic_fields(
 
 def without_forces(fields: Fields) -> Fields:
     """The same fields without ``wall_fy``, ``mass``, ``gravity`` (a bare fields file)."""
-    from dataclasses import replace
 
     return replace(fields, wall_fy=None, mass=None, gravity=None)
 

@@ -166,7 +166,7 @@ def otsu_threshold(values: np.ndarray) -> float:
     """Otsu's split of the values (skimage), or NaN (nothing to split: no regions) if
     they do not vary beyond round-off, as a static column's up- or down-going component
     (:mod:`.components`) does not."""
-    from skimage.filters import threshold_otsu
+    from skimage.filters import threshold_otsu  # lazy: +1.9 ms at import (bench_imports.py)
 
     v = values[np.isfinite(values)]
     if v.size == 0 or np.ptp(v) <= 1e-9 * max(float(np.abs(v).max()), 1e-300):
@@ -176,7 +176,7 @@ def otsu_threshold(values: np.ndarray) -> float:
 
 def label_regions(mask: np.ndarray, periodic: bool) -> tuple[np.ndarray, int]:
     """Label the runs of True in each row (sample); one label across a periodic seam."""
-    from scipy.ndimage import label
+    from scipy.ndimage import label  # lazy: scipy.ndimage +202 ms at import (bench_imports.py)
 
     lab, n = label(mask, structure=np.array([[0, 0, 0], [1, 1, 1], [0, 0, 0]]))
     if periodic and n and mask.shape[1] > 1:
@@ -198,7 +198,7 @@ def clean_mask(mask: np.ndarray, opts: TrackingOptions, periodic: bool) -> np.nd
     born and die. A closing over one bin in space fills a one-bin hole; a closing then
     an opening in time (``gap`` samples) mends the breaks and removes the specks
     (``scipy.ndimage`` binary morphology)."""
-    from scipy.ndimage import binary_closing, binary_opening
+    from scipy.ndimage import binary_closing, binary_opening  # lazy: +202 ms (bench_imports.py)
 
     if opts.gap < 1:
         return mask
@@ -422,7 +422,7 @@ def _phases(dense: np.ndarray, phase: str) -> tuple[str, ...]:
 
 def track_regions(fields: Fields, opts: TrackingOptions | None = None) -> Tracking:
     """Detect, link and fit the dense and dilute regions of ``fields`` (module docstring)."""
-    from scipy.ndimage import uniform_filter1d
+    from scipy.ndimage import uniform_filter1d  # lazy: +202 ms at import (bench_imports.py)
 
     opts = opts or TrackingOptions()
     raw = fields.density

@@ -29,6 +29,7 @@ def plot_tracks(
     """Draw the first ``window`` seconds of the record with its tracks to ``path``; with
     ``components`` ({direction: (component fields, its tracking)}, :mod:`.components`)
     one panel more per direction, each with its own tracks."""
+    # lazy: granwaves.analysis.figures +20 ms at import (bench_imports.py)
     from granwaves.analysis.figures import _pyplot, _save
 
     plt = _pyplot()

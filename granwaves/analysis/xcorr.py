@@ -63,6 +63,7 @@ def correlation_map(x: np.ndarray, periodic: bool, max_lag: int, upsample: int) 
         # overlap is a few bins and the correlation mostly noise
         near = np.abs(lag_s) <= nb // 2 + 1
         lag_s, cs = lag_s[near], cs[:, near]
+        # lazy: scipy.interpolate +355 ms at import (bench_imports.py)
         from scipy.interpolate import CubicSpline
 
         shifts = np.arange(lag_s[0] * upsample, lag_s[-1] * upsample + 1) / upsample

@@ -51,6 +51,7 @@ def calibrate(
     does not vary a parameter, a scenario the engine cannot run) is an InputError before
     any run starts. ``announce``: called with one line per fact worth telling a user.
     """
+    # lazy: granwaves.engines +0.4 ms at import (bench_imports.py)
     from granwaves.engines import get_engine
 
     say = announce or (lambda line: None)

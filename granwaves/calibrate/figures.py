@@ -25,9 +25,11 @@ def _safe(name: str) -> str:
 def chi2_maps(rows: list[dict], summary: dict, out: Path) -> list[Path]:
     """``chi2_map_<a>__<b>.png`` for each pair of free parameters (minimum over the
     others), ``chi2_profile_<a>.png`` for each free parameter; best point and region."""
+    # lazy: matplotlib +105 ms at import (bench_imports.py)
     import matplotlib
 
     matplotlib.use("Agg")
+    # lazy: matplotlib.pyplot +434 ms at import (bench_imports.py)
     import matplotlib.pyplot as plt
 
     free = summary["free_parameters"]
@@ -112,9 +114,11 @@ def measured_vs_target(summary: dict, out: Path) -> Path | None:
     rows = summary.get("targets_at_best") or []
     if not rows:
         return None
+    # lazy: matplotlib +105 ms at import (bench_imports.py)
     import matplotlib
 
     matplotlib.use("Agg")
+    # lazy: matplotlib.pyplot +434 ms at import (bench_imports.py)
     import matplotlib.pyplot as plt
 
     fig, (ax, axp) = plt.subplots(

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy import stats
 
 from granwaves.calibrate.chi2 import (
     DEFAULT_LEVEL,
@@ -137,7 +138,6 @@ def summarize(
         best = rows[region["best"]]
         n_used = sum(1 for t in targets if f"chi2_{t.name}" in best)
         dof = n_used - len(free)
-        from scipy import stats
 
         out["best"] = {k: best[k] for k in params}
         out["goodness"] = {
@@ -191,12 +191,14 @@ def closest(rows: list[dict[str, Any]], t: Target, params: list[str]) -> dict[st
 
 def write_outputs(out: Path, rows: list[dict[str, Any]], summary: dict[str, Any]) -> None:
     """``calibration.csv`` (rows in parameter order), ``best.json`` and ``summary.md``."""
+    # lazy: pandas +241 ms at import (bench_imports.py)
     import pandas as pd
 
     buf = io.StringIO()
     pd.DataFrame(rows).to_csv(buf, index=False)
     atomic_write_text(out / CSV_FILE, buf.getvalue())
     atomic_write_json(out / BEST_FILE, summary)
+    # lazy: granwaves.calibrate.markdown +1.2 ms at import (bench_imports.py)
     from granwaves.calibrate.markdown import summary_markdown
 
     atomic_write_text(out / SUMMARY_FILE, summary_markdown(jsonable(summary)))

@@ -40,6 +40,7 @@ def t_scale(n: int) -> float:
     """Student-t factor that makes std/sqrt(n) from n runs a 68 % interval (1.32 for
     n = 3, 1.20 for 4, 1.09 for 8; 1 for many runs): a standard error estimated from a
     few seeds is itself uncertain, and used as a Gaussian sigma it under-covers."""
+    # lazy: scipy +863 ms at import (bench_imports.py)
     from scipy import stats
 
     return float(stats.t.ppf(0.5 + ONE_SIGMA / 2, n - 1) / stats.norm.ppf(0.5 + ONE_SIGMA / 2))
@@ -150,6 +151,7 @@ def evaluate_point(run_dirs: list[str | Path]) -> dict[str, Any]:
     :func:`granwaves.analysis.pipeline.analyze_point` (wave branches across runs,
     between-run errors, validity, regimes), the same as ``granwaves analyze DIR...``.
     """
+    # lazy: granwaves.analysis.pipeline +90 ms at import (bench_imports.py)
     from granwaves.analysis.pipeline import analyze_point
 
     started = [Path(d) for d in run_dirs if _started(d)]

@@ -34,6 +34,7 @@ from granwaves.model import ScenarioModel
 
 def wall_contact(run_dir: str | Path, skip: float = 0.1) -> dict[str, Any]:
     """Fraction of discs touching a wall, their speed, the drag law and the force balance."""
+    # lazy: granwaves.dumpbins +495 ms at import (bench_imports.py)
     from granwaves.dumpbins import read_dump
 
     run_dir = Path(run_dir)

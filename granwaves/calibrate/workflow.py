@@ -183,6 +183,7 @@ def run_sweeps(
 ) -> None:
     """Run (or resume) every sweep as ``granwaves sweep`` does (granwaves.sweep.batch);
     on SLURM every job array is submitted first, then all are waited for."""
+    # lazy: granwaves.sweep.batch +199 ms, granwaves.sweep.table +13 ms at import (bench_imports.py)
     from granwaves.sweep.batch import run_points
     from granwaves.sweep.table import write_results
 
@@ -200,6 +201,7 @@ def run_sweeps(
             on_submit=submitted.append,
         )
     if submitted:
+        # lazy: granwaves.sweep +17 ms at import (bench_imports.py)
         from granwaves.sweep import slurm
 
         for job in submitted:

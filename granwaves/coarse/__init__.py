@@ -12,7 +12,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from granwaves.coarse.dump import CGOptions
+from granwaves.coarse.dump import CGOptions, coarse_grain_dump
+from granwaves.errors import InputError
+from granwaves.model import ScenarioModel
+from granwaves.rundir import DUMP_FILE
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -25,13 +28,11 @@ def coarse_grain_run(
 ) -> xr.Dataset:
     """The run's binned and coarse-grained fields as a Dataset (``write``: also
     ``fields.nc`` in the run directory; ``figure``: also ``fields_cg.png``)."""
+    # lazy: granwaves.analysis.fieldsio +8.1 ms, granwaves.coarse.dataset +1.3 ms,
+    #   granwaves.coarse.figure +1.1 ms at import (bench_imports.py)
     from granwaves.analysis.fieldsio import Run
     from granwaves.coarse.dataset import NETCDF_FILE, fields_dataset, write_netcdf
-    from granwaves.coarse.dump import coarse_grain_dump
     from granwaves.coarse.figure import CG_PICTURE, cg_figure
-    from granwaves.errors import InputError
-    from granwaves.model import ScenarioModel
-    from granwaves.rundir import DUMP_FILE
 
     run = directory if isinstance(directory, Run) else Run(directory)
     path = Path(run.path)

@@ -39,6 +39,7 @@ BINNED_FIELDS: dict[str, tuple[str, str]] = {
 
 def fields_dataset(binned: Fields | None = None, cg: CGFields | None = None) -> xr.Dataset:
     """One Dataset of the binned fields and/or the coarse-grained fields."""
+    # lazy: xarray +332 ms at import (bench_imports.py)
     import xarray as xr
 
     ds = xr.Dataset()

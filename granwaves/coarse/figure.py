@@ -27,9 +27,11 @@ PANELS = (
 
 def cg_figure(ds: xr.Dataset, path: str | Path, title: str = "") -> Path:
     """Draw the three space-time panels of ``ds`` (a :func:`fields_dataset`) to ``path``."""
+    # lazy: matplotlib +83 ms at import (bench_imports.py)
     import matplotlib
 
     matplotlib.use("Agg")
+    # lazy: matplotlib.pyplot +374 ms at import (bench_imports.py)
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 3, figsize=(11, 5.2), sharey=True, constrained_layout=True)

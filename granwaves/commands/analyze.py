@@ -67,6 +67,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _options(args: argparse.Namespace):
+    # lazy: granwaves.analysis.character +82 ms, granwaves.analysis.flux +101 ms,
+    #   granwaves.analysis.options +175 ms, granwaves.analysis.wavecore +113 ms at import
+    #   (bench_imports.py)
     from granwaves.analysis.character import CharacterOptions
     from granwaves.analysis.flux import FluxOptions
     from granwaves.analysis.options import AnalysisOptions
@@ -97,8 +100,12 @@ def _options(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
+    # lazy: pathlib +4.8 ms at import (bench_imports.py)
     from pathlib import Path
 
+    # lazy: granwaves.analysis.fieldsio +191 ms, granwaves.analysis.pipeline +247 ms,
+    #   granwaves.analysis.result +155 ms, granwaves.analysis.tables +87 ms at import
+    #   (bench_imports.py)
     from granwaves.analysis.fieldsio import load_run
     from granwaves.analysis.pipeline import analyze_runs
     from granwaves.analysis.result import write_outputs
@@ -108,6 +115,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("several run directories are analysed together: give -o OUT")
     opts = _options(args)
     if args.cg:  # a bad kernel or width is refused before the analysis runs
+        # lazy: granwaves.coarse +618 ms, granwaves.coarse.kernels +615 ms at import
+        #   (bench_imports.py)
         from granwaves.coarse import CGOptions
         from granwaves.coarse.kernels import make_kernel
 
@@ -118,6 +127,7 @@ def run(args: argparse.Namespace) -> int:
     analysis = analyze_runs(runs, opts)
     data = write_outputs(analysis, out, figures=not args.no_figures)
     if args.cg:  # issue 26: fields.nc (and fields_cg.png) in each run directory
+        # lazy: granwaves.coarse +618 ms at import (bench_imports.py)
         from granwaves.coarse import coarse_grain_run
 
         for r in runs:

@@ -53,6 +53,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    # lazy: granwaves.calibrate.calibration +1175 ms at import (bench_imports.py)
     from granwaves.calibrate.calibration import calibrate
 
     if args.jobs < 1:
@@ -117,6 +118,7 @@ def _report(result: Calibration) -> int:
 
 
 def fit_csv() -> str:
+    # lazy: granwaves.calibrate.fit +1280 ms at import (bench_imports.py)
     from granwaves.calibrate.fit import CSV_FILE
 
     return CSV_FILE

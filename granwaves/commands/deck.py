@@ -15,6 +15,7 @@ from granwaves.errors import InputError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    # lazy: granwaves.scenario +153 ms at import (bench_imports.py)
     from granwaves.scenario import add_set_option
 
     p.add_argument("spec", help="scenario file, or a sweep file (one bundle, a job array)")
@@ -29,6 +30,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def is_sweep_file(path: str) -> bool:
+    # lazy: granwaves.scenario +153 ms at import (bench_imports.py)
     from granwaves.scenario import read_toml
 
     raw = read_toml(path)
@@ -36,18 +38,21 @@ def is_sweep_file(path: str) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
+    # lazy: granwaves.sweep.bundles +229 ms at import (bench_imports.py)
     from granwaves.sweep.bundles import write_single_bundle, write_sweep_bundle
 
     out = Path(args.output)
     if is_sweep_file(args.spec):
         if args.sets:
             raise InputError("--set applies to scenario files; put overrides in the sweep's [set]")
+        # lazy: granwaves.sweep.plan +134 ms at import (bench_imports.py)
         from granwaves.sweep.plan import load_plan
 
         points = load_plan(args.spec)
         write_sweep_bundle(points, out, args.spec, args.engine)
         sys.stderr.write(f"granwaves deck: {len(points)} runs -> {out} (sbatch array.sbatch)\n")
     else:
+        # lazy: granwaves.scenario +153 ms at import (bench_imports.py)
         from granwaves.scenario import load
 
         write_single_bundle(load(args.spec, args.sets), out, args.spec, args.engine)

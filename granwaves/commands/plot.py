@@ -23,8 +23,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    # lazy: pathlib +4.5 ms at import (bench_imports.py)
     from pathlib import Path
 
+    # lazy: granwaves.integrity +42 ms, granwaves.plot +93 ms, granwaves.rundir +25 ms at import
+    #   (bench_imports.py)
     from granwaves.integrity import require_intact
     from granwaves.plot import plot_run
     from granwaves.rundir import read_manifest

@@ -38,6 +38,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    # lazy: granwaves.report.build +1146 ms, granwaves.report.studies +943 ms at import
+    #   (bench_imports.py)
     from granwaves.report.build import make_report
     from granwaves.report.studies import STUDIES
 

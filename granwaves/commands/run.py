@@ -14,6 +14,7 @@ from pathlib import Path
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    # lazy: granwaves.scenario +110 ms at import (bench_imports.py)
     from granwaves.scenario import add_set_option
 
     p.add_argument("spec", help="scenario file (TOML); see workflows/tube.toml")
@@ -40,6 +41,7 @@ def warm_up() -> None:
     """Start the LAMMPS worker process now: its Python, libraries and ``import lammps``
     load on the second core while this process reads the scenario and packs the discs
     (it is stopped unused if the run goes elsewhere or the input is refused)."""
+    # lazy: granwaves.engines +41 ms at import (bench_imports.py)
     from granwaves.engines import lammps_worker
 
     lammps_worker.prestart()
@@ -47,6 +49,7 @@ def warm_up() -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``granwaves run`` is :func:`granwaves.api.run` on :func:`granwaves.api.load_scenario`."""
+    # lazy: granwaves.engines +41 ms at import (bench_imports.py)
     from granwaves.engines import lammps_worker
 
     try:
@@ -56,6 +59,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    # lazy: granwaves.api +216 ms, granwaves.engines.lammps_engine +174 ms, granwaves.scenario +110
+    #   ms at import (bench_imports.py)
     from granwaves.api import load_scenario
     from granwaves.api import run as run_api
     from granwaves.engines.lammps_engine import check_ranks

@@ -92,6 +92,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--array-limit must be at least 1, got {args.array_limit}")
     if args.wait_timeout is not None and not args.wait_timeout > 0:
         raise InputError(f"--wait-timeout must be positive, got {args.wait_timeout}")
+    # lazy: granwaves.sweep.batch +260 ms, granwaves.sweep.plan +160 ms, granwaves.sweep.table +143
+    #   ms at import (bench_imports.py)
     from granwaves.sweep.batch import run_points
     from granwaves.sweep.plan import load_plan
     from granwaves.sweep.table import status_counts
@@ -147,6 +149,7 @@ def _bar(total: int, quiet: bool):
         return lambda row: None
     if not sys.stderr.isatty():
         return _lines(total)
+    # lazy: tqdm +40 ms at import (bench_imports.py)
     from tqdm import tqdm
 
     bar = tqdm(total=total, unit="run", file=sys.stderr)
@@ -171,6 +174,8 @@ def _summary(out: Path, table, counts: dict[str, int]) -> int:
 
 def _task(args: argparse.Namespace) -> int:
     """One SLURM array task: run point ``--index`` of the plan in ``--task DIR``."""
+    # lazy: granwaves.sweep.execute +337 ms, granwaves.sweep.plan +160 ms at import
+    #   (bench_imports.py)
     from granwaves.sweep.execute import run_point
     from granwaves.sweep.plan import read_plan
 
@@ -184,6 +189,9 @@ def _task(args: argparse.Namespace) -> int:
 
 def _collect(directory: Path, args: argparse.Namespace) -> int:
     """Results from what runs left: granwaves runs, or plain-lmp runs of a bundle."""
+    # lazy: granwaves.rundir +21 ms, granwaves.scenario +131 ms, granwaves.sweep.bundles +196 ms,
+    #   granwaves.sweep.collect +295 ms, granwaves.sweep.plan +160 ms, granwaves.sweep.table +143 ms
+    #   at import (bench_imports.py)
     from granwaves.rundir import MANIFEST_FILE, SPEC_FILE, read_json_object, read_manifest
     from granwaves.scenario import load
     from granwaves.sweep.bundles import finalize_bundle_run

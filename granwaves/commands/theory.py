@@ -176,6 +176,7 @@ def _stability_lines(payload: dict) -> list[str]:
 
 
 def _run_dispersion(args) -> int:
+    # lazy: granwaves.theory +119 ms at import (bench_imports.py)
     from granwaves.theory import dispersion as dsp
 
     k = args.k
@@ -207,18 +208,21 @@ def _run_dispersion(args) -> int:
 def _maybe_plot(args, grid, omega, title: str, names=("kinetic", "dynamic")):
     if not getattr(args, "plot", None):
         return None
+    # lazy: granwaves.theory.figures +83 ms at import (bench_imports.py)
     from granwaves.theory.figures import plot_dispersion
 
     return str(plot_dispersion(grid, omega, args.plot, title, names))
 
 
 def _power(coefficient: float, exponent: float):
+    # lazy: granwaves.theory.laws +11 ms at import (bench_imports.py)
     from granwaves.theory.laws import PowerLaw
 
     return PowerLaw(coefficient, exponent)
 
 
 def _run_tube_dispersion(args) -> int:
+    # lazy: granwaves.theory +119 ms at import (bench_imports.py)
     from granwaves.theory import dispersion as dsp
     from granwaves.theory import tube
 
@@ -245,6 +249,7 @@ def _run_tube_dispersion(args) -> int:
 
 
 def _run_continuum(args) -> int:
+    # lazy: granwaves.theory.continuum +109 ms at import (bench_imports.py)
     from granwaves.theory.continuum import ContinuumSetup, run_and_measure
 
     setup = ContinuumSetup(
@@ -264,6 +269,7 @@ def _run_continuum(args) -> int:
     payload = result.as_dict()
     payload["plot"] = None
     if args.plot:
+        # lazy: granwaves.theory.figures +83 ms at import (bench_imports.py)
         from granwaves.theory.figures import plot_space_time
 
         title = f"eq:motion, mu = {args.mu:g}, nu = {args.nu:g} (Fig. dvsk)"
@@ -288,6 +294,7 @@ def _run_continuum(args) -> int:
 
 
 def _run_tube(args) -> int:
+    # lazy: granwaves.theory +13 ms at import (bench_imports.py)
     from granwaves.theory import tube
 
     fxy = _power(args.fxy, args.mxy)
@@ -337,6 +344,7 @@ def _run_tube(args) -> int:
 
 
 def _run_hopper(args) -> int:
+    # lazy: granwaves.theory +84 ms at import (bench_imports.py)
     from granwaves.theory import hopper
 
     model = hopper.HopperModel(
@@ -388,6 +396,7 @@ def check_plot_path(plot: str | None) -> None:
     """``--plot FILE``: a known image suffix, its folder made (or an InputError)."""
     if not plot:
         return
+    # lazy: pathlib +4.8 ms at import (bench_imports.py)
     from pathlib import Path
 
     path = Path(plot)

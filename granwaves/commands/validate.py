@@ -77,6 +77,7 @@ def summary(case: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    # lazy: granwaves.rundir +22 ms, granwaves.validate.suite +112 ms at import (bench_imports.py)
     from granwaves.rundir import jsonable
     from granwaves.validate.suite import run_suite
 

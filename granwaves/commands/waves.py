@@ -38,6 +38,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _options(args: argparse.Namespace):
+    # lazy: granwaves.analysis.wavecore +77 ms at import (bench_imports.py)
     from granwaves.analysis.wavecore import WaveOptions
 
     if args.blocks < 4:
@@ -50,6 +51,7 @@ def _options(args: argparse.Namespace):
 
 
 def _describe(result: dict) -> str:
+    # lazy: granwaves.analysis.wave_methods +13 ms at import (bench_imports.py)
     from granwaves.analysis.wave_methods import per_run_methods
 
     lines = [f"status: {result['status']}"]
@@ -76,6 +78,8 @@ def _describe(result: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    # lazy: granwaves.analysis.waves +96 ms, granwaves.fields +77 ms, granwaves.rundir +19 ms,
+    #   granwaves.stats +82 ms at import (bench_imports.py)
     from granwaves.analysis.waves import measure_waves
     from granwaves.fields import load_fields
     from granwaves.rundir import jsonable

@@ -15,6 +15,8 @@ from __future__ import annotations
 import ctypes
 import os
 import re
+import signal
+import subprocess
 import sys
 import time
 from dataclasses import replace
@@ -97,8 +99,6 @@ def run_mpiexec(cmd: list[str], cwd: Path) -> tuple[int, str]:
     Returns (exit code, stderr). If this process is interrupted or killed, the whole
     group (mpiexec, its proxies and ranks) is killed: no orphaned ranks.
     """
-    import signal
-    import subprocess
 
     proc = subprocess.Popen(
         cmd,

@@ -14,6 +14,7 @@ deck.lmp``).
 
 from __future__ import annotations
 
+import atexit
 import os
 import sys
 import time
@@ -34,6 +35,7 @@ def load_lammps():
     """Import the ``lammps`` module after loading the MPI runtime it links against."""
     if "lammps" not in sys.modules:
         load_libraries(with_lammps=False)  # dlopen is thread-safe: a preload may be at it
+    # lazy: lammps +26 ms at import (bench_imports.py)
     import lammps
 
     return lammps
@@ -49,8 +51,6 @@ def new_lammps(log_file: str = "none"):
     lmp = lammps.lammps(cmdargs=["-log", log_file, "-screen", "none", "-nocite"])
     global _AT_EXIT
     if not _AT_EXIT:
-        import atexit
-
         atexit.register(_close_and_finalize)
         _AT_EXIT = True
     _OPEN.add(lmp)
@@ -141,6 +141,7 @@ class LammpsSession(Session):
         self._first = False
 
     def _order(self) -> np.ndarray:
+        # lazy: numpy +43 ms at import (bench_imports.py)
         import numpy as np
 
         n = self.lmp.get_natoms()
@@ -154,6 +155,7 @@ class LammpsSession(Session):
     def atoms(self, name: str) -> np.ndarray:
         """Per-atom array ``name`` (x, v: the first ``dimension`` columns) in atom-id
         order, a copy."""
+        # lazy: numpy +43 ms at import (bench_imports.py)
         import numpy as np
 
         order = self._order()
@@ -168,12 +170,14 @@ class LammpsSession(Session):
 
     def fix_array(self, fix: str) -> np.ndarray:
         """The per-atom array of fix ``fix`` (e.g. ``wall/gran ... contacts``), id order."""
+        # lazy: numpy +43 ms at import (bench_imports.py)
         import numpy as np
 
         order = self._order()
         return np.array(np.asarray(self.lmp.numpy.extract_fix(fix, 1, 2))[: len(order)][order])
 
     def snapshot(self) -> Snapshot:
+        # lazy: numpy +43 ms at import (bench_imports.py)
         import numpy as np
 
         order = self._order()
@@ -201,6 +205,8 @@ class LammpsSession(Session):
 
 def _attach_exact(session: LammpsSession, geometry_section: dict):
     """The exact overlap record on ``session``'s instance (loads numpy and scipy)."""
+    # lazy: granwaves.engines.exact_overlaps +367 ms, granwaves.geometry +70 ms at import
+    #   (bench_imports.py)
     from granwaves.engines.exact_overlaps import attach
     from granwaves.geometry import geometry_from_section
 

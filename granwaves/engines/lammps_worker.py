@@ -28,6 +28,7 @@ leaves no LAMMPS behind.
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import json
 import os
@@ -152,7 +153,7 @@ def _stop_spare_at_exit() -> None:
     if _exit_hook_pid == os.getpid():
         return
     _exit_hook_pid = os.getpid()
-    import atexit
+    # lazy: multiprocessing +6.3 ms at import (bench_imports.py)
     from multiprocessing import util
 
     atexit.register(discard_spare)
@@ -222,6 +223,8 @@ def main(parent: int) -> int:
     signal.signal(signal.SIGTERM, _stop)  # how the parent stops a running worker
     _die_with_parent(parent)
 
+    # lazy: granwaves.engines.lammps_libs +1.0 ms, granwaves.engines.lammps_session +2.8 ms at
+    #   import (bench_imports.py)
     from granwaves.engines.lammps_libs import load_libraries
     from granwaves.engines.lammps_session import LammpsSession, load_lammps
 
@@ -255,6 +258,7 @@ def main(parent: int) -> int:
     finally:
         if session is not None:
             session.abort()
+        # lazy: granwaves.engines.lammps_libs +1.0 ms at import (bench_imports.py)
         from granwaves.engines.lammps_libs import finalize_mpi
 
         finalize_mpi()  # MPICH's /dev/shm segment goes with MPI_Finalize

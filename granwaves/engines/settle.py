@@ -48,6 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granwaves import templates
 from granwaves.deck import build_deck
 from granwaves.errors import InputError, RunFailed
 from granwaves.geometry import Geometry
@@ -81,6 +82,7 @@ def settle_inputs(model: ScenarioModel, engine: str) -> dict:
     run = model.run
     extra = {}
     if model.particles.init == "settled":
+        # lazy: granwaves.packing +3.7 ms at import (bench_imports.py)
         from granwaves.packing import draw_radii
 
         p = model.particles
@@ -123,8 +125,8 @@ def pour_packing(geom: Geometry, packing):
     """The pour: ``packing`` (the spaced start of make_packing, in the pour column
     :func:`pour_geometry`) moved clear of the floor y = 0 and of the column's top (an open
     geometry's relaxation keeps y in [r, h - r])."""
-    from dataclasses import replace
 
+    # lazy: granwaves.packing +3.7 ms at import (bench_imports.py)
     from granwaves.packing import relax_overlaps
 
     open_geom = replace(pour_geometry(geom, packing.radius), periodic=False)
@@ -148,7 +150,6 @@ def settled_packing(model: ScenarioModel, engine: str, packing):
     info = json.loads((entry / SETTLED_JSON).read_text())
     info["reused"] = reused  # settled by an earlier run with the same settling inputs
     data = np.loadtxt(entry / SETTLED_CSV, delimiter=",", skiprows=1, ndmin=2)
-    from dataclasses import replace
 
     settled = replace(
         packing, x=data[:, :2].copy(), v=data[:, 2:4].copy(), radius=data[:, 4].copy()
@@ -243,7 +244,8 @@ def _pour_drag(deck, geom_length: float) -> dict:
 
 
 def _settle_lammps(deck, work: Path, geom_length: float):
-    from granwaves import templates
+    # lazy: granwaves.engines.lammps_engine +21 ms, granwaves.engines.lammps_session +8.6 ms at
+    #   import (bench_imports.py)
     from granwaves.engines.lammps_engine import split_run
     from granwaves.engines.lammps_session import LammpsSession
 
@@ -277,6 +279,8 @@ def _settle_lammps(deck, work: Path, geom_length: float):
 
 
 def _settle_numpy(deck, work: Path, geom_length: float):
+    # lazy: granwaves.dem.walls +19 ms, granwaves.engines.numpy_engine +30 ms at import
+    #   (bench_imports.py)
     from granwaves.dem.walls import WALL_GRAN, StraightWall
     from granwaves.engines.numpy_engine import build_dem
 

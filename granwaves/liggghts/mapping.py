@@ -70,6 +70,7 @@ def collision(law: str, k: float, gamma: float, r_eff: float, m_eff: float, v: f
     ``law = "liggghts"``: F_n = k sqrt(R) delta^1.5 + gamma m sqrt(R delta) delta'
     (hertz/stiffness, k and gamma its property/global values). scipy DOP853.
     """
+    # lazy: scipy.integrate +319 ms at import (bench_imports.py)
     from scipy.integrate import solve_ivp
 
     sq_r = math.sqrt(r_eff)
@@ -103,6 +104,7 @@ def collision(law: str, k: float, gamma: float, r_eff: float, m_eff: float, v: f
 
 def solve_damping(k: float, gamma_paper: float, r_eff: float, m_eff: float, v_ref: float) -> float:
     """The hertz/stiffness gamma_n giving the paper's restitution at ``v_ref``."""
+    # lazy: scipy.optimize +337 ms at import (bench_imports.py)
     from scipy.optimize import brentq
 
     if gamma_paper == 0:

@@ -3,6 +3,7 @@ Fig. dhopper (contrast against gamma_n), Fig. mdohop (open hoppers, with frictio
 
 from __future__ import annotations
 
+from granwaves.binsfile import read_outflow_file
 from granwaves.report import paper
 from granwaves.report.common import (
     Context,
@@ -174,7 +175,6 @@ def _discharged(wf, g) -> str:
     """How far each seed's hopper emptied by the end; "clogged": the outflow stopped (no
     disc left in the last fifth of the run) with >= 1 % of the discs still inside (an
     arch over the opening)."""
-    from granwaves.binsfile import read_outflow_file
 
     out, clogged = [], 0
     for p in g.points:

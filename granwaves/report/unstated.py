@@ -18,6 +18,7 @@ wall-contact drag law (:mod:`granwaves.calibrate.walls`), and writes four sectio
 from __future__ import annotations
 
 import math
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -233,8 +234,8 @@ def _best_chi2_on(f: Found, names: list[str]) -> tuple[float, dict[str, Any] | N
 def offer_workflow(f: Found, at: dict[str, Any], out: Path) -> Path:
     """The calibration's sweep file with each parameter fixed at ``at``: the Table vdense
     tubes in that convention, as a workflow a user runs with ``granwaves sweep``."""
-    import tomllib
 
+    # lazy: tomli_w +0.6 ms at import (bench_imports.py)
     import tomli_w
 
     source = Path(f.result.summary["sweeps"][0])

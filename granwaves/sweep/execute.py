@@ -7,9 +7,12 @@ the caller rewrites ``results.csv`` from what the run directories then hold.
 
 from __future__ import annotations
 
+import ctypes
+import multiprocessing as mp
 import os
 import signal
 import sys
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
@@ -114,8 +117,6 @@ def _worker_init() -> None:
     signal.signal(signal.SIGTERM, _stop_worker)  # scancel, kill: the same
     signal.signal(signal.SIGHUP, _stop_worker)  # a closed terminal: the same
     if sys.platform.startswith("linux"):
-        import ctypes
-
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
         libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
         if os.getppid() == 1:  # parent already gone before prctl took effect
@@ -124,7 +125,6 @@ def _worker_init() -> None:
 
 def _interrupt_pool(pool: ProcessPoolExecutor, futures) -> None:
     """Cancel queued points, interrupt the running ones, wait briefly for them."""
-    import time
 
     for fut in futures:
         fut.cancel()
@@ -159,7 +159,6 @@ def run_local(
             rows.append(run_point(sweep_dir, p, engine, plot))
             on_done(rows[-1])
         return rows
-    import multiprocessing as mp
 
     # fork starts workers without re-importing anything; it is safe while this process
     # has not loaded LAMMPS/MPI itself (the sweep command never does), else spawn

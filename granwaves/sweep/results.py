@@ -15,7 +15,7 @@ from granwaves.fields import Fields
 from granwaves.fields_mean import fields_mean_vy
 from granwaves.integrity import check_run
 from granwaves.rundir import FIELDS_FILE, read_json_object, read_manifest
-from granwaves.scenario import spec_hash
+from granwaves.scenario import spec_hash, value
 from granwaves.sweep.plan import Point
 
 RESULTS_FILE = "results.csv"
@@ -113,6 +113,5 @@ def add_regime_fractions(rows: list[dict[str, Any]], point_keys: list[str]) -> N
 
 def lookup(spec: dict, dotted: str) -> Any:
     """The value of ``section.key`` in a resolved spec."""
-    from granwaves.scenario import value
 
     return value(spec, dotted)

@@ -76,6 +76,7 @@ def status_counts(rows: list[dict[str, Any]]) -> dict[str, int]:
 
 def build_table(sweep_dir: Path, keys: list[str], points: list[Point]):
     """The rows of :func:`table_rows` as a pandas DataFrame."""
+    # lazy: pandas +212 ms at import (bench_imports.py)
     import pandas as pd
 
     return pd.DataFrame(table_rows(sweep_dir, keys, points))
@@ -83,6 +84,7 @@ def build_table(sweep_dir: Path, keys: list[str], points: list[Point]):
 
 def write_table(sweep_dir: Path, keys: list[str], points: list[Point]):
     """:func:`write_results`, returning the rows as a pandas DataFrame."""
+    # lazy: pandas +212 ms at import (bench_imports.py)
     import pandas as pd
 
     return pd.DataFrame(write_results(sweep_dir, keys, points))

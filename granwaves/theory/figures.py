@@ -14,9 +14,11 @@ from granwaves.theory.dispersion import BRANCHES
 
 
 def _pyplot():
+    # lazy: matplotlib +134 ms at import (bench_imports.py)
     import matplotlib
 
     matplotlib.use("Agg")
+    # lazy: matplotlib.pyplot +495 ms at import (bench_imports.py)
     import matplotlib.pyplot as plt
 
     return plt

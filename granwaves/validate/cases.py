@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granwaves.model import ScenarioModel
 from granwaves.model.schema import DEFAULT_MASS
 from granwaves.rundir import DUMP_FILE
 from granwaves.validate.common import collision_rows
@@ -90,8 +91,8 @@ def collision(
     ``m_eff d'' = -kn d**1.5 - gamma_n m_eff d'`` (mean discs: R_eff = R_ref, so the
     mapped ``k_N sqrt(R_eff)`` must equal the paper's ``kn``); ``mass``: ``particles.mass``
     of the discs and of the ODE's m_eff."""
+    # lazy: granwaves.dem.reference +20 ms at import (bench_imports.py)
     from granwaves.dem.reference import normal_collision
-    from granwaves.model import ScenarioModel
 
     t_start = time.perf_counter()
     base = ScenarioModel.from_spec({"particles": {"mass": mass}})  # the defaults' discs
@@ -167,9 +168,10 @@ def friction(workdir: Path, kind: str = "sticking", gear: bool = True) -> dict:
     * ``sliding``: mu F_n = m g / 2. The contact slides: the wall's tangential force is
       Coulomb's limit mu F_n and the disc accelerates at -g + mu F_n / m.
     """
+    # lazy: granwaves.deck +24 ms, granwaves.engines.numpy_engine +44 ms, granwaves.packing +7.4 ms,
+    #   granwaves.validate.drivers +1.5 ms at import (bench_imports.py)
     from granwaves.deck import build_deck, contact_mapping, lammps_equal
     from granwaves.engines.numpy_engine import NumpyEngine
-    from granwaves.model import ScenarioModel
     from granwaves.packing import Packing
     from granwaves.validate.drivers import lammps_trajectory, numpy_trajectory
 
@@ -355,6 +357,7 @@ def engines_agree(
 ) -> dict:
     """LAMMPS and the numpy engine on one deck: per-disc agreement up to the horizon,
     the divergence growth rate, and a seeded run that measures the amplification."""
+    # lazy: granwaves.validate.drivers +1.5 ms at import (bench_imports.py)
     from granwaves.validate.drivers import lammps_trajectory, numpy_trajectory, prepare_both
 
     t_start = time.perf_counter()

@@ -14,6 +14,7 @@ from granwaves.model.schema import DEFAULT_MASS
 
 def load_spec(sets: list[str]) -> dict:
     """The default scenario with ``--set``-style overrides."""
+    # lazy: granwaves.scenario +13 ms at import (bench_imports.py)
     from granwaves.scenario import load
 
     return load(None, sets)
@@ -28,6 +29,7 @@ def with_run(spec: dict, **run) -> dict:
 
 def run_engine(spec: dict, directory: Path, engine: str, integrator: str) -> Path:
     """``granwaves run`` in process: scenario -> deck -> engine -> run directory."""
+    # lazy: granwaves.runner +59 ms at import (bench_imports.py)
     from granwaves.runner import run_scenario
 
     run_scenario(with_run(spec, integrator=integrator), directory, engine, quiet=True, plot=False)
@@ -93,6 +95,7 @@ def collision_spec(
 def measure_collision(dump: Path, kind: str, r: float) -> dict:
     """Overlap per step and restitution of a two-disc (``pair``, along y) or a
     disc-wall (``wall``, the wall x = 0) collision from its dump."""
+    # lazy: granwaves.dumpbins +420 ms at import (bench_imports.py)
     from granwaves.dumpbins import read_dump
 
     d = read_dump(dump)

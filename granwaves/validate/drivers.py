@@ -48,6 +48,7 @@ class Trajectory:
 
 def prepare_both(spec: dict):
     """Packing and deck for ``spec``, checked by both engines (as ``granwaves run``)."""
+    # lazy: granwaves.deck +59 ms, granwaves.runner +108 ms at import (bench_imports.py)
     from granwaves.deck import build_deck
     from granwaves.runner import prepare
 
@@ -64,6 +65,8 @@ def lammps_trajectory(
     workdir: str | Path | None = None,
 ) -> Trajectory:
     """Run the deck in a LAMMPS session, snapshot at step 0 and every ``every`` steps."""
+    # lazy: granwaves.engines.lammps_engine +78 ms, granwaves.packing +30 ms at import
+    #   (bench_imports.py)
     from granwaves.engines.lammps_engine import LammpsEngine
     from granwaves.packing import Packing
 
@@ -85,6 +88,7 @@ def numpy_trajectory(
     spec: dict, deck, packing, steps: int, every: int, engine=None, **overrides
 ) -> Trajectory:
     """The numpy engine's session on the same deck, snapshots as above (no files)."""
+    # lazy: granwaves.engines.numpy_engine +91 ms at import (bench_imports.py)
     from granwaves.engines.numpy_engine import NumpyEngine
 
     engine = engine or NumpyEngine()

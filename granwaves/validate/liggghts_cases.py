@@ -21,7 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
+from granwaves.errors import InputError
+from granwaves.geometry import disc_mass
 from granwaves.model import ScenarioModel
+from granwaves.rundir import read_manifest
 from granwaves.validate import cases, common, tube_cases
 
 #: impact speeds of the collision cases (cm/s): below, at and above the reference speed
@@ -32,7 +35,7 @@ COLLISION_DT = 1.0e-6
 
 def liggghts_available() -> str | None:
     """None when the binary is there, else the reason it is not."""
-    from granwaves.errors import InputError
+    # lazy: granwaves.liggghts.engine +52 ms at import (bench_imports.py)
     from granwaves.liggghts.engine import liggghts_binary
 
     try:
@@ -44,8 +47,8 @@ def liggghts_available() -> str | None:
 
 def collision(workdir: Path, kind: str = "pair", speeds=SPEEDS, dt: float = COLLISION_DT) -> dict:
     """LIGGGHTS collisions vs solve_ivp of hertz/stiffness, and vs the paper's law."""
+    # lazy: granwaves.liggghts.mapping +2.4 ms at import (bench_imports.py)
     from granwaves.liggghts.mapping import collision as ode
-    from granwaves.rundir import read_manifest
 
     t_start = time.perf_counter()
     base = ScenarioModel.from_spec({})  # the defaults: the paper's discs
@@ -177,6 +180,7 @@ MEASURED = ("flow_velocity", "velocity_fluctuation", "transverse_profile")
 def wall_contacts(dump: Path, scenario: ScenarioModel) -> dict:
     """Disc-wall contacts per dump frame after the transient, and their mean
     sqrt(R* delta) (the factor LIGGGHTS' damping carries), time-averaged."""
+    # lazy: granwaves.dumpbins +435 ms at import (bench_imports.py)
     from granwaves.dumpbins import read_dump
 
     d = read_dump(dump)
@@ -209,10 +213,12 @@ def impact_speeds(dump: Path, scenario: ScenarioModel) -> dict:
     over the dump's frames after the transient: quartiles per collision
     (:func:`weighted_quartiles`), and the mapping's restitution
     error (LIGGGHTS - paper) at them (:func:`granwaves.liggghts.mapping.restitution_table`)."""
+    # lazy: scipy.spatial +236 ms at import (bench_imports.py)
     from scipy.spatial import cKDTree
 
+    # lazy: granwaves.dumpbins +435 ms, granwaves.liggghts.mapping +2.4 ms at import
+    #   (bench_imports.py)
     from granwaves.dumpbins import read_dump
-    from granwaves.geometry import disc_mass
     from granwaves.liggghts.mapping import map_contact, reference_speed, restitution_table
 
     d = read_dump(dump)

@@ -27,6 +27,7 @@ import traceback
 from collections.abc import Callable
 from pathlib import Path
 
+from granwaves.errors import InputError
 from granwaves.validate import cases, tube_cases
 
 QUICK = {"many_body_steps": 6000, "tube_steps": 40000, "tube_blocks": 10, "gear": False}
@@ -60,6 +61,7 @@ def plan(quick: bool) -> list[tuple[str, Callable[[Path, dict], dict]]]:
 
 def _liggghts_plan(p: dict) -> list[tuple[str, Callable[[Path, dict], dict]]]:
     """The LIGGGHTS cases, where the binary is installed (else none: the suite says so)."""
+    # lazy: granwaves.validate +3.0 ms at import (bench_imports.py)
     from granwaves.validate import liggghts_cases as lc
 
     if lc.liggghts_available() is not None:
@@ -84,8 +86,6 @@ def run_suite(
     if only:
         unknown = sorted(set(only) - {name for name, _ in steps})
         if unknown:
-            from granwaves.errors import InputError
-
             raise InputError(
                 f"unknown validation case(s) {', '.join(unknown)}; "
                 f"known: {', '.join(n for n, _ in steps)}"

@@ -39,6 +39,7 @@ def tube_statistics(run_dir: Path, scenario: ScenarioModel, blocks: int) -> dict
     |v - <v>| per frame (dump); ``density_profile``: mean discs per bin along y (fields);
     ``transverse_profile``: discs per unit width in X_BINS bins across the tube (dump).
     """
+    # lazy: granwaves.dumpbins +460 ms, granwaves.fields +7.5 ms at import (bench_imports.py)
     from granwaves.dumpbins import read_dump
     from granwaves.fields import Fields
 
@@ -70,6 +71,7 @@ def tube_statistics(run_dir: Path, scenario: ScenarioModel, blocks: int) -> dict
 
 
 def _t_crit(m: int, df: int) -> float:
+    # lazy: scipy.stats +738 ms at import (bench_imports.py)
     from scipy.stats import t as student
 
     return float(student.ppf(1.0 - FAMILY_ALPHA / (2 * m), df))
