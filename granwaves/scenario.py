@@ -14,6 +14,7 @@ import hashlib
 import json
 import math
 import numbers
+import sys
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -22,6 +23,7 @@ from granwaves.errors import InputError
 from granwaves.limits import check_spec_bounds
 from granwaves.model import ScenarioModel
 from granwaves.model.schema import CHOICES, DEFAULTS, radius_bounds
+from granwaves.normal_law import DEFAULT_NORMAL
 from granwaves.timestep import check_timestep, derived_timestep
 
 #: The densest area fraction each start can reach: relaxing the ``spaced`` start is a
@@ -68,7 +70,6 @@ def _coerce(key: str, value: Any, default: Any) -> Any:
 
 def np_bool() -> type:
     """numpy's bool type when numpy is loaded (a ``np.True_`` is no integer), else bool."""
-    import sys
 
     numpy = sys.modules.get("numpy")
     return numpy.bool_ if numpy is not None else bool
@@ -285,6 +286,7 @@ def check_area_fraction(model: ScenarioModel) -> None:
 
 def to_toml(spec: dict[str, dict[str, Any]]) -> str:
     """The resolved scenario as TOML text (sections in docs/design.md order)."""
+    # lazy: tomli_w +0.6 ms at import (bench_imports.py)
     import tomli_w
 
     ordered = {s: {k: spec[s][k] for k in DEFAULTS[s]} for s in DEFAULTS}
@@ -298,7 +300,7 @@ def to_toml(spec: dict[str, dict[str, Any]]) -> str:
 HASH_NEUTRAL_DEFAULTS = {
     ("contact", "tangential"): "lammps",
     ("wall", "tangential"): "lammps",
-    ("contact", "normal"): "hertz",  # issue 22
+    ("contact", "normal"): DEFAULT_NORMAL,  # issue 22
     ("run", "overlap_every"): 0,
     ("run", "overlap_record"): "bound",  # issue 21: the exact LAMMPS record
     ("run", "dump_stress"): False,  # issue 26: the pair virial in the dump
