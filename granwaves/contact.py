@@ -49,7 +49,8 @@ class ContactLaw:
     """One side of the paper's contact law (particle-particle or particle-wall): the
     ``[contact]`` or ``[wall]`` table. ``tangential``: "lammps" (linear_history, what the
     deck says) or "paper" (eq. eq:fshear's total-displacement law: the numpy engine only).
-    ``normal``: the normal submodel (contact.normal: :data:`granwaves.normal_law.NORMAL_LAWS`)."""
+    ``normal``: the normal submodel (contact.normal: :data:`granwaves.normal_law.NORMAL_LAWS`);
+    ``model``: contact.model (``"hertz_mindlin"``: :mod:`granwaves.material_law` instead)."""
 
     kn: float
     kt: float
@@ -58,6 +59,7 @@ class ContactLaw:
     mu: float
     tangential: str = "lammps"
     normal: str = "hertz"
+    model: str = "paper"  # contact.model: "paper" (this law) | "hertz_mindlin"
 
 
 @dataclass(frozen=True)

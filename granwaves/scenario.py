@@ -20,6 +20,7 @@ from typing import Any
 
 from granwaves.errors import InputError
 from granwaves.limits import check_spec_bounds
+from granwaves.material_law import check_material
 from granwaves.model import ScenarioModel
 from granwaves.model.schema import CHOICES, DEFAULTS, radius_bounds
 from granwaves.timestep import check_timestep, derived_timestep
@@ -252,6 +253,7 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
             raise InputError(f"particles.init_file {init_file} is not a regular file")
         if not init_file.is_file():
             raise InputError(f"particles.init_file {init_file} does not exist")
+    check_material(spec)
     check_timestep(model)
 
 
@@ -302,6 +304,8 @@ HASH_NEUTRAL_DEFAULTS = {
     ("run", "overlap_every"): 0,
     ("run", "overlap_record"): "bound",  # issue 21: the exact LAMMPS record
     ("run", "dump_stress"): False,  # issue 26: the pair virial in the dump
+    ("contact", "model"): "paper",  # issue 25: the material law
+    **{("material", k): v for k, v in DEFAULTS["material"].items()},
 }
 
 
@@ -313,6 +317,7 @@ def spec_hash(spec: dict[str, dict[str, Any]]) -> str:
         else keys
         for s, keys in spec.items()
     }
+    spec = {s: keys for s, keys in spec.items() if keys != {}}  # [material] at its defaults
     canonical = json.dumps(spec, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode()).hexdigest()
 

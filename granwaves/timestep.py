@@ -53,10 +53,14 @@ def derived_timestep(model: ScenarioModel) -> dict[str, Any] | None:
     mass = p.mean_mass
     v = model.impact_speed
     c, w = model.contact, model.wall
-    t_c = min(
-        contact_timescale(c.kn, c.gamma_n, mass / 2.0, v, c.normal),
-        contact_timescale(w.kn, w.gamma_n, mass, v, w.normal),
-    )
+    law, r = model.material_law, p.radius_mean
+    if law is not None:  # the Hertz-Mindlin material law (granwaves.material_law)
+        t_c = min(law.contact_timescale(mass / 2.0, r / 2.0, v), law.contact_timescale(mass, r, v))
+    else:
+        t_c = min(
+            contact_timescale(c.kn, c.gamma_n, mass / 2.0, v, c.normal),
+            contact_timescale(w.kn, w.gamma_n, mass, v, w.normal),
+        )
     dt = t_c / n
     scale = run.dt / dt
     every = max(1, round(run.sample_every * scale))
@@ -76,6 +80,12 @@ def contact_times(model: ScenarioModel) -> dict[str, float]:
     mass = model.particles.mean_mass
     v = model.impact_speed
     c, w = model.contact, model.wall
+    law, r = model.material_law, model.particles.radius_mean
+    if law is not None:  # Hertz with E* (granwaves.material_law): R* = r / 2, r at a wall
+        return {
+            "contact": law.contact_time(mass / 2.0, r / 2.0, v),
+            "wall": law.contact_time(mass, r, v),
+        }
     return {
         "contact": normal_law(c.normal).contact_time(c.kn, mass / 2.0, v),
         "wall": normal_law(w.normal).contact_time(w.kn, mass, v),
@@ -90,11 +100,17 @@ def check_timestep(model: ScenarioModel) -> None:
     limit = DT_FRACTION_OF_CONTACT * t_c
     dt = model.run.dt
     if dt > limit:
-        kn = getattr(model, side).kn
+        law = model.contact.normal
+        stiffness = f"{side}.kn={getattr(model, side).kn:g}"
+        if model.material_law is not None:
+            law, stiffness = (
+                "Hertz-Mindlin",
+                f"material.youngs_modulus={model.material.youngs_modulus:g}",
+            )
         raise InputError(
-            f"run.dt={dt:g} is too large: the {model.contact.normal} contact time of a mean "
+            f"run.dt={dt:g} is too large: the {law} contact time of a mean "
             "particle "
-            f"(particles.mass={model.particles.mass!r}, {side}.kn={kn:g}, "
+            f"(particles.mass={model.particles.mass!r}, {stiffness}, "
             f"impact speed {model.impact_speed:.4g} cm/s "
             f"= free fall over geometry.length) is {t_c:.3g} s, and dt must not exceed "
             f"{DT_FRACTION_OF_CONTACT:g} of it; try run.dt={_round_down(limit):g}"

@@ -20,7 +20,7 @@ first matching prefix decides, so the more specific prefix comes first):
 
 ====  ==========================================================================
  0    the package root ``granwaves``, errors, _version, stats, templates
- 1    theory, geometry, contact                      (the paper's laws and objects)
+ 1    theory, geometry, contact, material_law        (the paper's laws and objects)
  2    scenario, timestep, limits, overlaps, rundir, integrity, pour
  3    deck, dem, packing, fields, fields_mean, dumpbins, bins_follower, plot_axes, plot
  4    engines                                        (LAMMPS, numpy)
@@ -54,6 +54,7 @@ LAYERS: tuple[tuple[str, int], ...] = (
     ("geometry", 1),
     ("contact", 1),
     ("normal_law", 1),
+    ("material_law", 1),
     ("scenario", 2),
     ("model", 2),
     ("timestep", 2),

@@ -24,8 +24,13 @@ def test_defaults_are_the_papers_tube():
     p = s["particles"]
     assert (p["count"], p["radius_mean"], p["radius_sd"]) == (225, 0.1, 0.02)
     paper_law = {"kn": 1e6, "kt": 1e4, "gamma_n": 500.0, "gamma_t": 500.0, "mu": 0.0}
-    # issue 21's key and issue 22's normal law (the paper's Hertz)
-    assert s["contact"] == {**paper_law, "tangential": "lammps", "normal": "hertz"}
+    # issue 21's key, issue 22's normal law (the paper's Hertz), issue 25's contact model
+    assert s["contact"] == {
+        **paper_law,
+        "tangential": "lammps",
+        "normal": "hertz",
+        "model": "paper",
+    }
     assert s["wall"]["kn"] == 5e6
     r = s["run"]
     assert (r["dt"], r["gravity"], r["sample_every"], r["bin_height"]) == (5e-5, 981.0, 100, 1.0)

@@ -170,6 +170,8 @@ def check_validity(
         return Validity(True, None, None, None, None, note="no spec.toml: validity not checked")
     kn = float(scenario.contact.kn)
     r = float(scenario.particles.radius_mean)
+    if scenario.material_law is not None:  # Hertz-Mindlin: kn of 4/3 E* at the mean pair
+        kn = scenario.material_law.equivalent_kn(r / 2.0)
     rho = float(scenario.particles.density)
     # with a recorded wall overlap (fallback), the record replaces the container term,
     # which took |v_y| as an impact speed whenever wall.mu > 0 (a factor 50 too high for

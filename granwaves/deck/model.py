@@ -31,6 +31,7 @@ from granwaves.contact import (
 )
 from granwaves.errors import InputError
 from granwaves.geometry import Geometry, particle_mass
+from granwaves.material_law import HertzMindlin
 from granwaves.model import ScenarioModel
 from granwaves.rundir import BINS_FILE, DUMP_FILE, OUTFLOW_FILE
 
@@ -276,6 +277,9 @@ class DeckModel:
     run: RunSettings
     classes: RadiusClasses | None = None
     contact_classes: dict = field(default_factory=dict, compare=False)
+    #: contact.model = "hertz_mindlin": the material law whose words every pair_coeff and
+    #: wall fix says (granwaves.material_law); None: the paper's law of ``laws``
+    material: HertzMindlin | None = None
     #: the scenario the model was built from (LIGGGHTS writes its own deck language from
     #: it: its contact law needs the paper's coefficients)
     scenario: ScenarioModel | None = field(default=None, compare=False, repr=False)
@@ -288,8 +292,18 @@ class DeckModel:
 
 
 def contact_mapping(scenario: ScenarioModel) -> tuple[LammpsContact, LammpsContact]:
-    """Particle-particle and particle-wall LAMMPS coefficients at the mean radius."""
+    """Particle-particle and particle-wall LAMMPS coefficients at the mean radius (the
+    material law: its Hertz ``k_N = 4/3 E*``, exact at every radius, Mindlin's words, and in
+    ``eta_n0`` the restitution, which is what hertz/material's damping argument is)."""
     r_mean = scenario.particles.radius_mean
+    law = scenario.material_law
+    if law is not None:
+        e, mu, _ = law.side(False)
+        we, wmu, _ = law.side(True)
+        return (
+            LammpsContact(law.k_N, e, "mindlin", 0.0, law.x_gammat, mu, r_mean / 2.0),
+            LammpsContact(law.k_N, we, "mindlin", 0.0, law.x_gammat, wmu, r_mean),
+        )
     pair = map_to_lammps(scenario.contact, r_ref=r_mean / 2.0)
     wall = map_to_lammps(scenario.wall, r_ref=r_mean)
     return pair, wall
@@ -362,7 +376,7 @@ def build_model(scenario: ScenarioModel, packing: Packing) -> DeckModel:
         skin=lammps_number(NEIGHBOR_SKIN_RADII * r_mean),
         neigh_every=NEIGHBOR_EVERY,
         integrator=run.integrator,
-        rotation=bool(run.rotation),
+        rotation=scenario.rotates,  # the material law rotates
         thermo_every=min(THERMO_EVERY_MAX, max(1, run.steps)),
     )
     particles = Particles(
@@ -389,6 +403,7 @@ def build_model(scenario: ScenarioModel, packing: Packing) -> DeckModel:
         run=settings,
         classes=classes,
         contact_classes=summary,
+        material=scenario.material_law,
         scenario=scenario,
     )
 

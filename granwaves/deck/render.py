@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 
 from granwaves import templates
 from granwaves.contact import LammpsContact, RadiusClasses
+from granwaves.deck.material import integrator, material_block
 from granwaves.deck.model import SORT_EVERY, DeckModel, Dump, build_model, dump_layout
 from granwaves.model import ScenarioModel
 from granwaves.normal_law import NormalLaw, normal_law
@@ -126,7 +127,10 @@ def _pct(x: float) -> str:
 
 
 def contact_block(model: DeckModel, classes: list[ContactClass]) -> str:
-    """contact.lmp ``[contact]``: tangential words, the classes, one pair_coeff per pair."""
+    """contact.lmp ``[contact]``: tangential words, the classes, one pair_coeff per pair
+    (``[material]`` for the Hertz-Mindlin law: :func:`granwaves.deck.material.material_block`)."""
+    if model.material is not None:
+        return material_block(model)
     summary = model.contact_classes
     errors = {
         "pair_error": _pct(summary["largest_pair_error"]),
@@ -195,6 +199,8 @@ def contact_block(model: DeckModel, classes: list[ContactClass]) -> str:
 
 
 def _wall_model(model: DeckModel, cls: ContactClass) -> str:
+    if model.material is not None:  # Hertz-Mindlin: the walls are of the grains' material
+        return model.material.lammps_args(wall=True)
     law = deck_law(model)
     return contact_model(law, f"${{{cls.wall_k_N}}}", "${wall_gamma_n}", "${tang_wall}")
 
@@ -336,7 +342,7 @@ def render(model: DeckModel) -> Deck:
         "skin": _num(run.skin),
         "neigh_every": run.neigh_every,
         "sort_every": SORT_EVERY,
-        "integrator": "nve/sphere" if run.rotation else "nve",
+        "integrator": integrator(model),
         "thermo_every": run.thermo_every,
         "contact": contact_block(model, classes),
         "dump_columns": " ".join(columns),

@@ -65,7 +65,7 @@ class Capabilities:
     "open"``; ``lid``: the periodic hopper with theta > 0 (its block-region lid);
     ``masses``: ``particles.mass`` conventions; ``tangential``: ``contact.tangential`` /
     ``wall.tangential`` laws; ``normal``: ``contact.normal`` laws (granwaves.normal_law);
-    ``exact_overlaps``: ``run.overlap_record = "exact"``.
+    ``exact_overlaps``: ``run.overlap_record = "exact"``; ``models``: ``contact.model`` laws.
     ``dimensions``: the geometries' dimensions (``Geometry.dimension``: 2 for discs).
     """
 
@@ -90,6 +90,9 @@ class Capabilities:
     dimensions: tuple[int, ...] = (2, 3)
     # run.dump_stress = true: the per-disc pair virial in the dump (issue 26)
     dump_stress: bool = True
+    # contact.model: the paper's law, and the Hertz-Mindlin material law (issue 25,
+    # granwaves.material_law: LAMMPS's hertz/material + mindlin words)
+    models: tuple[str, ...] = ("paper", "hertz_mindlin")
 
 
 #: what each engine can do: the one table the scenario is checked against (an engine
@@ -104,6 +107,9 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
         lid=False,
         tangential=("lammps", "paper"),
         dimensions=(2,),
+        # the material law needs rotation, Mindlin's radius-dependent spring, rolling sds:
+        # not in the reference DEM (refused, not approximated)
+        models=("paper",),
     ),
     # LIGGGHTS 3.8 as a subprocess (granwaves.liggghts): one run of the whole deck, no
     # in-memory state, Verlet (fix nve, nve/sphere); 2-d LIGGGHTS gives discs disc masses
@@ -117,6 +123,9 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
         exact_overlaps=False,
         dimensions=(2,),  # granwaves.liggghts writes 2-d decks
         dump_stress=False,
+        # LIGGGHTS's hertz + tangential history differs from LAMMPS's mindlin words
+        # (README, "Contact laws"): refused until the mapping is tabulated
+        models=("paper",),
     ),
 }
 
@@ -171,6 +180,12 @@ def check_capabilities(
                 "paper's total-displacement law is in the reference DEM)"
                 + _elsewhere(lambda c, v=law: v in c.tangential)
             )
+    model = scenario.contact.model
+    if model not in caps.models:
+        raise InputError(
+            f"contact.model = {model!r} is not available with the {engine} engine (it has "
+            f"{', '.join(repr(m) for m in caps.models)})" + _elsewhere(lambda c: model in c.models)
+        )
     normal = scenario.contact.normal
     if caps.normal is not None and normal not in caps.normal:
         raise InputError(

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from granwaves.geometry import GEOMETRIES, MASS_CONVENTIONS
+from granwaves.material_law import CONTACT_MODELS
 from granwaves.normal_law import NORMAL_LAWS
 
 #: contact.tangential / wall.tangential: LAMMPS's truncated linear_history spring, or the
@@ -127,6 +128,17 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "kn delta with kn in dyn/cm; LAMMPS hooke; not LIGGGHTS)",
             NORMAL_LAW_NAMES,
         ),
+        "model": Key(
+            "paper",
+            "",
+            "the contact law of every contact, discs and walls: paper (eqs. eq:fnormal, "
+            "eq:fshear with the keys above; no rotation unless run.rotation) or "
+            "hertz_mindlin (Hertz-Mindlin with the [material] constants, LAMMPS "
+            "hertz/material + mindlin + coeff_restitution damping [+ rolling sds], "
+            "rotation on: granwaves.material_law; the contact.* and wall.* coefficients "
+            "are then unused; LAMMPS engine only)",
+            CONTACT_MODELS,
+        ),
     },
     "wall": {
         "kn": Key(5.0e6, "dyn/cm^1.5", "Hertz stiffness k_n of a disc against a wall"),
@@ -195,6 +207,37 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "0: one Hertz k_N at the mean radius; K >= 1: K radius classes with per-pair "
             "k_N (the paper's law to a known tolerance)",
         ),
+    },
+    # contact.model = "hertz_mindlin" (granwaves.material_law): SI units, converted to
+    # the deck's cgs in one place (HertzMindlin.from_settings); glass beads by default
+    "material": {
+        "youngs_modulus": Key(
+            6.3e10,
+            "Pa",
+            "Young's modulus E of the grains and walls (soda-lime glass: 63 GPa); LAMMPS "
+            "takes E* = E / (2 (1 - nu^2)) for a pair and at a wall",
+        ),
+        "poisson_ratio": Key(0.23, "", "Poisson ratio nu, in (-1, 0.5) (glass: 0.23)"),
+        "restitution": Key(
+            0.9,
+            "",
+            "normal coefficient of restitution e between grains, in (0, 1] (damping "
+            "coeff_restitution: exact at every impact speed)",
+        ),
+        "friction": Key(0.3, "", "sliding (Coulomb) friction coefficient between grains"),
+        "rolling_friction": Key(
+            0.0,
+            "",
+            "rolling friction mu_roll between grains (LAMMPS rolling sds; 0 = none): "
+            "the torque's cap is R* mu_roll |F_n|",
+        ),
+        "rolling_stiffness": Key(
+            1.0e3, "N/m", "spring k_roll of the rolling sds model (with rolling friction > 0)"
+        ),
+        "rolling_damping": Key(0.05, "N s/m", "dashpot gamma_roll of the rolling sds model"),
+        "wall_restitution": Key(0.9, "", "coefficient of restitution against a wall"),
+        "wall_friction": Key(0.3, "", "sliding friction coefficient against a wall"),
+        "wall_rolling_friction": Key(0.0, "", "rolling friction mu_roll against a wall (0 = none)"),
     },
 }
 

@@ -19,6 +19,7 @@ from typing import Any
 
 from granwaves.contact import ContactLaw
 from granwaves.geometry import Geometry, geometry_from_section, particle_mass
+from granwaves.material_law import MATERIAL_MODEL, HertzMindlin, MaterialSettings
 from granwaves.model.schema import DEFAULTS
 
 #: spec sections -> key -> value
@@ -91,6 +92,10 @@ class ScenarioModel:
     contact: ContactLaw  # between particles
     wall: ContactLaw  # a particle against a wall
     run: RunParameters
+    #: ``[material]`` (SI): the constants of contact.model = "hertz_mindlin"
+    material: MaterialSettings = field(
+        default_factory=lambda: MaterialSettings(**DEFAULTS["material"])
+    )
     #: dotted keys the spec lacked (taken at their defaults): a spec.toml written before
     #: they existed, or a hand-written one (e.g. without run.steps: no frame count known)
     defaulted: frozenset[str] = field(default=frozenset(), compare=False)
@@ -104,8 +109,10 @@ class ScenarioModel:
             geometry=_geometry(spec.get("geometry", {})),
             particles=_section(ParticleSettings, "particles", spec.get("particles", {})),
             contact=contact,
-            wall=replace(wall, normal=contact.normal),  # contact.normal is both sides' law
+            # contact.normal and contact.model are both sides' law
+            wall=replace(wall, normal=contact.normal, model=contact.model),
             run=_section(RunParameters, "run", spec.get("run", {})),
+            material=_section(MaterialSettings, "material", spec.get("material", {})),
             defaulted=frozenset(
                 f"{s}.{k}"
                 for s, table in DEFAULTS.items()
@@ -122,6 +129,7 @@ class ScenarioModel:
             "contact": _table(self.contact),
             "wall": _table(self.wall),
             "run": _table(self.run),
+            "material": _table(self.material),
         }
         return {s: {k: tables[s][k] for k in DEFAULTS[s]} for s in DEFAULTS}
 
@@ -136,6 +144,18 @@ class ScenarioModel:
     def impact_speed(self) -> float:
         """The largest impact speed the scenario can reach: free fall over its length."""
         return math.sqrt(2.0 * self.run.gravity * self.geometry.length) or 1.0
+
+    @property
+    def material_law(self) -> HertzMindlin | None:
+        """The Hertz-Mindlin law in cgs (contact.model = "hertz_mindlin"), else None."""
+        if self.contact.model != MATERIAL_MODEL:
+            return None
+        return HertzMindlin.from_settings(self.material)
+
+    @property
+    def rotates(self) -> bool:
+        """Whether the deck integrates rotation: run.rotation, or the material law."""
+        return bool(self.run.rotation) or self.material_law is not None
 
     @property
     def nbins(self) -> int:
