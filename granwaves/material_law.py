@@ -18,8 +18,10 @@ the same words in 2-d (discs) and 3-d (spheres). Walls are of the grains' materi
   ``b(e) = -sqrt(5) ln e / sqrt(pi^2 + ln^2 e)`` (``coeff_restitution``: the
   EDEM/LIGGGHTS form ``2 sqrt(5/6) beta sqrt(S_n m*)``, ``S_n = 2 E* sqrt(R* delta)``);
   the collision ODE then has the restitution e at every speed (solved to 1e-10 in
-  :meth:`HertzMindlin.collision`); Tsuji's polynomial (``damping tsuji``) misses it by up
-  to 1.1e-3 (:func:`tsuji_restitution`), which is why granwaves uses coeff_restitution;
+  :meth:`HertzMindlin.collision`). Tsuji's polynomial (``damping tsuji``) as the installed
+  LAMMPS has it gives 0.928 for e = 0.9 (the ODE, and LAMMPS measured: 0.92838), with
+  the sqrt(2) of later LAMMPS 0.90018 (:func:`tsuji_restitution`): granwaves uses
+  coeff_restitution;
 * tangential Mindlin spring ``k_t = 8 G* a`` (``a = sqrt(R* delta)``), capped with its
   damping at ``mu |F_n|``; tangential damping ``x_gammat eta_n`` with
   ``x_gammat = sqrt(4 G* / E*) = sqrt(2 (1 - nu) / (2 - nu))``: the Hertz-Mindlin of
@@ -72,11 +74,13 @@ class MaterialSettings:
     wall_rolling_friction: float
 
 
-def tsuji_damping(e: float) -> float:
-    """LAMMPS ``damping tsuji``'s prefactor of ``sqrt(m* F_e / delta)`` (Tsuji et al. 1992's
-    polynomial alpha(e), times sqrt(2) as LAMMPS 2025 has it)."""
+def tsuji_damping(e: float, sqrt2: bool = False) -> float:
+    """LAMMPS ``damping tsuji``'s prefactor of ``sqrt(m* F_e / delta)``: Tsuji et al. 1992's
+    polynomial alpha(e), as the installed LAMMPS (the 2025 wheel, version 20250722) has
+    it; LAMMPS after it multiplies alpha by sqrt(2) (``sqrt2=True``)."""
     a = 1.2728 - 4.2783 * e + 11.087 * e**2 - 22.348 * e**3 + 27.467 * e**4
-    return math.sqrt(2.0) * (a - 18.022 * e**5 + 4.8218 * e**6)
+    a += -18.022 * e**5 + 4.8218 * e**6
+    return math.sqrt(2.0) * a if sqrt2 else a
 
 
 def restitution_damping(e: float) -> float:
@@ -93,9 +97,9 @@ def hertz_restitution(damp: float) -> float:
     return _damped_hertz(1.0, 1.0, damp, 1.0).restitution
 
 
-def tsuji_restitution(e: float) -> float:
+def tsuji_restitution(e: float, sqrt2: bool = False) -> float:
     """The restitution ``damping tsuji`` gives when asked for ``e``."""
-    return hertz_restitution(tsuji_damping(e))
+    return hertz_restitution(tsuji_damping(e, sqrt2))
 
 
 @dataclass(frozen=True)
@@ -273,10 +277,13 @@ def rolling_speed(v0: float, mass: str) -> float:
     return v0 / (1.0 + INERTIA_FACTOR[mass])
 
 
-def slip_time(v0: float, mu: float, gravity: float, mass: str) -> float:
-    """Duration of the sliding phase: ``(v0 - v_roll) / (mu g)`` (sphere 2 v0 / (7 mu g),
-    disc v0 / (3 mu g))."""
-    return (v0 - rolling_speed(v0, mass)) / (mu * gravity)
+def slip_time(v0: float, mu: float, gravity: float, mass: str, mu_roll: float = 0.0) -> float:
+    """Duration of the sliding phase of a particle launched at ``v0`` without spin on a wall
+    that presses it with m g: ``v0 - mu g t = (mu - mu_roll) g t / k`` (k = I / (m r^2);
+    the sds torque at its cap from the start): ``t = v0 / (g (mu + (mu - mu_roll) / k))``
+    (mu_roll = 0: sphere 2 v0 / (7 mu g), disc v0 / (3 mu g))."""
+    k = INERTIA_FACTOR[mass]
+    return v0 / (gravity * (mu + (mu - mu_roll) / k))
 
 
 def check_material(spec: dict) -> None:

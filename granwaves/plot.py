@@ -188,9 +188,14 @@ def run_title(directory: str | Path) -> str:
         spec = tomllib.loads((directory / SPEC_FILE).read_text())
         m = ScenarioModel.from_spec(spec)
         g, p, c, r = m.geometry, m.particles, m.contact, m.run
+        law = f"gamma_n = {c.gamma_n:g}, mu = {c.mu:g}"
+        if m.material_law is not None:  # Hertz-Mindlin (granwaves.material_law)
+            mat = m.material
+            law = f"Hertz-Mindlin E = {mat.youngs_modulus:g} Pa, e = {mat.restitution:g}, "
+            law += f"mu = {mat.friction:g}"
         return (
             f"{name}\n{g.label} {g.boundary}: N = {p.count}, W = {g.width:g}, "
-            f"L = {g.length:g}\ngamma_n = {c.gamma_n:g}, mu = {c.mu:g}, "
+            f"L = {g.length:g}\n{law}, "
             f"seed {p.seed}, {r.steps} steps of {r.dt:g} s"
         )
     except (OSError, KeyError, TypeError, ValueError):

@@ -23,6 +23,13 @@ QUICK_CASES = (
     "many_body_friction",
     "hopper_open",
     "tube_225",
+    # the Hertz-Mindlin material law (granwaves.validate.material_cases)
+    "material_pair_collision_sphere",
+    "material_wall_bounce_disc",
+    "material_pair_collision_sphere_elastic",
+    "material_rolling_sphere",
+    "material_rolling_disc",
+    "material_rolling_sphere_resisted",
     # the LIGGGHTS cases, where the binary is installed (granwaves.validate.liggghts_cases)
     *(
         ()
@@ -79,6 +86,65 @@ def test_collisions_within_tolerance_for_every_engine(quick, name):
     lmp, npy = c["engines"]["lammps"], c["engines"]["numpy"]
     assert abs(lmp["restitution"] - npy["restitution"]) < 1e-7
     assert abs(lmp["contact_time"] - npy["contact_time"]) < 1e-9
+
+
+@pytest.mark.parametrize("name", ["material_pair_collision_sphere", "material_wall_bounce_disc"])
+def test_material_collisions_against_their_ode(quick, name):
+    """Hertz-Mindlin (glass, e = 0.9): LAMMPS's restitution, contact time and deepest
+    overlap against the collision ODE; the damped contact is shorter than Hertz's
+    undamped one and shallower, and its restitution is the e asked for."""
+    c = _case(quick, name)
+    ref, got = c["reference"], c["engines"]["lammps"]
+    assert ref["restitution"] == pytest.approx(0.9, abs=1e-8)  # coeff_restitution: exact
+    assert ref["contact_time"] > 300 * c["dt"]
+    undamped = ref["undamped_hertz"]
+    assert 0.9 < ref["contact_time"] / undamped["contact_time"] < 1.05
+    assert 0.9 < ref["max_overlap"] / undamped["max_overlap"] < 1.0
+    for key in ("restitution", "contact_time", "max_overlap"):
+        assert got[f"{key}_rel_error"] <= c["tolerance"] == 1e-3
+
+
+def test_material_elastic_collision_conserves_energy(quick):
+    """e = 1, no friction: the collision is elastic to velocity Verlet's error, and its
+    contact time and overlap are Hertz's closed forms with E* = E / (2 (1 - nu^2))."""
+    c = _case(quick, "material_pair_collision_sphere_elastic")
+    got, ref = c["engines"]["lammps"], c["reference"]
+    assert abs(1.0 - got["restitution"]) < 1e-6
+    hertz = ref["undamped_hertz"]
+    assert ref["contact_time"] == pytest.approx(hertz["contact_time"], rel=1e-8)
+    e_star = 6.3e11 / (2.0 * (1.0 - 0.23**2))
+    closed = 2.868 * (ref["m_eff"] ** 2 / (ref["r_eff"] * e_star**2 * 100.0)) ** 0.2
+    assert hertz["contact_time"] == pytest.approx(closed, rel=1e-3)  # 2.868: 4 digits
+    assert got["contact_time"] == pytest.approx(hertz["contact_time"], rel=1e-3)
+    assert got["max_overlap"] == pytest.approx(hertz["max_overlap"], rel=1e-3)
+
+
+@pytest.mark.parametrize(
+    ("name", "ratio"),
+    [("material_rolling_sphere", 5.0 / 7.0), ("material_rolling_disc", 2.0 / 3.0)],
+)
+def test_material_sliding_grain_rolls_at_its_known_speed(quick, name, ratio):
+    """Launched sliding with no spin: Coulomb deceleration mu g until it rolls at 5/7 v0
+    (sphere) or 2/3 v0 (disc), after 2 v0 / (7 mu g) or v0 / (3 mu g)."""
+    c = _case(quick, name)
+    h, got = c["hand"], c["engines"]["lammps"]
+    assert h["v_roll"] == pytest.approx(ratio * h["v0"])
+    k = {5.0 / 7.0: 2.0 / 7.0, 2.0 / 3.0: 1.0 / 3.0}[ratio]
+    assert h["slip_time"] == pytest.approx(k * h["v0"] / (h["mu"] * h["g"]))
+    assert got["v_roll"] == pytest.approx(h["v_roll"], rel=1e-4)
+    assert got["sliding_deceleration"] == pytest.approx(h["mu"] * h["g"], rel=1e-4)
+    assert got["slip_time"] == pytest.approx(h["slip_time"], rel=c["tolerance"])
+    assert got["max_slip_after"] < 1e-4  # it rolls without slipping after
+
+
+def test_material_rolling_friction_slows_the_rolling_sphere(quick):
+    """With rolling friction mu_r the rolling sphere slows (the sign) at 5/7 mu_r g (the
+    sds torque at its cap mu_r m g r, the size)."""
+    c = _case(quick, "material_rolling_sphere_resisted")
+    got = c["engines"]["lammps"]
+    assert got["rolling_deceleration"] > 0
+    assert got["rolling_deceleration"] == pytest.approx(5.0 / 7.0 * 0.05 * 981.0, rel=1e-4)
+    assert got["max_slip_after"] < 1e-4
 
 
 def test_friction_against_coulomb_by_hand(quick):

@@ -13,6 +13,9 @@ hopper_open            open hopper 10 deg, N = 60, 6000 steps     20000 steps
 tube_225               40000 steps, 10 blocks                     100000 steps, 20 blocks
 gear5_integrator       --                                         collisions at 1e-6 and
                                                                   5e-5, tube Verlet vs Gear
+material_*             Hertz-Mindlin (glass): pair / wall         same
+                       collisions, e = 1, rolling sphere / disc,
+                       rolling friction (~3 s)
 liggghts_*             when LIGGGHTS is installed: pair and wall  same, tube 100000 steps
                        collisions at 3, 10, 30, 100 cm/s; tube
                        LIGGGHTS vs LAMMPS (granwaves.validate.liggghts_cases)
@@ -46,6 +49,7 @@ def plan(quick: bool) -> list[tuple[str, Callable[[Path, dict], dict]]]:
         ("many_body_friction", lambda w, c: cases.many_body(w, 0.5, steps)),
         ("hopper_open", lambda w, c: cases.hopper(w, steps)),
         ("tube_225", lambda w, c: tube_cases.tube(w, p["tube_steps"], p["tube_blocks"], cache=c)),
+        *_material_plan(),
     ]
     out += _liggghts_plan(p)
     if p["gear"]:
@@ -56,6 +60,24 @@ def plan(quick: bool) -> list[tuple[str, Callable[[Path, dict], dict]]]:
             )
         )
     return out
+
+
+def _material_plan() -> list[tuple[str, Callable[[Path, dict], dict]]]:
+    """The Hertz-Mindlin material law's cases (granwaves.validate.material_cases): glass
+    grains, LAMMPS against the collision ODE, Hertz's closed forms and rolling by hand."""
+    from granwaves.validate import material_cases as mc
+
+    return [
+        ("material_pair_collision_sphere", lambda w, c: mc.collision(w, "pair", "sphere")),
+        ("material_wall_bounce_disc", lambda w, c: mc.collision(w, "wall", "disc")),
+        (
+            "material_pair_collision_sphere_elastic",
+            lambda w, c: mc.collision(w, "pair", "sphere", restitution=1.0),
+        ),
+        ("material_rolling_sphere", lambda w, c: mc.rolling(w, "sphere")),
+        ("material_rolling_disc", lambda w, c: mc.rolling(w, "disc")),
+        ("material_rolling_sphere_resisted", lambda w, c: mc.rolling(w, "sphere", 0.05)),
+    ]
 
 
 def _liggghts_plan(p: dict) -> list[tuple[str, Callable[[Path, dict], dict]]]:
