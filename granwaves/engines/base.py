@@ -123,8 +123,8 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
         exact_overlaps=False,
         dimensions=(2,),  # granwaves.liggghts writes 2-d decks
         dump_stress=False,
-        # LIGGGHTS's hertz + tangential history differs from LAMMPS's mindlin words
-        # (README, "Contact laws"): refused until the mapping is tabulated
+        # the material law: LIGGGHTS 3.8's 2-d discs would rotate with a sphere's inertia
+        # (its nve/sphere has no disc keyword): a wrong mapping, refused (README)
         models=("paper",),
     ),
 }
