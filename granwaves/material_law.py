@@ -254,6 +254,26 @@ class HertzMindlin:
             math.pi * radius * math.sqrt(volume_density / g) / (RAYLEIGH_A * self.nu + RAYLEIGH_B)
         )
 
+    def facts(self, mass: float, radius: float, v: float) -> dict:
+        """The manifest's ``material_law``: cgs moduli, the deck's words and the undamped
+        contact times and overlaps of a mean pair and a mean grain at a wall at ``v``."""
+        pair, wall = (mass / 2.0, radius / 2.0), (mass, radius)
+        return {
+            "model": MATERIAL_MODEL,
+            "E_dyn_per_cm2": self.E,
+            "E_star": self.effective_modulus,
+            "G_star": self.effective_shear_modulus,
+            "x_gammat": self.x_gammat,
+            "lammps_pair": self.lammps_args(wall=False),
+            "lammps_wall": self.lammps_args(wall=True),
+            "impact_speed": v,
+            "contact_time": {
+                "pair": self.contact_time(*pair, v),
+                "wall": self.contact_time(*wall, v),
+            },
+            "max_overlap": {"pair": self.max_overlap(*pair, v), "wall": self.max_overlap(*wall, v)},
+        }
+
     def equivalent_kn(self, r_ref: float) -> float:
         """The paper's ``kn`` (``F = kn delta^1.5``) the law has at effective radius r_ref."""
         return self.k_N * math.sqrt(r_ref)

@@ -194,4 +194,9 @@ def test_run_on_the_glass_beads_workflow(tmp_path, repo_root):
     d = read_dump(out / "dump.lammpstrj")
     r = d["radius"]
     assert np.all(d["x"] >= r - 1e-3) and np.all(d["x"] <= 1.0 - r + 1e-3)
-    assert (out / "fields.npz").exists() and (out / "manifest.json").exists()
+    assert (out / "fields.npz").exists()
+    import json
+
+    facts = json.loads((out / "manifest.json").read_text())["material_law"]
+    assert facts["E_star"] == pytest.approx(6.3e11 / (2 * (1 - 0.23**2)))
+    assert facts["lammps_pair"] in (out / "deck.lmp").read_text()

@@ -17,7 +17,15 @@ def deck_facts(deck: Deck, scenario: ScenarioModel) -> dict:
     """The manifest's record of a deck (the LAMMPS-evaluated coefficients, the radius
     classes' force errors, the mass convention), for every engine that runs this deck's
     model or maps onto it."""
+    law = deck.model.material  # contact.model = "hertz_mindlin" (granwaves.material_law)
+    p = scenario.particles
+    material = (
+        {}
+        if law is None
+        else {"material_law": law.facts(p.mean_mass, p.radius_mean, scenario.impact_speed)}
+    )
     return {
+        **material,
         "lammps_coefficients": {"pair": deck.pair.as_dict(), "wall": deck.wall.as_dict()},
         "contact_classes": deck.contact_classes,  # run.radius_classes: largest force errors
         "particle_mass": {  # particles.mass: the convention and a mean particle's mass (g)
