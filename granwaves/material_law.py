@@ -31,16 +31,19 @@ the same words in 2-d (discs) and 3-d (spheres). Walls are of the grains' materi
   torque ``R* k_roll xi_r`` is capped at ``R* mu_roll |F_n|``: a sphere rolling on a
   wall then decelerates at ``mu_roll g / (1 + I / (m r^2))`` (:func:`rolling_deceleration`).
 
-Units: the scenario's are cgs; :func:`from_settings` converts SI once (:data:`PA`, ...).
+Units: the scenario's are cgs; :meth:`HertzMindlin.from_settings` converts SI once
+(:data:`PA`, :data:`N_PER_M`, :data:`N_S_PER_M`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 from granwaves.errors import InputError
-from granwaves.normal_law import _HERTZ_HALF_INTEGRAL
+
+#: int_0^1 (1 - u^2.5)^-1/2 du = (2/5) B(2/5, 1/2): the Hertz half-contact integral
+HERTZ_HALF_INTEGRAL = 0.4 * math.gamma(0.4) * math.gamma(0.5) / math.gamma(0.9)
 
 #: contact.model: the paper's law (granwaves.contact) or the material law of this module
 CONTACT_MODELS = ("paper", "hertz_mindlin")
@@ -234,7 +237,7 @@ class HertzMindlin:
     def contact_time(self, m_eff: float, r_eff: float, v: float) -> float:
         """Undamped Hertz contact time ``2.868 (m*^2 / (R* E*^2 v))^(1/5)``
         (= 2 * 1.4716 delta_max / v)."""
-        return 2.0 * _HERTZ_HALF_INTEGRAL * self.max_overlap(m_eff, r_eff, v) / v
+        return 2.0 * HERTZ_HALF_INTEGRAL * self.max_overlap(m_eff, r_eff, v) / v
 
     def collision(self, m_eff: float, r_eff: float, v: float, wall: bool = False) -> Collision:
         """The damped head-on contact (normal force and coeff_restitution damping only)."""
@@ -341,8 +344,3 @@ def check_material(spec: dict) -> None:
     ):
         if m[key] < 0:
             raise InputError(f"material.{key} must not be negative, got {m[key]}")
-
-
-def material_field_names() -> tuple[str, ...]:
-    """The ``[material]`` keys, in their order."""
-    return tuple(f.name for f in fields(MaterialSettings))
