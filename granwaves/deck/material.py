@@ -53,3 +53,15 @@ def integrator(model: DeckModel) -> str:
     if model.material is not None and model.particles.mass_convention == "disc":
         return "nve/sphere disc"
     return "nve/sphere"
+
+
+#: flow.lmp's integration heading: the paper's law's, and the material law's
+INTEGRATION_TITLE = "# ---- integration: velocity Verlet without rotation (paper: no rotation) ----"
+MATERIAL_INTEGRATION_TITLE = (
+    "# ---- integration: velocity Verlet with rotation (Hertz-Mindlin law) -------"
+)
+
+
+def integration_title(model: DeckModel) -> str:
+    """flow.lmp's heading of the integration block (the paper's decks: as they were)."""
+    return INTEGRATION_TITLE if model.material is None else MATERIAL_INTEGRATION_TITLE

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 
 from granwaves import templates
 from granwaves.contact import LammpsContact, RadiusClasses
-from granwaves.deck.material import integrator, material_block
+from granwaves.deck.material import integration_title, integrator, material_block
 from granwaves.deck.model import SORT_EVERY, DeckModel, Dump, build_model, dump_layout
 from granwaves.model import ScenarioModel
 from granwaves.normal_law import NormalLaw, normal_law
@@ -343,6 +343,7 @@ def render(model: DeckModel) -> Deck:
         "neigh_every": run.neigh_every,
         "sort_every": SORT_EVERY,
         "integrator": integrator(model),
+        "integration_title": integration_title(model),
         "thermo_every": run.thermo_every,
         "contact": contact_block(model, classes),
         "dump_columns": " ".join(columns),
