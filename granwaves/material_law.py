@@ -132,6 +132,7 @@ def _damped_hertz(stiff: float, m_eff: float, damp: float, v: float) -> Collisio
     """The head-on contact ``m d'' = -K d^1.5 - damp sqrt(m K sqrt(d)) d'`` from first
     touch (d = 0, d' = v), DOP853 at rtol 1e-11, events at the deepest overlap and at
     separation (the damping force of LAMMPS is not clamped: never stuck for e > 0)."""
+    # lazy: scipy.integrate +597 ms at import (bench_imports.py)
     from scipy.integrate import solve_ivp
 
     def separated(_t, y):

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from granwaves.material_law import rolling_deceleration, rolling_speed, slip_time
+from granwaves.model import ScenarioModel
 from granwaves.rundir import DUMP_FILE
 from granwaves.validate.common import (
     collision_rows,
@@ -61,8 +62,6 @@ ROLL_TOL = 3.0e-3
 
 
 def _law(mass: str, sets: dict[str, str]):
-    from granwaves.model import ScenarioModel
-
     spec = load_spec(
         [f"{k}={v}" for k, v in {**GLASS, "run.dt": "1e-8", **sets}.items()]
         + [f'particles.mass="{mass}"']
@@ -152,6 +151,8 @@ def rolling(
     tol: float = ROLL_TOL,
 ) -> dict:
     """A glass grain launched sliding along the wall x = 0 (see the module docstring)."""
+    # lazy: granwaves.deck +33.1 ms, granwaves.engines.lammps_engine +77.9 ms,
+    # granwaves.packing +6.82 ms at import (bench_imports.py)
     from granwaves.deck import build_deck
     from granwaves.engines.lammps_engine import LammpsEngine
     from granwaves.packing import Packing

@@ -66,6 +66,7 @@ def plan(quick: bool) -> list[tuple[str, Callable[[Path, dict], dict]]]:
 def _material_plan() -> list[tuple[str, Callable[[Path, dict], dict]]]:
     """The Hertz-Mindlin material law's cases (granwaves.validate.material_cases): glass
     grains, LAMMPS against the collision ODE, Hertz's closed forms and rolling by hand."""
+    # lazy: granwaves.validate.material_cases +1.92 ms at import (bench_imports.py)
     from granwaves.validate import material_cases as mc
 
     return [
