@@ -220,5 +220,15 @@ def fields_from_chunks(
         extra={
             "step": chunks["step"],
             "outflow": outflow_at(chunks["step"], Path(path).parent, geom.periodic),
+            **solid_fraction(chunks["mass"], geom.bin_areas(edges), scenario),
         },
     )
+
+
+def solid_fraction(mass: np.ndarray, volumes: np.ndarray, scenario: ScenarioModel) -> dict:
+    """3-d (spheres of m = 4/3 rho pi r^3): ``solid_fraction`` (nt, nb), the packing
+    fraction of each slice, sum of 4/3 pi r^3 over the slice volume = mass / (rho V).
+    Nothing in 2-d (there ``area`` is an area and count / area the paper's density)."""
+    if scenario.geometry.dimension != 3:
+        return {}
+    return {"solid_fraction": mass / (scenario.particles.density * volumes[None, :])}

@@ -94,6 +94,11 @@ class Geometry(ABC):
         """Walls parallel to the flow: a start with no agitation never has a contact."""
         return self.half_angle_deg == 0
 
+    def wall_r_eff(self, radius: float) -> float:
+        """R_eff of a particle of ``radius`` touching the wall as LAMMPS computes it: the
+        radius itself at a flat wall (a curved 3-d wall answers its own)."""
+        return radius
+
     #: what ``geometry.width`` is for the shape (in error messages)
     width_name: ClassVar[str] = "width"
 
@@ -133,6 +138,7 @@ class Geometry(ABC):
             "width": self.width,
             "half_angle_deg": self.half_angle_deg,
             "boundary": self.boundary,
+            "dimension": self.dimension,
         }
 
     def x_limits(self, y: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
@@ -364,7 +370,10 @@ GEOMETRIES: dict[str, type[Geometry]] = {cls.kind: cls for cls in (Tube, Hopper)
 
 
 def geometry_from_section(table: dict) -> Geometry:
-    """The geometry of a resolved ``[geometry]`` table (its ``kind`` picks the class)."""
+    """The 2-d geometry of a resolved ``[geometry]`` table (its ``kind`` picks the class;
+    every dimension: :func:`granwaves.model.shapes3d.shape_from_section`)."""
+    if table.get("dimension", 2) != 2:
+        raise ValueError("a 3-d [geometry] table: use granwaves.model.shapes3d.shape_from_section")
     return GEOMETRIES[table["kind"]].from_section(table)
 
 

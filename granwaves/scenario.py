@@ -241,6 +241,8 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
         )
     _, r_max = radius_bounds(p["radius_mean"], p["radius_sd"])
     type(model.geometry).check_section(g, 2 * r_max)  # the shape's own rules
+    if model.geometry.dimension == 3:
+        check_three_d(spec)
     check_area_fraction(model)
     if p["init"] == "file":
         if not p["init_file"]:
@@ -253,6 +255,26 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
         if not init_file.is_file():
             raise InputError(f"particles.init_file {init_file} does not exist")
     check_timestep(model)
+
+
+def check_three_d(spec: dict[str, dict[str, Any]]) -> None:
+    """What a 3-d geometry (``geometry.dimension = 3``) needs: spheres' masses, and none
+    of the features built for discs only."""
+    if spec["particles"]["mass"] != "sphere":
+        raise InputError(
+            'geometry.dimension = 3 needs particles.mass = "sphere" (m = 4/3 rho pi r^3, rho '
+            f"a volume density), got particles.mass = {spec['particles']['mass']!r}"
+        )
+    if spec["run"]["radius_classes"] >= 1:
+        raise InputError(
+            "run.radius_classes >= 1 is not available with geometry.dimension = 3 (the "
+            "classes' wall k_N are mapped at flat walls); use run.radius_classes = 0"
+        )
+    if spec["run"]["overlap_record"] == "exact":
+        raise InputError(
+            'run.overlap_record = "exact" is not available with geometry.dimension = 3 (its '
+            "wall distances are the 2-d walls'); use \"bound\", the deck's 3-d record"
+        )
 
 
 def area_fraction(model: ScenarioModel) -> float:
@@ -302,6 +324,7 @@ HASH_NEUTRAL_DEFAULTS = {
     ("run", "overlap_every"): 0,
     ("run", "overlap_record"): "bound",  # issue 21: the exact LAMMPS record
     ("run", "dump_stress"): False,  # issue 26: the pair virial in the dump
+    ("geometry", "dimension"): 2,  # issue 25: 3-d pipes and cones
 }
 
 

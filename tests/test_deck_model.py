@@ -62,6 +62,8 @@ def _specs():
     yield "open_hopper_sphere", scenario.load(WORKFLOWS / "open_hopper.toml", sphere)
     linear = ['contact.normal="linear"', "contact.kn=1e5", "wall.kn=1e5", "run.radius_classes=3"]
     yield "hopper_linear_classes3", scenario.load(WORKFLOWS / "hopper.toml", linear)
+    pipe = ["geometry.dimension=3", "particles.count=60", "run.dump=true", "run.dt=2e-5"]
+    yield "pipe3d", scenario.load(WORKFLOWS / "tube.toml", [*pipe, *sphere])
 
 
 CASES = dict(_specs())
@@ -104,38 +106,20 @@ def test_prepare_does_not_change_the_spec(tmp_path):
 
 
 def test_the_decks_dimension_lines_come_from_the_geometry():
-    """``dimension``, the ``boundary`` flags (deck line and the box's dump form) and the 2-d
-    commands are the geometry's: a shape with other flags and no 2-d template changes
-    exactly those lines, so a 3-d class needs no edit of flow.lmp or the renderer."""
-    from dataclasses import dataclass
-
-    from granwaves.geometry import Tube
-
+    """``dimension``, the ``boundary`` flags (deck line and the box's dump form), the 2-d
+    commands and the overlap record's eigenvalue are the geometry's space template's:
+    the 2-d tube has plane.lmp's, the 3-d pipe space3d.lmp's (no enforce2d, the 3x3
+    eigenvalue of the pair virial, z padded like x in the data file's box)."""
     model = ScenarioModel.from_spec(scenario.load(WORKFLOWS / "tube.toml"))
-    packing = make_packing(model)
-    text = render(build_model(model, packing)).input_text
+    text = render(build_model(model, make_packing(model))).input_text
     assert "\ndimension       2\n" in text and "\nfix             plane all enforce2d\n" in text
     assert "\nboundary        f p p           # x bounded by walls" in text
-
-    @dataclass(frozen=True)
-    class Flagged(Tube):  # the same tube, told its z is fixed, in "3" dimensions
-        dimension = 3
-        lammps_boundary = "f p f"
-
-    flagged = build_model(
-        ScenarioModel(
-            Flagged(15.0, 1.0),
-            *(getattr(model, k) for k in ("particles", "contact", "wall", "run")),
-        ),
-        packing,
-    )
-    assert flagged.box.boundary == "ff pp ff"
-    other = render(flagged).input_text
-    changed = [(a, b) for a, b in zip(text.splitlines(), other.splitlines(), strict=True) if a != b]
-    assert changed == [
-        ("dimension       2", "dimension       3"),
-        (
-            "boundary        f p p           # x bounded by walls, y periodic, z periodic (2-d)",
-            "boundary        f p f           # x bounded by walls, y periodic, z periodic (2-d)",
-        ),
-    ]
+    assert "c_pair_virial[5]" not in text
+    sets = ["geometry.dimension=3", 'particles.mass="sphere"', "particles.count=40"]
+    pipe = ScenarioModel.from_spec(scenario.load(None, [*sets, "run.dt=2e-5"]))
+    deck = build_model(pipe, make_packing(pipe))
+    other = render(deck).input_text
+    assert deck.box.boundary == "ff pp ff" and deck.box.z == deck.box.x
+    assert "\ndimension       3\n" in other and "fix             plane" not in other
+    assert "\nboundary        f p f  " in other
+    assert "region          pipe cylinder y " in other and "c_pair_virial[6]" in other

@@ -39,7 +39,8 @@ def test_scenario_reference_lists_every_key_with_default_and_unit():
             row = rows[f"`{section}.{name}`"]
             cells = [c.strip() for c in row.split("|")[1:-1]]
             assert cells[2] == (key.unit or "–")
-            assert all(f'`"{c}"`' in cells[3] for c in key.choices)
+            quoted = [f'`"{c}"`' if isinstance(c, str) else f"`{c}`" for c in key.choices]
+            assert all(q in cells[3] for q in quoted)  # names, or geometry.dimension's 2, 3
     assert "| `run.dt` | `5e-05` | s |" in text
     assert "| `contact.kn` | `1e+06` | dyn/cm^1.5 |" in text
 

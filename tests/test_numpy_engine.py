@@ -355,30 +355,21 @@ def test_per_atom_columns_follow_the_dimension(dim):
 
 
 def test_a_3d_geometry_is_refused_by_the_2d_engines_naming_the_key():
-    """A geometry class of dimension 3 (a cylinder, say) passes the LAMMPS engine's
-    capabilities and is refused by the numpy and LIGGGHTS engines (2-d only), the
-    message naming geometry.kind and the engine that can run it."""
-    from dataclasses import dataclass, fields, replace
-    from typing import ClassVar
-
+    """The 3-d pipe (geometry.dimension = 3) passes the LAMMPS engine's capabilities and
+    is refused by the numpy and LIGGGHTS engines (2-d only), the message naming
+    geometry.dimension and the engine that can run it (before any other key: the 3-d
+    scenario's spheres would otherwise be blamed on particles.mass)."""
     from granwaves.engines.base import ENGINE_CAPABILITIES, check_capabilities
     from granwaves.errors import InputError
-    from granwaves.geometry import Tube
-
-    @dataclass(frozen=True)
-    class Cylinder(Tube):
-        kind: ClassVar[str] = "cylinder"
-        dimension: ClassVar[int] = 3
 
     model = ScenarioModel.from_spec(scenario.load(None, []))
-    tube = model.geometry
-    cylinder = replace(
-        model, geometry=Cylinder(**{f.name: getattr(tube, f.name) for f in fields(tube)})
-    )
-    check_capabilities("lammps", ENGINE_CAPABILITIES["lammps"], cylinder)
+    sets = ["geometry.dimension=3", 'particles.mass="sphere"', "particles.count=40"]
+    pipe = ScenarioModel.from_spec(scenario.load(None, [*sets, "run.dt=2e-5"]))
+    assert pipe.geometry.dimension == 3 and pipe.geometry.label == "pipe"
+    check_capabilities("lammps", ENGINE_CAPABILITIES["lammps"], pipe)
     for name in ("numpy", "liggghts"):
         check_capabilities(name, ENGINE_CAPABILITIES[name], model)  # the 2-d tube runs
-        with pytest.raises(InputError, match=rf"geometry.kind = 'cylinder' is 3-d: .* {name} "):
-            check_capabilities(name, ENGINE_CAPABILITIES[name], cylinder)
+        with pytest.raises(InputError, match=rf"geometry.dimension = 3 .* {name} engine"):
+            check_capabilities(name, ENGINE_CAPABILITIES[name], pipe)
         with pytest.raises(InputError, match="use --engine lammps$"):
-            check_capabilities(name, ENGINE_CAPABILITIES[name], cylinder)
+            check_capabilities(name, ENGINE_CAPABILITIES[name], pipe)

@@ -20,6 +20,7 @@ def test_defaults_are_the_papers_tube():
         "width": 1.0,
         "half_angle_deg": 0.0,
         "boundary": "periodic",
+        "dimension": 2,
     }
     p = s["particles"]
     assert (p["count"], p["radius_mean"], p["radius_sd"]) == (225, 0.1, 0.02)

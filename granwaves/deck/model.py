@@ -145,7 +145,9 @@ class Walls:
     and (width, 0) at ``half_angle`` degrees; ``lid``: the periodic hopper's block-region lid.
     ``fixes``: every wall fix as (id, atom type of its group, None = all discs)."""
 
-    style: str  # "xplane" (the periodic tube) | "halfplanes" (bounded, inclined or open)
+    # "xplane" (the periodic tube) | "halfplanes" (bounded, inclined or open) | "cylinder"
+    # (the 3-d pipe of diameter ``width``, walls_cylinder.lmp)
+    style: str
     lo: float = 0.0
     hi: float = 0.0
     width: float = 0.0
@@ -291,7 +293,7 @@ def contact_mapping(scenario: ScenarioModel) -> tuple[LammpsContact, LammpsConta
     """Particle-particle and particle-wall LAMMPS coefficients at the mean radius."""
     r_mean = scenario.particles.radius_mean
     pair = map_to_lammps(scenario.contact, r_ref=r_mean / 2.0)
-    wall = map_to_lammps(scenario.wall, r_ref=r_mean)
+    wall = map_to_lammps(scenario.wall, r_ref=scenario.geometry.wall_r_eff(r_mean))
     return pair, wall
 
 
@@ -333,7 +335,11 @@ def build_model(scenario: ScenarioModel, packing: Packing) -> DeckModel:
     fixes: tuple[tuple[str, int | None], ...] = (("walls", None),)
     if classes is not None:
         fixes = tuple((f"walls_{t}", t) for t in range(1, classes.k + 1))
-    if tube:
+    if geom.dimension == 3:  # the pipe: a region cylinder, the box's bins (the tube's)
+        walls = Walls("cylinder", width=lammps_number(geom.width), fixes=fixes)
+        bins = Bins(nbins, 0.0, "lower", None, "mixed", ("vy", "v_wall_fy", "mass"))
+        tube = True
+    elif tube:
         walls = Walls("xplane", lo=0.0, hi=lammps_number(geom.width), fixes=fixes)
         bins = Bins(nbins, 0.0, "lower", None, "mixed", ("vy", walls.force_columns[1], "mass"))
     else:
@@ -352,7 +358,8 @@ def build_model(scenario: ScenarioModel, packing: Packing) -> DeckModel:
         bins = replace(bins, span=box.y[1] - box.y[0])
     stress = run.dump_stress  # issue 26: the pair virial for the coarse-grained stress
     layout = dump_layout(walls, stress)
-    dump = Dump(run.sample_every, *layout, dump_format(stress)) if run.dump else None
+    fmt = dump_format(stress, geom.dimension)
+    dump = Dump(run.sample_every, *layout, fmt) if run.dump else None
     settings = RunSettings(
         steps=int(run.steps),
         sample_every=int(run.sample_every),
@@ -410,9 +417,15 @@ def dump_layout(walls: Walls, stress: bool = False) -> tuple[tuple[str, ...], tu
 PAIR_VIRIAL_COLUMNS = ("c_pair_virial[1]", "c_pair_virial[2]", "c_pair_virial[4]")
 
 
-def dump_format(stress: bool = False) -> str:
-    """The dump's ``format line``: :data:`DUMP_FORMAT`, and the virial to 10 digits."""
-    return DUMP_FORMAT + " %.10g" * len(PAIR_VIRIAL_COLUMNS) if stress else DUMP_FORMAT
+#: the 3-d dump's ``format line``: z to 10 digits and vz to 8, as x, y and vx, vy
+DUMP_FORMAT_3D = "%d %d %.10g %.10g %.10g %.8g %.8g %.8g %.8g %.8g %.8g"
+
+
+def dump_format(stress: bool = False, dimension: int = 2) -> str:
+    """The dump's ``format line``: :data:`DUMP_FORMAT` (2-d: z = vz = 0 to one digit) or
+    :data:`DUMP_FORMAT_3D`, and the virial to 10 digits."""
+    line = DUMP_FORMAT if dimension == 2 else DUMP_FORMAT_3D
+    return line + " %.10g" * len(PAIR_VIRIAL_COLUMNS) if stress else line
 
 
 def data_box(packing: Packing, geom: Geometry, y_high: float | None = None) -> Box:
@@ -423,4 +436,5 @@ def data_box(packing: Packing, geom: Geometry, y_high: float | None = None) -> B
     pad = max(4.0 * float(packing.radius.max()), 0.1 * (hi - lo))
     top = geom.length if y_high is None else y_high
     x = (lammps_number(lo - pad), lammps_number(hi + pad))
-    return Box(x, (0.0, lammps_number(top)), geom.z_extent, geom.dump_boundary)
+    z = geom.z_extent if geom.dimension == 2 else x  # 3-d: round about x = z
+    return Box(x, (0.0, lammps_number(top)), z, geom.dump_boundary)

@@ -238,7 +238,7 @@ class DeckOutputs:
 
     boundary: str  # e.g. "ff pp pp" (dump header)
     wall_fix: str  # id of the fix wall/gran(/region) whose per-atom array is f_<id>[k]
-    walls: tuple  # ("xplane", lo, hi) or ("halfplanes", width, half_angle)
+    walls: tuple  # ("xplane", lo, hi), ("halfplanes", width, half_angle), ("cylinder", D)
     lid: bool  # the periodic hopper's block-region lid over the shoulders
     chunk_rule: ChunkRule
     chunk_fix: str
@@ -279,6 +279,9 @@ class DeckOutputs:
             if xp is None:
                 raise RunFailed("deck.lmp: fix wall/gran without xplane")
             walls: tuple = ("xplane", float(xp.group(1)), float(xp.group(2)))
+        elif re.search(r"\bregion\s+pipe\b", wall_words):  # walls_cylinder.lmp, along y
+            find(r"^region\s+pipe\s+cylinder\s+y\s+(\S+\s+){3}INF\s+INF\b", "pipe cylinder")
+            walls = ("cylinder", float(var["diameter"]))
         else:
             # hopper.lmp: region plane half-planes through (0, 0) and (W0, 0) with normals
             # (cos t, sin t) and (-cos t, sin t), t = half_angle * PI / 180
@@ -443,14 +446,11 @@ def parse(input_text: str, data_text: str) -> ParsedDeck:
     mass_convention, density = deck_masses(input_text)
     if out.walls[0] == "xplane":
         walls = Walls("xplane", lo=out.walls[1], hi=out.walls[2], fixes=out.wall_fixes)
+    elif out.walls[0] == "cylinder":
+        walls = Walls("cylinder", width=out.walls[1], fixes=out.wall_fixes)
     else:
-        walls = Walls(
-            "halfplanes",
-            width=out.walls[1],
-            half_angle=out.walls[2],
-            lid=out.lid,
-            fixes=out.wall_fixes,
-        )
+        width, angle, fixes = out.walls[1], out.walls[2], out.wall_fixes
+        walls = Walls("halfplanes", width=width, half_angle=angle, lid=out.lid, fixes=fixes)
     rule = out.chunk_rule
     span = box["y"][1] - box["y"][0] if rule.delta_of == "ly" else float(out.variables["length"])
     bins = Bins(

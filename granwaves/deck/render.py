@@ -232,6 +232,17 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
             else "wall_fx, wall_fy = wall force on each disc"
         ),
     }
+    if model.walls.style == "cylinder":  # the 3-d pipe: its wall force's three components
+        sums["sum_fz"] = _sum(classes, 4, ("walls",))
+        values.update(
+            parameters=part("parameters", numbers),
+            system_note="",
+            walls=part("walls", {"fixes": fixes, **sums}).rstrip("\n"),
+            boundary="",
+            outflow="",
+            thermo="",
+        )
+        return values
     if model.walls.style != "halfplanes":
         walls_sums = "" if fx.startswith("f_") else part("sums", sums)
         values.update(
@@ -279,13 +290,20 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
 
 def space_values(model: DeckModel) -> dict[str, object]:
     """The places of flow.lmp that the geometry's dimension fills (its space template:
-    ``plane.lmp`` in 2-d): ``dimension``, the ``boundary`` line, the 2-d-only commands."""
+    ``plane.lmp`` in 2-d, ``space3d.lmp`` in 3-d): ``dimension``, the ``boundary`` line,
+    the 2-d-only commands, the largest eigenvalue of the pair virial (the overlap record)."""
     geom = model.geometry
     flags = {"flags": geom.lammps_boundary}
+    denominator = deck_law(model).overlap_denominator(
+        "${kN_pair_min}", "radius*${r_min}/(radius+${r_min})", "(radius+${r_min})"
+    )
     return {
         "dimension": geom.dimension,
         "space_boundary": templates.section(geom.space_template, "boundary", flags),
         "space_planar": templates.section(geom.space_template, "planar"),
+        "space_overlap": templates.section(
+            geom.space_template, "overlap", {"ov_denominator": denominator}
+        ),
     }
 
 
@@ -326,9 +344,6 @@ def render(model: DeckModel) -> Deck:
         "r_ref_wall": _num(model.contacts.mapped_wall.r_ref),
         "r_min": _num(float(model.particles.radius.min())),
         "kN_pair_min": _num(_k_N_min(model)),
-        "ov_denominator": deck_law(model).overlap_denominator(
-            "${kN_pair_min}", "radius*${r_min}/(radius+${r_min})", "(radius+${r_min})"
-        ),
         "elastic_formula": deck_law(model).elastic_formula,
         "ov_inequality": deck_law(model).ov_inequality,
         "pair_sampled": "",  # PAIR_SAMPLED perturbs frictional runs (see its comment)

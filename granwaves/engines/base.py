@@ -149,6 +149,14 @@ def check_capabilities(
             f"--np {ranks}: the {engine} engine runs on at most {caps.max_ranks} process(es)"
             + _elsewhere(lambda c: c.max_ranks >= ranks)
         )
+    g = scenario.geometry  # first: a 3-d scenario's other keys are for 3-d
+    if g.dimension not in caps.dimensions:
+        raise InputError(
+            f"geometry.dimension = {g.dimension} (geometry.kind = {g.kind!r}) is not available "
+            f"with the {engine} engine (it runs "
+            f"{' and '.join(f'{d}-d' for d in caps.dimensions)} geometries)"
+            + _elsewhere(lambda c: g.dimension in c.dimensions)
+        )
     integrator = scenario.run.integrator
     if integrator not in caps.integrators:
         known = ", ".join(repr(i) for i in caps.integrators)
@@ -190,13 +198,6 @@ def check_capabilities(
                 f"run.overlap_record = 'exact' needs one rank, not --np {ranks}: its "
                 "callback runs in the process of the lammps Python module"
             )
-    g = scenario.geometry
-    if g.dimension not in caps.dimensions:
-        raise InputError(
-            f"geometry.kind = {g.kind!r} is {g.dimension}-d: not available with the {engine} "
-            f"engine (it runs {' and '.join(f'{d}-d' for d in caps.dimensions)} geometries)"
-            + _elsewhere(lambda c: g.dimension in c.dimensions)
-        )
     wants = {
         "rotation": bool(scenario.run.rotation),
         "radius_classes": scenario.run.radius_classes >= 1,

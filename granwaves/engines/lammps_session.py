@@ -202,6 +202,6 @@ class LammpsSession(Session):
 def _attach_exact(session: LammpsSession, geometry_section: dict):
     """The exact overlap record on ``session``'s instance (loads numpy and scipy)."""
     from granwaves.engines.exact_overlaps import attach
-    from granwaves.geometry import geometry_from_section
+    from granwaves.model.shapes3d import shape_from_section
 
-    return attach(session.lmp, geometry_from_section(geometry_section))
+    return attach(session.lmp, shape_from_section(geometry_section))

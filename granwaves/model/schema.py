@@ -39,7 +39,7 @@ class Key:
     default: Any
     unit: str  # "" for pure numbers, counts, switches and names
     meaning: str
-    choices: tuple[str, ...] = ()
+    choices: tuple = ()  # names, or the numbers of geometry.dimension
 
 
 #: section -> key -> :class:`Key`: the one table the scenario reference is generated from.
@@ -63,6 +63,15 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "periodic: what leaves the bottom re-enters at the top (the paper); open: a disc "
             "whose centre passes y = 0 is parked above the domain and logged in outflow.dat",
             ("periodic", "open"),
+        ),
+        "dimension": Key(
+            2,
+            "",
+            "2: discs in the plane (the paper); 3: spheres (particles.mass = sphere) in a "
+            "cylindrical pipe of diameter geometry.width (tube) or a cone whose bottom "
+            "opening has that diameter (hopper, open bottom); the flow axis is y in both "
+            "(docs/design.md, 'Three dimensions'); LAMMPS only",
+            (2, 3),
         ),
     },
     "particles": {

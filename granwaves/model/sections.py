@@ -18,8 +18,9 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 from granwaves.contact import ContactLaw
-from granwaves.geometry import Geometry, geometry_from_section, particle_mass
+from granwaves.geometry import Geometry, particle_mass
 from granwaves.model.schema import DEFAULTS
+from granwaves.model.shapes3d import shape_from_section
 
 #: spec sections -> key -> value
 Spec = dict[str, dict[str, Any]]
@@ -79,7 +80,7 @@ def _section(cls: type, name: str, table: dict[str, Any]) -> Any:
 
 
 def _geometry(table: dict[str, Any]) -> Geometry:
-    return geometry_from_section({**DEFAULTS["geometry"], **table})
+    return shape_from_section({**DEFAULTS["geometry"], **table})
 
 
 @dataclass(frozen=True)

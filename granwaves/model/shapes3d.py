@@ -1,0 +1,265 @@
+"""The 3-d shapes (issue 25): a cylindrical pipe and a conical hopper, in docs/design.md's
+coordinates: the flow axis is y in every dimension, gravity along -y.
+
+The pipe (``geometry.kind = "tube"``, ``geometry.dimension = 3``) is the cylinder of
+diameter D = ``geometry.width`` about the line x = z = D/2 (so x and z span [0, D], as
+the 2-d tube's x spans [0, W]). The cone (``kind = "hopper"``) has its bottom opening of
+diameter D0 = ``geometry.width`` at y = 0 and the wall radius R(y) = D0/2 + y tan(theta)
+about the same line x = z = D0/2. Positions are (N, 3) arrays (x, y, z); the fields'
+"area" of a bin is its volume, so count / area is a number density and
+``mass / (density area)`` the packing fraction of spheres of ``particles.mass = "sphere"``.
+
+These classes live in the model package (the scenario's typed objects) and not in
+:mod:`granwaves.geometry`, which stays the 2-d one (and the base class): importing both
+from one place keeps the import graph's layers. :func:`shape_from_section` picks the class
+of any ``[geometry]`` table by its kind and dimension.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from granwaves.errors import InputError
+from granwaves.geometry import GEOMETRIES, Geometry
+
+#: the golden angle (rad): the azimuths of the spaced start (Vogel's spiral)
+GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))
+
+
+@dataclass(frozen=True)
+class Round(Geometry):
+    """A 3-d shape round about the axis x = z = width/2: R(y) = width/2 + y tan(theta)."""
+
+    dimension: ClassVar[int] = 3
+    coordinates: ClassVar[tuple[str, ...]] = ("x", "y", "z")
+    #: x and z are bounded by the round wall (its region in the box), y periodic
+    lammps_boundary: ClassVar[str] = "f p f"
+    space_template: ClassVar[str] = "space3d.lmp"
+    width_name: ClassVar[str] = "diameter"
+
+    @property
+    def centre(self) -> float:
+        """x = z of the axis."""
+        return 0.5 * self.width
+
+    @property
+    def plane_walls(self) -> bool:
+        return False
+
+    @property
+    def has_lid(self) -> bool:
+        return False
+
+    def radius_at(self, y: np.ndarray | float) -> np.ndarray:
+        """The wall's radius at height ``y``: D/2 + y tan(theta)."""
+        return 0.5 * self.width + np.asarray(y, dtype=float) * self.tan_theta
+
+    def radial(self, x: np.ndarray) -> np.ndarray:
+        """Distance of points (N, 3) from the axis."""
+        return np.hypot(x[:, 0] - self.centre, x[:, 2] - self.centre)
+
+    def wall_distance(self, x: np.ndarray) -> np.ndarray:
+        """Signed perpendicular distance of points (N, 3) from the wall, positive inside:
+        (R(y) - rho) cos(theta)."""
+        return (self.radius_at(x[:, 1]) - self.radial(x)) * self._cos_theta
+
+    def x_limits(self, y: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """The cross-section's extent along x at height ``y`` (the same along z)."""
+        r = self.radius_at(y)
+        return self.centre - r, self.centre + r
+
+    def width_at(self, y: np.ndarray | float) -> np.ndarray:
+        """The wall's diameter 2 R(y)."""
+        return 2.0 * self.radius_at(y)
+
+    def cross_section(self, y: np.ndarray | float) -> np.ndarray:
+        """pi R(y)^2."""
+        return math.pi * self.radius_at(y) ** 2
+
+    @property
+    def area(self) -> float:
+        """The domain's volume over [0, L) (a cylinder, or the cone's frustum)."""
+        return float(self.bin_areas(np.array([0.0, self.length]))[0])
+
+    def bin_areas(self, edges: np.ndarray) -> np.ndarray:
+        """The volume of each slice: pi h (R0^2 + R0 R1 + R1^2) / 3 (exact for a frustum;
+        pi R^2 h for the pipe)."""
+        edges = np.asarray(edges, dtype=float)
+        r0, r1 = self.radius_at(edges[:-1]), self.radius_at(edges[1:])
+        return math.pi * np.diff(edges) * (r0 * r0 + r0 * r1 + r1 * r1) / 3.0
+
+    def covered_fraction(self, radii: np.ndarray) -> float:
+        """The packing fraction: sum of 4/3 pi r^3 over the volume."""
+        return float(4.0 / 3.0 * np.pi * (np.asarray(radii) ** 3).sum()) / self.area
+
+    def expected_fraction(self, count: int, radius_mean: float, radius_sd: float) -> float:
+        """4/3 pi N <r^3> / volume, <r^3> = mean^3 + 3 mean sd^2 (Gaussian radii)."""
+        r3 = radius_mean**3 + 3.0 * radius_mean * radius_sd**2
+        return count * 4.0 / 3.0 * math.pi * r3 / self.area
+
+    def _inner_radius(self, y: np.ndarray, clearance: np.ndarray | float) -> np.ndarray:
+        """How far from the axis the centre of a sphere of radius ``clearance`` may be."""
+        return self.radius_at(y) - np.asarray(clearance, dtype=float) / self._cos_theta
+
+    def spaced_start(self, ys: np.ndarray, clearance: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """(N, 3) positions at heights ``ys``: across the free disc by Vogel's spiral,
+        rho = rho_max sqrt(u) (``u`` in [0, 1): equal areas), azimuth i x golden angle, so
+        consecutive spheres land far apart."""
+        rho = np.maximum(self._inner_radius(ys, clearance), 0.0) * np.sqrt(u)
+        phi = np.arange(len(ys)) * GOLDEN_ANGLE
+        c = self.centre
+        return np.column_stack([c + rho * np.cos(phi), ys, c + rho * np.sin(phi)])
+
+    def lattice_layer(self, y: float, spacing: float) -> list[tuple[float, ...]]:
+        """The sites of a square lattice of ``spacing`` at height ``y`` that keep a sphere
+        of diameter ``spacing`` inside the wall, centred on the axis."""
+        reach = float(self._inner_radius(np.array([y]), 0.5 * spacing)[0])
+        k = int(np.floor(reach / spacing + 1e-9))
+        offsets = np.arange(-k, k + 1) * spacing
+        sites = []
+        for dx in offsets:
+            for dz in offsets:
+                if math.hypot(dx, dz) <= reach + 1e-12:
+                    sites.append((self.centre + dx, y, self.centre + dz))
+        return sites
+
+    def rows_start(self, radii: np.ndarray, gap: float) -> np.ndarray:
+        """The lattice start's fallback: layers of a square lattice of the largest
+        diameter plus ``gap`` (overlap-free for any radii). InputError when too few fit."""
+        spacing = 2.0 * float(np.max(radii)) + gap
+        sites: list[tuple[float, ...]] = []
+        y = 0.5 * spacing
+        while len(sites) < len(radii) and y < self.length - 0.5 * spacing:
+            sites.extend(self.lattice_layer(y, spacing))
+            y += spacing
+        if len(sites) < len(radii):
+            raise InputError(
+                f"particles.count={len(radii)} spheres do not fit in layers below "
+                f"geometry.length = {self.length:g}; reduce particles.count"
+            )
+        return np.array(sites[: len(radii)], dtype=float)
+
+    def confine(self, x: np.ndarray, radii: np.ndarray, gap: float) -> bool:
+        """Move centres (in place) radially to at least ``radii`` + ``gap`` from the wall."""
+        limit = np.maximum(self._inner_radius(x[:, 1], radii + gap), 0.0)
+        rho = self.radial(x)
+        out = rho > limit
+        if not out.any():
+            return False
+        scale = limit[out] / rho[out]
+        for k in (0, 2):
+            x[out, k] = self.centre + (x[out, k] - self.centre) * scale
+        return True
+
+    def outside(self, x: np.ndarray, reach: np.ndarray) -> np.ndarray:
+        """Which centres lie outside [0, L) or closer than ``reach`` to the wall."""
+        y = x[:, 1]
+        bad = (y < 0) | (y >= self.length)
+        return bad | (self.radial(x) > self._inner_radius(y, reach))
+
+    def touches_lid(self, x: np.ndarray, clearance: np.ndarray) -> np.ndarray:
+        return np.zeros(len(x), dtype=bool)
+
+    def off_the_lid(self, x: np.ndarray, clearance: np.ndarray) -> np.ndarray | None:
+        return None
+
+    def lid_clearance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return np.full(np.shape(y), np.inf)
+
+    def deck_parameters(self) -> dict[str, float]:
+        return {"length": self.length, "diameter": self.width, "half_angle": self.half_angle_deg}
+
+
+@dataclass(frozen=True)
+class Pipe(Round):
+    """A vertical cylinder of diameter D = ``width`` (Raafat, Hansen & Nagel's pipe)."""
+
+    kind: ClassVar[str] = "tube"
+
+    @classmethod
+    def check_angle(cls, theta: float) -> None:
+        if theta != 0:
+            raise InputError('geometry.half_angle_deg must be 0 for a tube; use kind = "hopper"')
+
+    @property
+    def half_angle_deg(self) -> float:
+        return 0.0
+
+    @property
+    def label(self) -> str:
+        return "pipe"
+
+    @property
+    def wall_template(self) -> str:
+        return "walls_cylinder.lmp"
+
+    def wall_r_eff(self, radius: float) -> float:
+        """LAMMPS's R_eff at the pipe's wall: region cylinder gives its concave inside the
+        contact radius -2 (D/2) = -D, and R_eff = r rho / (r + rho) = r D / (D - r)."""
+        return radius * self.width / (self.width - radius)
+
+
+@dataclass(frozen=True)
+class Cone(Round):
+    """A conical hopper: bottom opening of diameter D0 = ``width`` at y = 0, the wall at
+    ``half_angle_deg`` from the axis, open at the bottom (periodic re-feed would need the
+    2-d hopper's lid as an annulus: not built)."""
+
+    half_angle: float = 0.0
+    kind: ClassVar[str] = "hopper"
+
+    @classmethod
+    def check_angle(cls, theta: float) -> None:
+        if not 0 <= theta < 90:
+            raise InputError(f"geometry.half_angle_deg must be in [0, 90), got {theta}")
+
+    @classmethod
+    def check_section(cls, table: dict, largest_diameter: float) -> None:
+        super().check_section(table, largest_diameter)
+        if table["boundary"] != "open" and table["half_angle_deg"] > 0:
+            raise InputError(
+                'geometry.boundary = "periodic" is not available for a 3-d hopper '
+                "(geometry.dimension = 3, half_angle_deg > 0): its re-feed would need the "
+                'annular lid the 2-d hopper has as two blocks; use geometry.boundary = "open"'
+            )
+
+    @property
+    def half_angle_deg(self) -> float:
+        return self.half_angle
+
+    @classmethod
+    def from_section(cls, table: dict) -> Cone:
+        periodic = table["boundary"] == "periodic"
+        return cls(table["length"], table["width"], periodic, table["half_angle_deg"])
+
+    @property
+    def label(self) -> str:
+        return f"cone {self.half_angle_deg:g} deg"
+
+    @property
+    def wall_template(self) -> str:
+        return "walls_cone.lmp"
+
+
+#: (``geometry.kind``, ``geometry.dimension``) -> its class
+SHAPES: dict[tuple[str, int], type[Geometry]] = {
+    **{(kind, 2): cls for kind, cls in GEOMETRIES.items()},
+    ("tube", 3): Pipe,
+    ("hopper", 3): Cone,
+}
+#: ``geometry.dimension`` values
+DIMENSIONS = (2, 3)
+
+
+def shape_class(table: dict) -> type[Geometry]:
+    """The class of a ``[geometry]`` table (kind and dimension)."""
+    return SHAPES[(table["kind"], int(table.get("dimension", 2)))]
+
+
+def shape_from_section(table: dict) -> Geometry:
+    """The geometry of a resolved ``[geometry]`` table of any dimension."""
+    return shape_class(table).from_section(table)
