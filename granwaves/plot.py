@@ -189,7 +189,8 @@ def run_title(directory: str | Path) -> str:
         m = ScenarioModel.from_spec(spec)
         g, p, c, r = m.geometry, m.particles, m.contact, m.run
         return (
-            f"{name}\n{g.label} {g.boundary}: N = {p.count}, W = {g.width:g}, "
+            f"{name}\n{g.label} {g.boundary}: N = {p.count}, {'WD'[g.dimension - 2]} = "
+            f"{g.width:g}, "
             f"L = {g.length:g}\ngamma_n = {c.gamma_n:g}, mu = {c.mu:g}, "
             f"seed {p.seed}, {r.steps} steps of {r.dt:g} s"
         )
@@ -210,8 +211,9 @@ def plot_density(
     d_lower = auto_lo if d_lower is None else d_lower
     d_upper = auto_hi if d_upper is None else d_upper
     heading = "density" + (f": {title}" if title else "")
+    per = "volume" if "solid_fraction" in fields.extra else "area"  # 3-d: the slices'
     png = spacetime_png(
-        fields.density, fields, d_lower, d_upper, True, heading, "particles per unit area"
+        fields.density, fields, d_lower, d_upper, True, heading, f"particles per unit {per}"
     )
     _save(png, path)
 

@@ -17,6 +17,8 @@ from granwaves.validate.suite import plan
 QUICK_CASES = (
     "pair_collision",
     "wall_bounce",
+    "pipe_pair_collision",
+    "pipe_wall_bounce",
     "friction_sticking",
     "friction_sliding",
     "many_body",
@@ -79,6 +81,19 @@ def test_collisions_within_tolerance_for_every_engine(quick, name):
     lmp, npy = c["engines"]["lammps"], c["engines"]["numpy"]
     assert abs(lmp["restitution"] - npy["restitution"]) < 1e-7
     assert abs(lmp["contact_time"] - npy["contact_time"]) < 1e-9
+
+
+@pytest.mark.parametrize("name", ["pipe_pair_collision", "pipe_wall_bounce"])
+def test_3d_collisions_within_tolerance(quick, name):
+    """Spheres in the pipe (issue 25): restitution, contact time and peak overlap of LAMMPS
+    against the contact ODE within the 2-d cases' tolerance."""
+    c = _case(quick, name)
+    assert c["passed"] and c["tolerance"] == 1e-3 and c["dt"] == 1e-6
+    assert set(c["engines"]) == {"lammps"}
+    e, ref = c["engines"]["lammps"], c["reference"]
+    assert 0.3 < ref["restitution"] < 0.95 and ref["contact_time"] > 100 * c["dt"]
+    for key in ("restitution", "contact_time", "max_overlap"):
+        assert e[key] == pytest.approx(ref[key], rel=c["tolerance"])
 
 
 def test_friction_against_coulomb_by_hand(quick):

@@ -5,6 +5,8 @@ case                   quick                                      full
 =====================  =========================================  ==========================
 pair_collision         dt = 1e-6, lammps / numpy / numpy-gear5    same
 wall_bounce            dt = 1e-6, lammps / numpy / numpy-gear5    same
+pipe_pair_collision    3-d spheres, dt = 1e-6, lammps             same
+pipe_wall_bounce       a sphere onto the pipe's wall, lammps      same
 friction_sticking      dt = 1e-6, 7 ms                            same
 friction_sliding       dt = 1e-6, 7 ms                            same
 many_body              N = 30, 6000 steps                         20000 steps
@@ -27,7 +29,7 @@ import traceback
 from collections.abc import Callable
 from pathlib import Path
 
-from granwaves.validate import cases, tube_cases
+from granwaves.validate import cases, cases3d, tube_cases
 
 QUICK = {"many_body_steps": 6000, "tube_steps": 40000, "tube_blocks": 10, "gear": False}
 FULL = {"many_body_steps": 20000, "tube_steps": 100000, "tube_blocks": 20, "gear": True}
@@ -40,6 +42,8 @@ def plan(quick: bool) -> list[tuple[str, Callable[[Path, dict], dict]]]:
     out: list[tuple[str, Callable[[Path, dict], dict]]] = [
         ("pair_collision", lambda w, c: cases.collision(w, "pair")),
         ("wall_bounce", lambda w, c: cases.collision(w, "wall")),
+        ("pipe_pair_collision", lambda w, c: cases3d.collision3d(w, "pair")),
+        ("pipe_wall_bounce", lambda w, c: cases3d.collision3d(w, "wall")),
         ("friction_sticking", lambda w, c: cases.friction(w, "sticking")),
         ("friction_sliding", lambda w, c: cases.friction(w, "sliding")),
         ("many_body", lambda w, c: cases.many_body(w, 0.0, steps)),
