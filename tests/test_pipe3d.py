@@ -149,3 +149,22 @@ def test_refusals_exit_2_naming_the_key(tmp_path, sets, message):
     proc = granwaves("run", PIPE_FILE, "-o", tmp_path / "r", "--quiet", *sets)
     assert proc.returncode == 2, proc.stderr
     assert message in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_a_settled_start_in_the_pipe(tmp_path):
+    """``particles.init = "settled"`` in 3-d: the 60 spheres poured onto the temporary floor
+    come to rest as a pile at the bottom (its top below the spaced start's 3 cm; its
+    volume fraction up to the highest sphere's top 0.43, below random close packing
+    0.64 and above 0.35: a narrow pipe, D/d = 5, packs loosely at its wall and its rough
+    top), each inside the wall to within 2 % of a diameter."""
+    from granwaves.runner import prepare
+
+    spec = scenario.load(PIPE_FILE, ['particles.init="settled"', "run.steps=100"])
+    start = prepare(spec, "lammps").start
+    p, g = start.packing, start.scenario.geometry
+    assert p.x.shape == (60, 3)
+    assert (g.wall_distance(p.x) - p.radius).min() > -0.02 * 0.1
+    top = float(np.max(p.x[:, 1] + p.radius))
+    phi = g.covered_fraction(p.radius) * g.length / top
+    assert top < 1.0 and 0.35 < phi < 0.64, (top, phi)
+    assert np.abs(p.v).max() < 5.0  # cm/s: at rest against free fall's ~50 cm/s

@@ -150,8 +150,9 @@ def settled_packing(model: ScenarioModel, engine: str, packing):
     data = np.loadtxt(entry / SETTLED_CSV, delimiter=",", skiprows=1, ndmin=2)
     from dataclasses import replace
 
+    d = geom.dimension  # columns x.., vx.., radius, wall_fx, wall_fy (settled_header)
     settled = replace(
-        packing, x=data[:, :2].copy(), v=data[:, 2:4].copy(), radius=data[:, 4].copy()
+        packing, x=data[:, :d].copy(), v=data[:, d : 2 * d].copy(), radius=data[:, 2 * d].copy()
     )
     top = float(np.max(settled.x[:, 1] + settled.radius))
     if top >= geom.length:
@@ -196,7 +197,7 @@ def _settle_into(entry: Path, model: ScenarioModel, engine, packing) -> None:
             work / SETTLED_CSV,
             rows,
             delimiter=",",
-            header="x,y,vx,vy,radius,wall_fx,wall_fy",
+            header=settled_header(geom),
             comments="",
             fmt="%.17g",
         )
@@ -250,6 +251,7 @@ def _settle_lammps(deck, work: Path, geom_length: float):
     deck.write(work)
     model = deck.model
     fx, fy = model.walls.force_columns
+    axes, dim = model.geometry.coordinates, model.geometry.dimension
     values = {
         "wall_fx": fx,
         "normal": normal_law(model.contacts.wall.normal).lammps_word,
@@ -259,6 +261,10 @@ def _settle_lammps(deck, work: Path, geom_length: float):
         "check_every": CHECK_EVERY,
         "max_steps": MAX_STEPS,
         "wall_fy": fy,
+        # the space's flags with y fixed at the floor, shrink-wrapped at the top (2-d
+        # "f fm p", 3-d "f fm f"); the settled positions and velocities in every dimension
+        "settle_boundary": _floor_flags(model.geometry.lammps_boundary),
+        "settled_columns": " ".join(["id", *axes, *(f"v{a}" for a in axes), "radius"]),
         **_pour_drag(deck, geom_length),
     }
     stage = templates.render("settle.lmp", values)
@@ -273,7 +279,22 @@ def _settle_lammps(deck, work: Path, geom_length: float):
     data = data[np.argsort(data[:, 0])]
     if info["ke_ratio"] >= KE_FRACTION:
         info["note"] = f"stopped at {MAX_STEPS} steps before the kinetic energy threshold"
-    return data[:, 1:3], data[:, 3:5], data[:, 6:8], info
+    x, v, walls = data[:, 1 : 1 + dim], data[:, 1 + dim : 1 + 2 * dim], data[:, 2 + 2 * dim :]
+    return x, v, walls, info
+
+
+def settled_header(geom) -> str:
+    """``settled.csv``'s columns: the positions and velocities of the geometry's
+    coordinates (2-d: x,y,vx,vy), the radius and the side walls' force."""
+    axes = geom.coordinates
+    return ",".join([*axes, *(f"v{a}" for a in axes), "radius", "wall_fx", "wall_fy"])
+
+
+def _floor_flags(flags: str) -> str:
+    """The ``boundary`` flags of the settling: y fixed at the floor and shrink-wrapped
+    at the top (``f fm``), x and z as the run has them."""
+    x, _, z = flags.split()
+    return f"{x} fm {z}"
 
 
 def _settle_numpy(deck, work: Path, geom_length: float):
