@@ -143,6 +143,10 @@ def test_pipe_and_cone_volumes_and_starts():
         (["--set", 'particles.mass="disc"'], "geometry.dimension = 3 needs particles.mass"),
         (["--set", "geometry.dimension=4"], "geometry.dimension must be one of 2, 3"),
         (["--set", "run.radius_classes=2"], "run.radius_classes >= 1 is not available"),
+        (
+            ["--set", 'geometry.kind="hopper"', "--set", "geometry.half_angle_deg=10.0"],
+            'geometry.kind = "hopper" with geometry.dimension = 3 (a conical hopper) has no',
+        ),
     ],
 )
 def test_refusals_exit_2_naming_the_key(tmp_path, sets, message):

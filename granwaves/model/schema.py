@@ -68,8 +68,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
             2,
             "",
             "2: discs in the plane (the paper); 3: spheres (particles.mass = sphere) in a "
-            "cylindrical pipe of diameter geometry.width (tube) or a cone whose bottom "
-            "opening has that diameter (hopper, open bottom); the flow axis is y in both "
+            "cylindrical pipe of diameter geometry.width (kind = tube, the axis x = z = "
+            "width/2; a 3-d hopper is not built yet); the flow axis is y in both "
             "(docs/design.md, 'Three dimensions'); LAMMPS only",
             (2, 3),
         ),

@@ -5,9 +5,11 @@ The pipe (``geometry.kind = "tube"``, ``geometry.dimension = 3``) is the cylinde
 diameter D = ``geometry.width`` about the line x = z = D/2 (so x and z span [0, D], as
 the 2-d tube's x spans [0, W]). The cone (``kind = "hopper"``) has its bottom opening of
 diameter D0 = ``geometry.width`` at y = 0 and the wall radius R(y) = D0/2 + y tan(theta)
-about the same line x = z = D0/2. Positions are (N, 3) arrays (x, y, z); the fields'
-"area" of a bin is its volume, so count / area is a number density and
-``mass / (density area)`` the packing fraction of spheres of ``particles.mass = "sphere"``.
+about the same line x = z = D0/2: its shape is here, its deck is not built yet (a
+scenario of it is refused, :meth:`Cone.check_section`). Positions are (N, 3) arrays
+(x, y, z); the fields' "area" of a bin is its volume, so count / area is a number
+density and ``mass / (density area)`` the packing fraction of spheres of
+``particles.mass = "sphere"``.
 
 These classes live in the model package (the scenario's typed objects) and not in
 :mod:`granwaves.geometry`, which stays the 2-d one (and the base class): importing both
@@ -206,8 +208,8 @@ class Pipe(Round):
 @dataclass(frozen=True)
 class Cone(Round):
     """A conical hopper: bottom opening of diameter D0 = ``width`` at y = 0, the wall at
-    ``half_angle_deg`` from the axis, open at the bottom (periodic re-feed would need the
-    2-d hopper's lid as an annulus: not built)."""
+    ``half_angle_deg`` from the axis (its geometry only: no deck yet, see
+    :meth:`check_section`)."""
 
     half_angle: float = 0.0
     kind: ClassVar[str] = "hopper"
@@ -219,13 +221,15 @@ class Cone(Round):
 
     @classmethod
     def check_section(cls, table: dict, largest_diameter: float) -> None:
+        """The cone's shape (volumes, starts) is here; its LAMMPS deck (a region cone with
+        open ends under fix wall/gran/region, the open bottom's parking in 3-d) is not
+        built yet, so a scenario of it is refused naming the keys."""
         super().check_section(table, largest_diameter)
-        if table["boundary"] != "open" and table["half_angle_deg"] > 0:
-            raise InputError(
-                'geometry.boundary = "periodic" is not available for a 3-d hopper '
-                "(geometry.dimension = 3, half_angle_deg > 0): its re-feed would need the "
-                'annular lid the 2-d hopper has as two blocks; use geometry.boundary = "open"'
-            )
+        raise InputError(
+            'geometry.kind = "hopper" with geometry.dimension = 3 (a conical hopper) has no '
+            "LAMMPS deck yet (issue 25: the cone's wall and open-bottom parking in 3-d are "
+            'not built); use kind = "tube" (the pipe) or geometry.dimension = 2'
+        )
 
     @property
     def half_angle_deg(self) -> float:
@@ -239,10 +243,6 @@ class Cone(Round):
     @property
     def label(self) -> str:
         return f"cone {self.half_angle_deg:g} deg"
-
-    @property
-    def wall_template(self) -> str:
-        return "walls_cone.lmp"
 
 
 #: (``geometry.kind``, ``geometry.dimension``) -> its class
