@@ -50,8 +50,8 @@ def density_bounds(fields: Fields) -> tuple[float, float]:
     to show clear contrast ... by controlling d_l and d_u"), the 2nd and 98th
     percentiles of the density, occupied bins only.
     """
-    if np.allclose(fields.area, fields.area[0]):
-        return DEFAULT_D_LOWER, DEFAULT_D_UPPER
+    if np.allclose(fields.area, fields.area[0]) and "solid_fraction" not in fields.extra:
+        return DEFAULT_D_LOWER, DEFAULT_D_UPPER  # (3-d slices: percentiles, as hoppers)
     n = fields.density[fields.count > 0]
     if n.size == 0:
         return DEFAULT_D_LOWER, DEFAULT_D_UPPER
