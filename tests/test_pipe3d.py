@@ -172,3 +172,25 @@ def test_a_settled_start_in_the_pipe(tmp_path):
     phi = g.covered_fraction(p.radius) * g.length / top
     assert top < 1.0 and 0.35 < phi < 0.64, (top, phi)
     assert np.abs(p.v).max() < 5.0  # cm/s: at rest against free fall's ~50 cm/s
+
+
+def test_the_3d_pair_overlap_bound_covers_the_dumped_overlaps(pipe_run):
+    """The deck's bound from the largest eigenvalue of the 3x3 pair virial (space3d.lmp),
+    looked at in the very samples the dump holds, is at least every pair overlap of those
+    frames, and not loose by more than 3x (a wrong eigenvalue would fail either way)."""
+    out, _ = pipe_run
+    model = ScenarioModel.from_spec(scenario.load(out / "spec.toml"))
+    record = json.loads((out / "manifest.json").read_text())["max_overlap_over_diameter"]
+    bound = record["pair"] * 2 * model.particles.radius_mean
+    d = read_dump(out / "dump.lammpstrj")
+    deepest = 0.0
+    for k in range(len(d["step"])):
+        x = np.column_stack([d["x"][k], d["y"][k], d["z"][k]])
+        r = d["radius"][k]
+        pairs = overlapping_pairs(x, r, model.geometry)
+        if len(pairs):
+            i, j = pairs[:, 0], pairs[:, 1]
+            sep = x[i] - x[j]
+            sep[:, 1] -= model.geometry.length * np.round(sep[:, 1] / model.geometry.length)
+            deepest = max(deepest, float(np.max(r[i] + r[j] - np.linalg.norm(sep, axis=1))))
+    assert 0.0 < deepest <= bound * (1 + 1e-6) and bound < 3.0 * deepest, (deepest, bound)
