@@ -51,8 +51,8 @@ def density_bounds(fields: Fields) -> tuple[float, float]:
     to show clear contrast ... by controlling d_l and d_u"), the 2nd and 98th
     percentiles of the density, occupied bins only.
     """
-    if np.allclose(fields.area, fields.area[0]):
-        return DEFAULT_D_LOWER, DEFAULT_D_UPPER
+    if np.allclose(fields.area, fields.area[0]) and "solid_fraction" not in fields.extra:
+        return DEFAULT_D_LOWER, DEFAULT_D_UPPER  # (3-d slices: percentiles, as hoppers)
     n = fields.density[fields.count > 0]
     if n.size == 0:
         return DEFAULT_D_LOWER, DEFAULT_D_UPPER
@@ -198,8 +198,8 @@ def run_title(directory: str | Path) -> str:
             law = f"Hertz-Mindlin E = {mat.youngs_modulus:g} Pa, e = {mat.restitution:g}, "
             law += f"mu = {mat.friction:g}"
         return (
-            f"{name}\n{g.label} {g.boundary}: N = {p.count}, W = {g.width:g}, "
-            f"L = {g.length:g}\n{law}, "
+            f"{name}\n{g.label} {g.boundary}: N = {p.count}, {'WD'[g.dimension - 2]} = "
+            f"{g.width:g}, L = {g.length:g}\n{law}, "
             f"seed {p.seed}, {r.steps} steps of {r.dt:g} s"
         )
     except (OSError, KeyError, TypeError, ValueError):
@@ -219,8 +219,9 @@ def plot_density(
     d_lower = auto_lo if d_lower is None else d_lower
     d_upper = auto_hi if d_upper is None else d_upper
     heading = "density" + (f": {title}" if title else "")
+    per = "volume" if "solid_fraction" in fields.extra else "area"  # 3-d: the slices'
     png = spacetime_png(
-        fields.density, fields, d_lower, d_upper, True, heading, "particles per unit area"
+        fields.density, fields, d_lower, d_upper, True, heading, f"particles per unit {per}"
     )
     _save(png, path)
 

@@ -17,6 +17,8 @@ from granwaves.validate.suite import plan
 QUICK_CASES = (
     "pair_collision",
     "wall_bounce",
+    "pipe_pair_collision",
+    "pipe_wall_bounce",
     "friction_sticking",
     "friction_sliding",
     "many_body",
@@ -145,6 +147,17 @@ def test_material_rolling_friction_slows_the_rolling_sphere(quick):
     assert got["rolling_deceleration"] > 0
     assert got["rolling_deceleration"] == pytest.approx(5.0 / 7.0 * 0.05 * 981.0, rel=1e-4)
     assert got["max_slip_after"] < 1e-4
+@pytest.mark.parametrize("name", ["pipe_pair_collision", "pipe_wall_bounce"])
+def test_3d_collisions_within_tolerance(quick, name):
+    """Spheres in the pipe (issue 25): restitution, contact time and peak overlap of LAMMPS
+    against the contact ODE within the 2-d cases' tolerance."""
+    c = _case(quick, name)
+    assert c["passed"] and c["tolerance"] == 1e-3 and c["dt"] == 1e-6
+    assert set(c["engines"]) == {"lammps"}
+    e, ref = c["engines"]["lammps"], c["reference"]
+    assert 0.3 < ref["restitution"] < 0.95 and ref["contact_time"] > 100 * c["dt"]
+    for key in ("restitution", "contact_time", "max_overlap"):
+        assert e[key] == pytest.approx(ref[key], rel=c["tolerance"])
 
 
 def test_friction_against_coulomb_by_hand(quick):

@@ -208,6 +208,6 @@ def _attach_exact(session: LammpsSession, geometry_section: dict):
     # lazy: granwaves.engines.exact_overlaps +367 ms, granwaves.geometry +70 ms at import
     #   (bench_imports.py)
     from granwaves.engines.exact_overlaps import attach
-    from granwaves.geometry import geometry_from_section
+    from granwaves.model.shapes3d import shape_from_section
 
-    return attach(session.lmp, geometry_from_section(geometry_section))
+    return attach(session.lmp, shape_from_section(geometry_section))

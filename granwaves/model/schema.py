@@ -40,7 +40,7 @@ class Key:
     default: Any
     unit: str  # "" for pure numbers, counts, switches and names
     meaning: str
-    choices: tuple[str, ...] = ()
+    choices: tuple = ()  # names, or the numbers of geometry.dimension
 
 
 #: section -> key -> :class:`Key`: the one table the scenario reference is generated from.
@@ -64,6 +64,15 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "periodic: what leaves the bottom re-enters at the top (the paper); open: a disc "
             "whose centre passes y = 0 is parked above the domain and logged in outflow.dat",
             ("periodic", "open"),
+        ),
+        "dimension": Key(
+            2,
+            "",
+            "2: discs in the plane (the paper); 3: spheres (particles.mass = sphere) in a "
+            "cylindrical pipe of diameter geometry.width (kind = tube, the axis x = z = "
+            "width/2; a 3-d hopper is not built yet); the flow axis is y in both "
+            "(docs/design.md, 'Three dimensions'); LAMMPS only",
+            (2, 3),
         ),
     },
     "particles": {
