@@ -147,6 +147,8 @@ def test_material_rolling_friction_slows_the_rolling_sphere(quick):
     assert got["rolling_deceleration"] > 0
     assert got["rolling_deceleration"] == pytest.approx(5.0 / 7.0 * 0.05 * 981.0, rel=1e-4)
     assert got["max_slip_after"] < 1e-4
+
+
 @pytest.mark.parametrize("name", ["pipe_pair_collision", "pipe_wall_bounce"])
 def test_3d_collisions_within_tolerance(quick, name):
     """Spheres in the pipe (issue 25): restitution, contact time and peak overlap of LAMMPS
