@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from granwaves.errors import InputError
+from granwaves.gas.checks import check_gas
 from granwaves.limits import check_spec_bounds
 from granwaves.model import ScenarioModel
 from granwaves.model.schema import CHOICES, DEFAULTS, radius_bounds
@@ -253,6 +254,7 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
         if not init_file.is_file():
             raise InputError(f"particles.init_file {init_file} does not exist")
     check_timestep(model)
+    check_gas(model)
 
 
 def area_fraction(model: ScenarioModel) -> float:
@@ -302,6 +304,7 @@ HASH_NEUTRAL_DEFAULTS = {
     ("run", "overlap_every"): 0,
     ("run", "overlap_record"): "bound",  # issue 21: the exact LAMMPS record
     ("run", "dump_stress"): False,  # issue 26: the pair virial in the dump
+    **{("gas", k): v for k, v in DEFAULTS["gas"].items()},  # issue 27: the gas, off
 }
 
 
@@ -313,6 +316,8 @@ def spec_hash(spec: dict[str, dict[str, Any]]) -> str:
         else keys
         for s, keys in spec.items()
     }
+    if spec.get("gas") == {}:  # a section added after runs were made, at its defaults
+        del spec["gas"]
     canonical = json.dumps(spec, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode()).hexdigest()
 

@@ -20,7 +20,7 @@ first matching prefix decides, so the more specific prefix comes first):
 
 ====  ==========================================================================
  0    the package root ``granwaves``, errors, _version, stats, templates
- 1    theory, geometry, contact                      (the paper's laws and objects)
+ 1    theory, gas, geometry, contact                 (the paper's laws and objects)
  2    scenario, timestep, limits, overlaps, rundir, integrity, pour
  3    deck, dem, packing, fields, fields_mean, dumpbins, bins_follower, plot_axes, plot
  4    engines                                        (LAMMPS, numpy)
@@ -51,6 +51,7 @@ LAYERS: tuple[tuple[str, int], ...] = (
     ("stats", 0),
     ("templates", 0),
     ("theory", 1),
+    ("gas", 1),
     ("geometry", 1),
     ("contact", 1),
     ("normal_law", 1),

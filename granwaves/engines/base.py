@@ -90,6 +90,8 @@ class Capabilities:
     dimensions: tuple[int, ...] = (2, 3)
     # run.dump_stress = true: the per-disc pair virial in the dump (issue 26)
     dump_stress: bool = True
+    # gas.enabled = true: the 1-D gas (issue 27; LAMMPS through a fix external callback)
+    gas: bool = True
 
 
 #: what each engine can do: the one table the scenario is checked against (an engine
@@ -117,6 +119,7 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
         exact_overlaps=False,
         dimensions=(2,),  # granwaves.liggghts writes 2-d decks
         dump_stress=False,
+        gas=False,
     ),
 }
 
@@ -126,6 +129,7 @@ _NEEDS = {
     "radius_classes": ("run.radius_classes", ">= 1"),
     "open_bottom": ("geometry.boundary", '= "open"'),
     "dump_stress": ("run.dump_stress", "= true (the pair virial in the dump)"),
+    "gas": ("gas.enabled", "= true (the 1-D gas coupled through a Python callback)"),
     "lid": (
         "geometry.half_angle_deg",
         '> 0 with geometry.boundary = "periodic" (the top closed by a block-region lid)',
@@ -179,6 +183,11 @@ def check_capabilities(
             f"{', '.join(caps.normal)})"
             + _elsewhere(lambda c: c.normal is None or normal in c.normal)
         )
+    if scenario.gas.enabled and ranks > 1:
+        raise InputError(
+            f"gas.enabled = true needs one rank, not --np {ranks}: its callback runs in "
+            "the process of the lammps Python module"
+        )
     if scenario.run.overlap_record == "exact":
         if not caps.exact_overlaps:
             raise InputError(
@@ -203,6 +212,7 @@ def check_capabilities(
         "open_bottom": not g.periodic,
         "lid": g.has_lid,
         "dump_stress": bool(scenario.run.dump_stress),
+        "gas": bool(scenario.gas.enabled),
     }
     for name, wanted in wants.items():
         if wanted and not getattr(caps, name):

@@ -213,7 +213,13 @@ class LammpsEngine(Engine):
         setup = split_run(deck.input_text)
         setup += "".join(f"{c}\n" for c in extra_commands)
         walls = tuple(fix for fix, _ in deck.model.walls.fixes)
-        return LammpsSession(directory, setup, walls, exact_overlaps=_exact_overlaps(scenario))
+        return LammpsSession(
+            directory,
+            setup,
+            walls,
+            exact_overlaps=_exact_overlaps(scenario),
+            gas=_gas(scenario),
+        )
 
     def run(
         self, scenario: ScenarioModel, packing: Packing, directory: Path, progress: Progress
@@ -228,7 +234,9 @@ class LammpsEngine(Engine):
             steps = chunks(scenario.run.steps)
             exact = _exact_overlaps(scenario)
             setup = split_run(deck.input_text)
-            result = worker.run(directory, setup, steps, progress, exact_overlaps=exact)
+            result = worker.run(
+                directory, setup, steps, progress, exact_overlaps=exact, gas=_gas(scenario)
+            )
         bound = self.overlap_record(directory, scenario, packing)
         exact = result.info.get("max_overlap_over_diameter")
         if exact is None:
@@ -248,3 +256,8 @@ def _exact_overlaps(scenario: ScenarioModel) -> dict | None:
         "geometry": scenario.geometry.to_section(),
         "r_mean": scenario.particles.radius_mean,
     }
+
+
+def _gas(scenario: ScenarioModel) -> dict | None:
+    """The resolved spec for the gas's ``fix external`` (``gas.enabled``), else None."""
+    return scenario.to_spec() if scenario.gas.enabled else None

@@ -91,6 +91,8 @@ class LammpsSession(Session):
     ``exact_overlaps``: ``{"geometry": the [geometry] table, "r_mean": cm}``, to keep the
     exact overlap record every step (:mod:`granwaves.engines.exact_overlaps`; numpy is
     loaded then); :meth:`close` gives it as ``info["max_overlap_over_diameter"]``.
+    ``gas``: the resolved spec of a scenario with ``gas.enabled`` (its ``fix external``,
+    :mod:`granwaves.engines.gas`); :meth:`close` gives its summary as ``info["gas"]``.
     ``advance(n)`` is ``run n pre yes post no`` the first time and ``run n pre no post no``
     after: the same integration as one ``run`` (tested against ``lmp -in deck.lmp``).
     :meth:`command`, :meth:`atoms`, :meth:`set_atoms` and :meth:`fix_array` reach the
@@ -104,6 +106,7 @@ class LammpsSession(Session):
         wall_fixes: tuple[str, ...] = (),
         log_file: str = LOG_FILE,
         exact_overlaps: dict | None = None,
+        gas: dict | None = None,
     ) -> None:
         self.directory = Path(directory).resolve()
         self.walls, self.log_file = tuple(wall_fixes), log_file
@@ -120,6 +123,7 @@ class LammpsSession(Session):
             if exact_overlaps is not None:
                 self.exact = _attach_exact(self, exact_overlaps["geometry"])
                 self.r_mean = float(exact_overlaps["r_mean"])
+            self.gas = None if gas is None else _attach_gas(self, gas)
         except BaseException:
             self.abort()
             raise
@@ -188,6 +192,8 @@ class LammpsSession(Session):
         self.abort()
         exact = self.exact
         info = {} if exact is None else {"max_overlap_over_diameter": exact.record(self.r_mean)}
+        if self.gas is not None:
+            info["gas"] = self.gas.summary()
         return EngineResult(self.step, self.wall_s, {"lammps": self.version}, info)
 
     def abort(self) -> None:
@@ -205,3 +211,10 @@ def _attach_exact(session: LammpsSession, geometry_section: dict):
     from granwaves.geometry import geometry_from_section
 
     return attach(session.lmp, geometry_from_section(geometry_section))
+
+
+def _attach_gas(session: LammpsSession, spec: dict):
+    """The gas coupling on ``session``'s instance (loads numpy and scipy)."""
+    from granwaves.engines.gas import attach
+
+    return attach(session.lmp, spec)

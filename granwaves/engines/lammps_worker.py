@@ -73,11 +73,12 @@ class LammpsWorker:
         progress: Callable[[int], None],
         log_file: str = LOG_FILE,
         exact_overlaps: dict | None = None,
+        gas: dict | None = None,
     ) -> EngineResult:
         """Run ``setup`` then ``chunks`` in ``directory``; ``progress(step)`` per chunk;
         ``exact_overlaps``: see :class:`~granwaves.engines.lammps_session.LammpsSession`."""
         job = {"directory": str(Path(directory).resolve()), "log": log_file}
-        job.update(setup=setup, chunks=chunks, exact_overlaps=exact_overlaps)
+        job.update(setup=setup, chunks=chunks, exact_overlaps=exact_overlaps, gas=gas)
         version, finished = "?", False
         self._idle = False
         try:
@@ -239,6 +240,7 @@ def main(parent: int) -> int:
                 job["setup"],
                 log_file=job["log"],
                 exact_overlaps=job["exact_overlaps"],
+                gas=job.get("gas"),
             )
             send(version=session.version)
             for n in job["chunks"]:

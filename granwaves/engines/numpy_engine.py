@@ -42,6 +42,7 @@ from granwaves.dem.parking import parking_hook, run_sampled
 from granwaves.dem.walls import WALL_GRAN, WALL_GRAN_REGION, StraightWall
 from granwaves.engines.base import ENGINE_CAPABILITIES, Engine, EngineResult, Session, Snapshot
 from granwaves.engines.decks import DeckCache, deck_facts
+from granwaves.engines.gas import GasForce, gas_force
 from granwaves.engines.lammps_files import ChunkBins, DumpWriter, Outflow, need, per_atom
 from granwaves.errors import RunFailed
 from granwaves.model import ScenarioModel
@@ -186,6 +187,8 @@ class NumpySession(Session):
         self.abort()
         dem = self.dem
         info = {"integrator": dem.integrator.name, "neighbor_builds": dem.neighbors.builds}
+        if getattr(dem, "gas", None) is not None:
+            info["gas"] = dem.gas.held.summary()
         pair, wall = (float(x) for x in dem.overlap_record)  # cm, every step: exact
         r_mean = self.model.r_mean
         info["max_overlap_over_diameter"] = overlaps.record(
@@ -225,7 +228,10 @@ class NumpyEngine(Engine):
         """The DEM of the deck model of ``scenario`` started from ``packing`` with
         :meth:`contacts` (``overrides``: ReferenceDEM keywords, for validation)."""
         deck = self.deck(scenario, packing)
-        return build_dem(deck.model, self.external_force, self.contacts(deck), **overrides)
+        external = gas_force(scenario, self.external_force)
+        dem = build_dem(deck.model, external, self.contacts(deck), **overrides)
+        dem.gas = external if isinstance(external, GasForce) else None
+        return dem
 
     def open(
         self,

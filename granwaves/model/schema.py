@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from granwaves.gas.drag import DRAG_LAWS
 from granwaves.geometry import GEOMETRIES, MASS_CONVENTIONS
 from granwaves.normal_law import NORMAL_LAWS
 
@@ -196,6 +197,35 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "k_N (the paper's law to a known tolerance)",
         ),
     },
+}
+
+#: gas.drag: auto (happel for discs, di_felice for spheres) or a law of granwaves.gas.drag
+GAS_DRAG_NAMES = ("auto", *DRAG_LAWS)
+
+#: [gas] (issue 27, docs/gas.md): off by default; air at 20 C in cgs units
+SCHEMA["gas"] = {
+    "enabled": Key(False, "", "couple a 1-D gas along the axis to the grains (docs/gas.md)"),
+    "viscosity": Key(1.81e-4, "g/(cm s)", "dynamic viscosity mu of the gas (air at 20 C)"),
+    "density": Key(1.20e-3, "g/cm^3", "density rho_g of the gas (air at 20 C, 1 atm)"),
+    "model": Key(
+        "incompressible",
+        "",
+        "incompressible: the volume flux (1 - phi) u_g + phi u_p is uniform along the axis",
+        ("incompressible",),
+    ),
+    "drag": Key(
+        "auto",
+        "",
+        "interphase drag law: happel or gebart (discs as parallel cylinders in cross flow), "
+        "ergun or di_felice (spheres); auto: happel in 2-d, di_felice in 3-d",
+        GAS_DRAG_NAMES,
+    ),
+    "coupling_interval": Key(
+        10,
+        "steps",
+        "steps between evaluations of the gas; the forces are held and applied every step",
+    ),
+    "cell_height": Key(0.0, "cm", "height of the gas's cells along the axis; 0: run.bin_height"),
 }
 
 #: section -> key -> default. A key's type is its default's type (floats also accept ints).

@@ -72,6 +72,25 @@ class RunParameters:
         return self.steps // max(1, self.sample_every) + 1
 
 
+@dataclass(frozen=True)
+class GasSettings:
+    """``[gas]``: the 1-D gas coupled to the grains (issue 27, docs/gas.md); off by default."""
+
+    enabled: bool
+    viscosity: float
+    density: float
+    model: str
+    drag: str
+    coupling_interval: int
+    cell_height: float
+
+    def drag_law(self, dimension: int) -> str:
+        """The law ``drag`` names (``auto``: happel for discs, di_felice for spheres)."""
+        if self.drag != "auto":
+            return self.drag
+        return "happel" if dimension == 2 else "di_felice"
+
+
 def _section(cls: type, name: str, table: dict[str, Any]) -> Any:
     """``cls`` from a spec table, the keys it lacks at their defaults."""
     values = {**DEFAULTS[name], **table}
@@ -91,6 +110,7 @@ class ScenarioModel:
     contact: ContactLaw  # between particles
     wall: ContactLaw  # a particle against a wall
     run: RunParameters
+    gas: GasSettings = GasSettings(**DEFAULTS["gas"])
     #: dotted keys the spec lacked (taken at their defaults): a spec.toml written before
     #: they existed, or a hand-written one (e.g. without run.steps: no frame count known)
     defaulted: frozenset[str] = field(default=frozenset(), compare=False)
@@ -106,6 +126,7 @@ class ScenarioModel:
             contact=contact,
             wall=replace(wall, normal=contact.normal),  # contact.normal is both sides' law
             run=_section(RunParameters, "run", spec.get("run", {})),
+            gas=_section(GasSettings, "gas", spec.get("gas", {})),
             defaulted=frozenset(
                 f"{s}.{k}"
                 for s, table in DEFAULTS.items()
@@ -122,6 +143,7 @@ class ScenarioModel:
             "contact": _table(self.contact),
             "wall": _table(self.wall),
             "run": _table(self.run),
+            "gas": _table(self.gas),
         }
         return {s: {k: tables[s][k] for k in DEFAULTS[s]} for s in DEFAULTS}
 

@@ -1,0 +1,240 @@
+"""The 1-D gas's laws against known answers (issue 27; docs/gas.md): the pressure drop
+across a fixed bed, the terminal velocity of one grain (through the reference DEM),
+hindered settling against Richardson-Zaki, and the momentum the gas exchanges."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from granwaves.contact import ContactLaw, map_to_lammps
+from granwaves.dem import ReferenceDEM
+from granwaves.gas.column import Cells, solve_column
+from granwaves.gas.coupling import GasCoupling, HeldForce
+from granwaves.gas.drag import (
+    BED_GRADIENTS,
+    DRAG_LAWS,
+    ergun_gradient,
+    happel_permeability,
+    kozeny_carman_gradient,
+    lamb_drag_per_length,
+    sucker_brauer_cd,
+)
+
+AIR_MU, AIR_RHO = 1.81e-4, 1.20e-3
+
+
+def _hex_bed(a: float, spacing: float, width: float, height: float) -> np.ndarray:
+    """Disc centres of a hexagonal array filling [0, width] x [0, height) (the disc
+    centres at least ``a`` from the side walls)."""
+    rows = []
+    dy = spacing * math.sqrt(3.0) / 2.0
+    for k in range(int(height / dy)):
+        x0 = a + (0.5 * spacing if k % 2 else 0.0)
+        xs = np.arange(x0, width - a + 1e-12, spacing)
+        rows += [(x, (k + 0.5) * dy) for x in xs]
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("law", ["happel", "gebart"])
+def test_fixed_bed_pressure_drop_is_the_cylinder_array_law(law):
+    """A frozen hexagonal bed of discs (one radius) in a tube fed with air at imposed
+    flux q: the pressure drop the column gives across it is Darcy with the law's
+    permeability at the bed's own solid fraction plus the Forchheimer term, and the gas's
+    forces on the grains add up to that drop over the cross-section (momentum)."""
+    a, width, height, dy = 0.1, 2.0, 4.0, 1.0
+    x = _hex_bed(a, 2.3 * a, width, height)
+    edges = np.arange(0.0, height + 1e-9, dy)
+    rows_per_cell = np.bincount(np.searchsorted(edges, x[:, 1], side="right") - 1)
+    assert len(set(rows_per_cell)) == 1  # every cell holds the same rows
+    phi = len(x) * math.pi * a**2 / (width * height)
+    coupling = GasCoupling(
+        edges=edges,
+        volume=np.full(len(edges) - 1, width * dy),
+        wall_shear=np.zeros(len(edges) - 1),
+        periodic=False,
+        mu=AIR_MU,
+        rho=AIR_RHO,
+        law=law,
+        grain_density=2.5,
+        gravity=0.0,
+    )
+    mass = np.full(len(x), 2.5 * math.pi * a**2)
+    for q in (0.5, 50.0):  # Re ~ 1e-3 (Darcy) and ~ 0.5 (the inertial term counts)
+        coupling.flux = q
+        f = coupling.forces(x, np.zeros_like(x), mass, np.full(len(x), a))
+        sol = coupling.last
+        drop = -float(np.sum(sol.dpdy * dy))
+        want = BED_GRADIENTS[law](phi, q, 2 * a, AIR_MU, AIR_RHO) * height
+        assert np.allclose(sol.phi, phi, rtol=1e-12)
+        assert drop == pytest.approx(want, rel=1e-9)
+        assert f[:, 1].sum() == pytest.approx(drop * width, rel=1e-9)  # the bed holds it
+        assert abs(f[:, 0].sum()) < 1e-12 * abs(f[:, 1].sum())
+
+
+def test_happel_against_the_dilute_array_expansion_and_gebart():
+    """Happel's cell model against independent results: Sangani & Acrivos's (1982)
+    square-array expansion K/a^2 = (-ln phi - 1.476 + 2 phi - 1.774 phi^2) / (8 phi), which
+    it exceeds by 14-31 % at 0.01 <= phi <= 0.1 (a cell model's log constant is -1, the
+    square array's -1.476); and Gebart's hexagonal law, which it exceeds by a factor
+    1.42-1.44 over 0.3 <= phi <= 0.6 (docs/gas.md: the two bracket the arrays)."""
+    from granwaves.gas.drag import gebart_permeability
+
+    for phi, lo, hi in ((0.01, 1.12, 1.17), (0.05, 1.21, 1.27), (0.1, 1.28, 1.34)):
+        sa = (-math.log(phi) - 1.476 + 2 * phi - 1.774 * phi**2) / (8 * phi)
+        assert lo < happel_permeability(phi, 1.0) / sa < hi
+    for phi in (0.3, 0.45, 0.6):
+        ratio = happel_permeability(phi, 1.0) / gebart_permeability(phi, 1.0)
+        assert 1.40 < ratio < 1.46
+
+
+def test_ergun_tends_to_kozeny_carman_at_low_reynolds():
+    """Ergun's viscous term is Kozeny-Carman with 150 for 180 (the fixed bed of spheres):
+    the ratio 5/6 at Re -> 0, the inertial term adding 1.75 Re / (150 phi) after."""
+    phi, d = 0.6, 0.1
+    for us in (1e-4, 10.0):
+        extra = 1.75 * AIR_RHO * us * d / (150 * AIR_MU * phi)
+        ratio = ergun_gradient(phi, us, d, AIR_MU, AIR_RHO) / kozeny_carman_gradient(
+            phi, us, d, AIR_MU
+        )
+        assert ratio == pytest.approx(150 / 180 * (1 + extra), rel=1e-6)
+
+
+def _terminal_velocity_dem(mu: float, rho: float, a: float, steps: int, dt: float) -> float:
+    """One disc (cylinder of unit length, density 1) falling through gas at rest in a
+    wide tube closed to the gas below (imposed flux 0): the reference DEM's speed."""
+    width = length = 50.0
+    coupling = GasCoupling(
+        edges=np.array([0.0, length]),
+        volume=np.array([width * length]),
+        wall_shear=np.array([12.0 / width**2]),
+        periodic=True,
+        mu=mu,
+        rho=rho,
+        law="happel",
+        grain_density=1.0,
+        gravity=981.0,
+        flux=0.0,
+    )
+    contact = map_to_lammps(ContactLaw(1e6, 1e4, 500.0, 500.0, 0.0), a / 2)
+    dem = ReferenceDEM(
+        np.array([[width / 2, length / 2]]),
+        np.zeros((1, 2)),
+        np.array([a]),
+        pair_contact=contact,
+        dt=dt,
+        gravity=981.0,
+        periodic_length=length,
+        external_force=HeldForce(coupling, 1, dt),
+    )
+    dem.run(steps)
+    return -float(dem.velocities[0, 1])
+
+
+def test_terminal_velocity_of_one_disc_low_reynolds_is_lamb():
+    """At Re = 0.2 the DEM's terminal speed is the isolated-cylinder law's (Sucker-Brauer,
+    solved here) to 1e-4 and Lamb's Oseen drag (the 2-d Stokes law) to 5 %."""
+    mu, rho, a = 0.095, 1.0e-3, 0.1
+    weight = (1.0 - rho) * math.pi * a * a * 981.0
+    u = _terminal_velocity_dem(mu, rho, a, steps=2000, dt=5e-4)  # 10 relaxation times
+
+    def sb(u):
+        re = rho * u * 2 * a / mu
+        return 0.5 * rho * u * u * 2 * a * sucker_brauer_cd(re) - weight
+
+    want = brentq(sb, 1e-3, 1e4, xtol=1e-12)
+    assert 0.1 < rho * want * 2 * a / mu < 0.3
+    assert u == pytest.approx(want, rel=1e-4)
+    lamb = brentq(lambda u: lamb_drag_per_length(mu, rho, u, 2 * a) - weight, 1e-3, 300.0)
+    assert u == pytest.approx(lamb, rel=0.05)
+
+
+def test_terminal_velocity_of_one_disc_in_air():
+    """The paper's disc (r = 0.1 cm, density 1) in air: Re ~ 500, the Sucker-Brauer speed
+    to 1e-4 (the Stokes-Lamb law would give 4e3 times too fast a fall... it does not apply)."""
+    a = 0.1
+    u = _terminal_velocity_dem(AIR_MU, AIR_RHO, a, steps=4000, dt=2e-3)  # 8 s, ~ 20 tau
+    weight = (1.0 - AIR_RHO) * math.pi * a * a * 981.0
+
+    def sb(u):
+        return 0.5 * AIR_RHO * u * u * 2 * a * sucker_brauer_cd(AIR_RHO * u * 2 * a / AIR_MU)
+
+    want = brentq(lambda u: sb(u) - weight, 1.0, 1e5, xtol=1e-12)
+    assert 300 < AIR_RHO * want * 2 * a / AIR_MU < 1000
+    assert u == pytest.approx(want, rel=1e-4)
+
+
+def _settling_speed(law: str, phi: float, d: float, mu: float, rho: float, dim: int) -> float:
+    """Speed of a uniform suspension at solid fraction phi settling in a vessel closed to
+    the gas below (q = 0), from the column's forces: the speed at which they balance the
+    grains' weight."""
+    volume = math.pi * d * d / 4 if dim == 2 else math.pi * d**3 / 6
+    n, rho_p, g = 40, 2.5, 981.0
+    cells = Cells(np.array([1.0]), np.array([n * volume / phi]), np.array([0.0]))
+
+    def net(u):
+        v = np.full(n, u)
+        sol = solve_column(
+            cells, np.zeros(n, int), np.full(n, volume), np.full(n, d), v,
+            DRAG_LAWS[law][0], mu, rho, flux=0.0,
+        )  # fmt: skip
+        f = sol.c * (sol.u_g[0] - v) + volume * (rho * g - sol.dpdy[0]) - rho_p * volume * g
+        return float(f.mean())
+
+    return -brentq(net, -1e7, -1e-14, xtol=1e-16, rtol=1e-13)
+
+
+def test_hindered_settling_of_spheres_is_richardson_zaki():
+    """Di Felice's spheres at Re_t ~ 1e-3: u / u_t = (1 - phi)^n with n = 4.65 +- 0.1
+    (Richardson & Zaki 1954) at every phi from 0.05 to 0.5."""
+    d, mu, rho = 0.01, 1.0, 1.0
+    u_t = _settling_speed("di_felice", 1e-7, d, mu, rho, 3)
+    assert rho * u_t * d / mu < 1e-2
+    for phi in (0.05, 0.2, 0.35, 0.5):
+        n = math.log(_settling_speed("di_felice", phi, d, mu, rho, 3) / u_t) / math.log(1 - phi)
+        assert n == pytest.approx(4.65, abs=0.1)
+
+
+def test_hindered_settling_of_discs_is_steeper_than_any_power():
+    """Discs (Happel's arrays): no Richardson-Zaki power law. The isolated cylinder's drag
+    vanishes logarithmically at Re -> 0 (Stokes's paradox) while the array's does not, so
+    the apparent exponent falls with phi; at Re_t ~ 1e-2 (docs/gas.md's table) it goes
+    from > 10 at phi = 0.1 to 5-8 at phi = 0.5."""
+    d, mu, rho = 0.02, 1.0, 1.0
+    u_t = _settling_speed("happel", 1e-7, d, mu, rho, 2)
+    ns = [
+        math.log(_settling_speed("happel", phi, d, mu, rho, 2) / u_t) / math.log(1 - phi)
+        for phi in (0.1, 0.3, 0.5)
+    ]
+    assert ns[0] > 10 and 5 < ns[2] < 8
+    assert ns[0] > ns[1] > ns[2]
+
+
+def test_the_loop_gas_exchanges_no_net_momentum_with_the_grains():
+    """Periodic loop, no wall shear: the reduced pressure returns to itself, so the drag
+    and pressure forces on all grains add up to their buoyancy alone (the gas, without
+    inertia, can only move momentum between dense and dilute cells); with wall shear
+    the rest is the shear on the gas."""
+    rng = np.random.default_rng(3)
+    n, width, length = 120, 1.0, 15.0
+    y = np.concatenate([rng.uniform(2, 6, 80), rng.uniform(0, length, 40)])
+    x = np.column_stack((rng.uniform(0.1, 0.9, n), y))
+    v = np.column_stack((rng.normal(0, 5, n), np.where(y < 6.5, -20.0, -150.0)))
+    radius = np.full(n, 0.1)
+    mass = math.pi * radius**2
+    edges = np.arange(0.0, length + 1e-9, 1.0)
+    for shear in (0.0, 12.0):
+        coupling = GasCoupling(
+            edges, np.full(15, width), np.full(15, shear), True, AIR_MU, AIR_RHO, "happel",
+            1.0, 981.0,
+        )  # fmt: skip
+        f = coupling.forces(x, v, mass, radius)
+        sol = coupling.last
+        buoyancy = float(np.sum(mass)) * AIR_RHO * 981.0
+        wall = float(np.sum(shear * AIR_MU * sol.u_g * (1 - sol.phi) * width))
+        assert abs(float(np.sum(sol.dpdy))) < 1e-9 * np.max(np.abs(sol.dpdy))
+        assert f[:, 1].sum() == pytest.approx(buoyancy - wall, rel=1e-8, abs=1e-9)
+        assert -150.0 < sol.q < -20.0  # the gas goes down, between the block and the rain
