@@ -132,6 +132,7 @@ class HeldForce:
         self.calls = 0
         self.stiffness = 0.0
         self.fluxes: list[float] = []
+        self._step = -1
 
     def evaluate(self, ids, x, v, mass, radius) -> np.ndarray:
         """Evaluate the gas now and hold the forces of atoms ``ids``."""
@@ -148,7 +149,10 @@ class HeldForce:
         return f
 
     def __call__(self, dem) -> np.ndarray:
-        if dem.step % self.interval == 0 or self.calls == 0:
+        """The held force of the DEM's atoms, evaluated anew at ``step % N == 0`` (once per
+        step: the numpy session's second set-up at step 0 finds the same state)."""
+        if self.calls == 0 or (dem.step % self.interval == 0 and dem.step != self._step):
+            self._step = dem.step
             return self.evaluate(dem.ids, dem.positions, dem.velocities, dem.mass, dem.radius)
         return self.held[dem.ids]
 
