@@ -25,6 +25,7 @@ from granwaves.collection import (
 from granwaves.deck import build_deck, contact_mapping
 from granwaves.engines.base import ENGINE_CAPABILITIES, check_capabilities
 from granwaves.engines.start import make_start
+from granwaves.errors import InputError
 from granwaves.model import ScenarioModel
 from granwaves.rundir import (
     BINS_FILE,
@@ -81,6 +82,12 @@ def _lammps_deck(spec: dict) -> tuple[Any, dict]:
     start's discs); the spec as run comes back beside the deck."""
     scenario = ScenarioModel.from_spec(spec)
     check_capabilities("lammps", ENGINE_CAPABILITIES["lammps"], scenario)
+    if scenario.gas.enabled:  # the gas is a Python callback, not in deck.lmp
+        raise InputError(
+            "gas.enabled = true cannot be bundled: the gas is coupled through a Python "
+            "callback (fix external), which plain lmp does not have; run it with "
+            "granwaves run (one rank)"
+        )
     start = make_start(spec, scenario, "lammps")
     return build_deck(start.scenario, start.packing), start.spec
 

@@ -131,3 +131,9 @@ def test_spec_toml_records_the_gas(tmp_path):
     path.write_text(text.split("[gas]")[0])
     assert scenario.load(path)["gas"] == scenario.default_spec()["gas"]
     assert json.dumps(scenario.load(path)["gas"]) == json.dumps(scenario.DEFAULTS["gas"])
+
+
+def test_deck_bundle_refuses_the_gas(tube_spec_file, tmp_path):
+    """plain lmp has no Python callback: a bundle of a gas run would run without the gas."""
+    proc = granwaves("deck", tube_spec_file, "-o", tmp_path / "d", "--set", "gas.enabled=true")
+    assert proc.returncode == 2 and "gas.enabled" in proc.stderr

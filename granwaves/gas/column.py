@@ -65,10 +65,12 @@ def solve_column(
     mu: float,
     rho: float,
     flux: float | None = None,
+    guess: float | None = None,
 ) -> GasSolution:
     """Solve the column for grains in cells ``cell`` (indices; -1: outside the gas) with
     volumes, diameters and axial velocities; ``law`` a :data:`granwaves.gas.drag.DRAG_LAWS`
-    function; ``flux`` imposed, or None: the reduced pressure returns to itself."""
+    function; ``flux`` imposed, or None: the reduced pressure returns to itself (found
+    by secant steps from ``guess``, the last evaluation's flux, else by bisection)."""
     nc = len(cells.dy)
     inside = cell >= 0
     k, vol, d, v = cell[inside], volume[inside], diameter[inside], v_axial[inside]
@@ -90,7 +92,7 @@ def solve_column(
         return u_g, c, dpdy
 
     if flux is None:
-        q = _loop_flux(lambda q: float(np.sum(cells.dy * state(q)[2])), v)
+        q = _loop_flux(lambda q: float(np.sum(cells.dy * state(q)[2])), v, guess)
     else:
         q = float(flux)
     u_g, c, dpdy = state(q)
@@ -99,17 +101,31 @@ def solve_column(
     return GasSolution(q, phi, u_p, u_g, dpdy, c_all)
 
 
-def _loop_flux(residual, v: np.ndarray) -> float:
+def _loop_flux(residual, v: np.ndarray, guess: float | None = None) -> float:
     """The flux at which the reduced pressure returns to itself. ``residual(q)`` (the
     pressure change around the loop) falls as ``q`` rises; between the slowest and the
-    fastest grain (and 0, for the wall shear) it changes sign."""
+    fastest grain (and 0, for the wall shear) it changes sign. From a ``guess`` nearby
+    (the last evaluation's), secant steps (the residual is nearly linear in q: Darcy);
+    bisection (Brent) where they do not settle to 1e-12 of the grains' speed range."""
     lo = min(float(v.min(initial=0.0)), 0.0)
     hi = max(float(v.max(initial=0.0)), 0.0)
     span = max(hi - lo, 1.0)
+    if guess is not None and np.isfinite(guess):
+        q0, q1 = float(guess), float(guess) + 1e-6 * span
+        r0, r1 = residual(q0), residual(q1)
+        for _ in range(8):
+            if r1 == r0:
+                break
+            q0, q1, r0 = q1, q1 - r1 * (q1 - q0) / (r1 - r0), r1
+            r1 = residual(q1)
+            if abs(q1 - q0) < 1e-12 * span and lo <= q1 <= hi:
+                return q1
     lo, hi = lo - 1e-3 * span, hi + 1e-3 * span
     r_lo, r_hi = residual(lo), residual(hi)
+    if r_lo * r_hi > 0.0 or (r_lo == 0.0 and r_hi == 0.0):  # no grains, no shear: q = 0
+        return 0.0
     if r_lo == 0.0:
         return lo
-    if r_hi == 0.0 or r_lo * r_hi > 0.0:  # no grains (no drag, no shear change): q = 0
-        return 0.0 if r_lo * r_hi > 0.0 else hi
+    if r_hi == 0.0:
+        return hi
     return float(brentq(residual, lo, hi, xtol=1e-13 * span, rtol=1e-15, maxiter=200))

@@ -80,7 +80,16 @@ class GasCoupling:
             out[cell >= 0, AXIS] = volume[cell >= 0] * self.rho * self.gravity
             return out
         sol = solve_column(
-            self.cells, cell, volume, 2.0 * radius, v[:, AXIS], law, self.mu, self.rho, self.flux
+            self.cells,
+            cell,
+            volume,
+            2.0 * radius,
+            v[:, AXIS],
+            law,
+            self.mu,
+            self.rho,
+            self.flux,
+            guess=None if self.last is None else self.last.q,
         )
         self.last = sol
         inside = cell >= 0

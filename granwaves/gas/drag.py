@@ -48,7 +48,7 @@ ERGUN_VISCOUS, ERGUN_INERTIAL = 150.0, 1.75
 
 
 def _clip(phi: np.ndarray) -> np.ndarray:
-    return np.clip(np.asarray(phi, dtype=float), 1.0e-9, PHI_CAP)
+    return np.minimum(np.maximum(np.asarray(phi, dtype=float), 1.0e-9), PHI_CAP)
 
 
 def reynolds(rho: float, speed: np.ndarray, d: np.ndarray, mu: float) -> np.ndarray:
@@ -157,11 +157,16 @@ def _from_bed(gradient: Callable, viscous: Callable, isolated: Callable) -> Call
         eps = 1.0 - phi
         us = eps * slip
         to_c = eps**2 / us * volume / phi  # c = beta V / phi, beta = eps^2 G / U_s
-        dense = gradient(phi, us, d, mu, rho) * to_c
-        dilute = np.maximum(
-            isolated(slip, d, mu, rho) * eps**-WEN_YU, viscous(phi, us, d, mu) * to_c
-        )
-        return np.where(phi >= DENSE_PHI, dense, dilute)
+        c = np.empty_like(phi)
+        dense = phi >= DENSE_PHI
+        if dense.any():
+            i = dense
+            c[i] = gradient(phi[i], us[i], d[i], mu, rho) * to_c[i]
+        if not dense.all():
+            i = ~dense
+            iso = isolated(slip[i], d[i], mu, rho) * eps[i] ** -WEN_YU
+            c[i] = np.maximum(iso, viscous(phi[i], us[i], d[i], mu) * to_c[i])
+        return c
 
     return law
 
