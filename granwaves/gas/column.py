@@ -69,8 +69,9 @@ def solve_column(
 ) -> GasSolution:
     """Solve the column for grains in cells ``cell`` (indices; -1: outside the gas) with
     volumes, diameters and axial velocities; ``law`` a :data:`granwaves.gas.drag.DRAG_LAWS`
-    function; ``flux`` imposed, or None: the reduced pressure returns to itself (found
-    by secant steps from ``guess``, the last evaluation's flux, else by bisection)."""
+    law (its ``prepare`` once, then ``c(slip)`` per trial flux); ``flux`` imposed, or
+    None: the reduced pressure returns to itself (found by secant steps from ``guess``,
+    the last evaluation's flux, else by bisection)."""
     nc = len(cells.dy)
     inside = cell >= 0
     k, vol, d, v = cell[inside], volume[inside], diameter[inside], v_axial[inside]
@@ -84,18 +85,24 @@ def solve_column(
         where=solid > 0,
     )
 
+    drag_of = law.prepare(phi[k], d, vol, mu, rho)
+
     def state(q: float):
         u_g = (q - phi * u_p) / eps
-        c = law(phi[k], (u_g - u_p)[k], d, vol, mu, rho)
+        c = drag_of((u_g - u_p)[k])
         drag = np.bincount(k, weights=c * (u_g[k] - v), minlength=nc) / cells.volume
         dpdy = -drag / eps - cells.wall_shear * mu * u_g
         return u_g, c, dpdy
 
-    if flux is None:
-        q = _loop_flux(lambda q: float(np.sum(cells.dy * state(q)[2])), v, guess)
-    else:
-        q = float(flux)
-    u_g, c, dpdy = state(q)
+    seen: dict[float, tuple] = {}
+
+    def residual(q: float) -> float:
+        seen.clear()
+        seen[q] = state(q)
+        return float(np.sum(cells.dy * seen[q][2]))
+
+    q = _loop_flux(residual, v, guess) if flux is None else float(flux)
+    u_g, c, dpdy = seen[q] if q in seen else state(q)
     c_all = np.zeros(len(cell))
     c_all[inside] = c
     return GasSolution(q, phi, u_p, u_g, dpdy, c_all)
@@ -117,9 +124,10 @@ def _loop_flux(residual, v: np.ndarray, guess: float | None = None) -> float:
             if r1 == r0:
                 break
             q0, q1, r0 = q1, q1 - r1 * (q1 - q0) / (r1 - r0), r1
-            r1 = residual(q1)
             if abs(q1 - q0) < 1e-12 * span and lo <= q1 <= hi:
+                residual(q1)  # the state at the flux returned
                 return q1
+            r1 = residual(q1)
     lo, hi = lo - 1e-3 * span, hi + 1e-3 * span
     r_lo, r_hi = residual(lo), residual(hi)
     if r_lo * r_hi > 0.0 or (r_lo == 0.0 and r_hi == 0.0):  # no grains, no shear: q = 0

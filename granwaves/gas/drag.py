@@ -145,30 +145,57 @@ def ergun_viscous(phi, us, d, mu) -> np.ndarray:
     return ERGUN_VISCOUS * mu * phi**2 * us / ((1.0 - phi) ** 3 * d**2)
 
 
-def _from_bed(gradient: Callable, viscous: Callable, isolated: Callable) -> Callable:
+class BedLaw:
     """``c`` of a bed law, ``beta V / phi``, as Gidaspow (1994) joins Ergun to Wen & Yu: at
-    ``phi >= DENSE_PHI`` the bed law (viscous and inertial terms); below, the isolated
-    grain's drag times ``(1 - phi)^-2.65`` (Wen & Yu), or the bed's viscous term where it
-    is larger (a cylinder array screens Stokes's paradox at Re -> 0)."""
+    ``phi >= DENSE_PHI`` the bed law, viscous (``viscous``, linear in U_s) and inertial
+    (Ergun's 1.75 term); below, the isolated grain's drag times ``(1 - phi)^-2.65`` (Wen &
+    Yu), or the bed's viscous term where it is larger (a cylinder array screens Stokes's
+    paradox at Re -> 0). Dense: ``c = A + B |slip|`` with ``A = (1-phi)^2 V G_visc(1) /
+    phi`` and ``B = 1.75 rho V / d``; :meth:`prepare` computes what does not depend on the
+    slip once per evaluation of the gas."""
 
-    def law(phi, slip, d, volume, mu, rho):
+    def __init__(self, viscous: Callable, isolated: Callable) -> None:
+        self.viscous, self.isolated = viscous, isolated
+
+    def prepare(self, phi, d, volume, mu, rho) -> Callable:
+        """``c(slip)`` for grains of fixed ``phi``, ``d``, ``volume`` (arrays)."""
         phi = _clip(phi)
-        slip = np.maximum(np.abs(slip), SLIP_FLOOR)
         eps = 1.0 - phi
-        us = eps * slip
-        to_c = eps**2 / us * volume / phi  # c = beta V / phi, beta = eps^2 G / U_s
-        c = np.empty_like(phi)
+        a = self.viscous(phi, 1.0, d, mu) * eps**2 * volume / phi
+        b = ERGUN_INERTIAL * rho * volume / d
         dense = phi >= DENSE_PHI
-        if dense.any():
-            i = dense
-            c[i] = gradient(phi[i], us[i], d[i], mu, rho) * to_c[i]
-        if not dense.all():
-            i = ~dense
-            iso = isolated(slip[i], d[i], mu, rho) * eps[i] ** -WEN_YU
-            c[i] = np.maximum(iso, viscous(phi[i], us[i], d[i], mu) * to_c[i])
+        dilute = ~dense
+        voidage = eps[dilute] ** -WEN_YU
+        d_dilute, a_dilute = d[dilute], a[dilute]
+        isolated = self.isolated
+
+        def c(slip) -> np.ndarray:
+            slip = np.maximum(np.abs(slip), SLIP_FLOOR)
+            out = a + b * slip
+            if len(voidage):
+                iso = isolated(slip[dilute], d_dilute, mu, rho) * voidage
+                out[dilute] = np.maximum(iso, a_dilute)
+            return out
+
         return c
 
-    return law
+    def __call__(self, phi, slip, d, volume, mu, rho) -> np.ndarray:
+        phi, slip = np.atleast_1d(phi), np.atleast_1d(slip)
+        d, volume = np.broadcast_to(d, phi.shape), np.broadcast_to(volume, phi.shape)
+        return self.prepare(phi, np.asarray(d, float), np.asarray(volume, float), mu, rho)(slip)
+
+
+class FreeLaw:
+    """A law with nothing to prepare (Di Felice's): ``prepare`` binds its arguments."""
+
+    def __init__(self, law: Callable) -> None:
+        self.law = law
+
+    def prepare(self, phi, d, volume, mu, rho) -> Callable:
+        return lambda slip: self.law(phi, slip, d, volume, mu, rho)
+
+    def __call__(self, phi, slip, d, volume, mu, rho) -> np.ndarray:
+        return self.law(phi, slip, d, volume, mu, rho)
 
 
 def di_felice(phi, slip, d, volume, mu, rho) -> np.ndarray:
@@ -182,25 +209,11 @@ def di_felice(phi, slip, d, volume, mu, rho) -> np.ndarray:
 
 
 #: gas.drag -> (law c(phi, slip, d, V, mu, rho), the dimension it is written for)
-DRAG_LAWS: dict[str, tuple[Callable, int]] = {
-    "happel": (
-        _from_bed(
-            cylinder_bed_gradient(happel_permeability),
-            darcy_gradient(happel_permeability),
-            isolated_cylinder,
-        ),
-        2,
-    ),
-    "gebart": (
-        _from_bed(
-            cylinder_bed_gradient(gebart_permeability),
-            darcy_gradient(gebart_permeability),
-            isolated_cylinder,
-        ),
-        2,
-    ),
-    "ergun": (_from_bed(ergun_gradient, ergun_viscous, isolated_sphere), 3),
-    "di_felice": (di_felice, 3),
+DRAG_LAWS: dict[str, tuple[BedLaw | FreeLaw, int]] = {
+    "happel": (BedLaw(darcy_gradient(happel_permeability), isolated_cylinder), 2),
+    "gebart": (BedLaw(darcy_gradient(gebart_permeability), isolated_cylinder), 2),
+    "ergun": (BedLaw(ergun_viscous, isolated_sphere), 3),
+    "di_felice": (FreeLaw(di_felice), 3),
 }
 
 #: the bed laws' pressure gradient G(phi, U_s, d, mu, rho) (the fixed-bed reference)

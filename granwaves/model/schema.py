@@ -221,9 +221,11 @@ SCHEMA["gas"] = {
         GAS_DRAG_NAMES,
     ),
     "coupling_interval": Key(
-        10,
+        100,
         "steps",
-        "steps between evaluations of the gas; the forces are held and applied every step",
+        "steps between evaluations of the gas; the forces are held and applied every step "
+        "(100: 5 ms at dt = 5e-5, far below the drag's relaxation time of 0.2-2 s in air; "
+        "benchmarks/bench_gas.py)",
     ),
     "cell_height": Key(0.0, "cm", "height of the gas's cells along the axis; 0: run.bin_height"),
 }
