@@ -153,8 +153,8 @@ def test_terminal_velocity_of_one_disc_low_reynolds_is_lamb():
 
 
 def test_terminal_velocity_of_one_disc_in_air():
-    """The paper's disc (r = 0.1 cm, density 1) in air: Re ~ 500, the Sucker-Brauer speed
-    to 1e-4 (the Stokes-Lamb law would give 4e3 times too fast a fall... it does not apply)."""
+    """The paper's disc (r = 0.1 cm, density 1) in air: 494 cm/s at Re = 655, the
+    Sucker-Brauer speed to 1e-4 (inertial drag: Lamb's creeping-flow law does not apply)."""
     a = 0.1
     u = _terminal_velocity_dem(AIR_MU, AIR_RHO, a, steps=4000, dt=2e-3)  # 8 s, ~ 20 tau
     weight = (1.0 - AIR_RHO) * math.pi * a * a * 981.0
@@ -201,8 +201,8 @@ def test_hindered_settling_of_spheres_is_richardson_zaki():
 def test_hindered_settling_of_discs_is_steeper_than_any_power():
     """Discs (Happel's arrays): no Richardson-Zaki power law. The isolated cylinder's drag
     vanishes logarithmically at Re -> 0 (Stokes's paradox) while the array's does not, so
-    the apparent exponent falls with phi; at Re_t ~ 1e-2 (docs/gas.md's table) it goes
-    from > 10 at phi = 0.1 to 5-8 at phi = 0.5."""
+    the apparent exponent falls with phi; at Re_t = 5e-3 it is 21.6, 9.9 and 7.1 at phi =
+    0.1, 0.3 and 0.5 (docs/gas.md)."""
     d, mu, rho = 0.02, 1.0, 1.0
     u_t = _settling_speed("happel", 1e-7, d, mu, rho, 2)
     ns = [
