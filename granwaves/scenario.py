@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from granwaves.errors import InputError
+from granwaves.gas.checks import check_gas
 from granwaves.limits import check_spec_bounds
 from granwaves.material_law import check_material
 from granwaves.model import ScenarioModel
@@ -258,6 +259,7 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
             raise InputError(f"particles.init_file {init_file} does not exist")
     check_material(spec)
     check_timestep(model)
+    check_gas(model)
 
 
 def check_three_d(spec: dict[str, dict[str, Any]]) -> None:
@@ -331,6 +333,7 @@ HASH_NEUTRAL_DEFAULTS = {
     ("contact", "model"): "paper",  # issue 25: the material law
     **{("material", k): v for k, v in DEFAULTS["material"].items()},
     ("geometry", "dimension"): 2,  # issue 25: 3-d pipes and cones
+    **{("gas", k): v for k, v in DEFAULTS["gas"].items()},  # issue 27: the gas, off
 }
 
 
@@ -342,7 +345,8 @@ def spec_hash(spec: dict[str, dict[str, Any]]) -> str:
         else keys
         for s, keys in spec.items()
     }
-    spec = {s: keys for s, keys in spec.items() if keys != {}}  # [material] at its defaults
+    # [material] and [gas] at their defaults: sections added after runs were made
+    spec = {s: keys for s, keys in spec.items() if keys != {}}
     canonical = json.dumps(spec, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode()).hexdigest()
 

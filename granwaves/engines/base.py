@@ -93,6 +93,8 @@ class Capabilities:
     # contact.model: the paper's law, and the Hertz-Mindlin material law (issue 25,
     # granwaves.material_law: LAMMPS's hertz/material + mindlin words)
     models: tuple[str, ...] = ("paper", "hertz_mindlin")
+    # gas.enabled = true: the 1-D gas (issue 27; LAMMPS through a fix external callback)
+    gas: bool = True
 
 
 #: what each engine can do: the one table the scenario is checked against (an engine
@@ -126,6 +128,7 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
         # the material law: LIGGGHTS 3.8's 2-d discs would rotate with a sphere's inertia
         # (its nve/sphere has no disc keyword): a wrong mapping, refused (README)
         models=("paper",),
+        gas=False,
     ),
 }
 
@@ -135,6 +138,7 @@ _NEEDS = {
     "radius_classes": ("run.radius_classes", ">= 1"),
     "open_bottom": ("geometry.boundary", '= "open"'),
     "dump_stress": ("run.dump_stress", "= true (the pair virial in the dump)"),
+    "gas": ("gas.enabled", "= true (the 1-D gas coupled through a Python callback)"),
     "lid": (
         "geometry.half_angle_deg",
         '> 0 with geometry.boundary = "periodic" (the top closed by a block-region lid)',
@@ -202,6 +206,11 @@ def check_capabilities(
             f"{', '.join(caps.normal)})"
             + _elsewhere(lambda c: c.normal is None or normal in c.normal)
         )
+    if scenario.gas.enabled and ranks > 1:
+        raise InputError(
+            f"gas.enabled = true needs one rank, not --np {ranks}: its callback runs in "
+            "the process of the lammps Python module"
+        )
     if scenario.run.overlap_record == "exact":
         if not caps.exact_overlaps:
             raise InputError(
@@ -219,6 +228,7 @@ def check_capabilities(
         "open_bottom": not g.periodic,
         "lid": g.has_lid,
         "dump_stress": bool(scenario.run.dump_stress),
+        "gas": bool(scenario.gas.enabled),
     }
     for name, wanted in wants.items():
         if wanted and not getattr(caps, name):
