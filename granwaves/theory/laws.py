@@ -3,7 +3,9 @@
 The paper leaves f_xx, f_xy, f_yy "system dependent"; it fits them by power laws
 ``f0 * p**m`` in the hopper section (before eq. ``eq:hopsteady2``). A law here is
 any callable of the packing fraction p; :class:`PowerLaw` also knows its exact
-derivatives. All domain errors are :class:`granwaves.errors.InputError` naming
+derivatives; :class:`PolynomialSurface` and :class:`MeasuredClosure` are closures
+f(rho, V) measured from a simulation's coarse-grained fields (issue 26), with their
+jackknife band. All domain errors are :class:`granwaves.errors.InputError` naming
 the parameter, so the command line exits with code 2.
 """
 
@@ -12,6 +14,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+
+import numpy as np
 
 from granwaves.errors import InputError
 
@@ -86,3 +90,82 @@ def require_law_positive(name: str, law: Law, p: float) -> float:
     if value <= 0.0:
         raise InputError(f"{name}(p={p:g}) = {value:g} must be > 0 (a Bagnold stress coefficient)")
     return value
+
+
+# --------------------------------------------------------------------------- measured closures
+
+
+@dataclass(frozen=True)
+class PolynomialSurface:
+    """A closure fitted to measurements: sum_ij c_ij a^i b^j with a = (rho - rho_c) /
+    rho_s, b = (V - v_c) / v_s (``powers`` the (i, j) pairs; j = 0 only: a law of rho
+    alone). Callable as law(rho, V) with exact partial derivatives ``d_rho``, ``d_v``
+    (what :mod:`granwaves.theory.measured` uses)."""
+
+    powers: tuple[tuple[int, int], ...]
+    coefficients: tuple[float, ...]
+    rho_c: float
+    rho_s: float
+    v_c: float = 0.0
+    v_s: float = 1.0
+
+    def _ab(self, rho, v):
+        return (np.asarray(rho, float) - self.rho_c) / self.rho_s, (
+            np.asarray(v, float) - self.v_c
+        ) / self.v_s
+
+    def __call__(self, rho, v=0.0):
+        a, b = self._ab(rho, v)
+        return sum(
+            c * a**i * b**j for (i, j), c in zip(self.powers, self.coefficients, strict=True)
+        )
+
+    def d_rho(self, rho, v=0.0):
+        a, b = self._ab(rho, v)
+        terms = [c * i * a ** max(i - 1, 0) * b**j for (i, j), c in self._items() if i]
+        return sum(terms, 0.0 * a) / self.rho_s
+
+    def d_v(self, rho, v=0.0):
+        a, b = self._ab(rho, v)
+        terms = [c * j * a**i * b ** max(j - 1, 0) for (i, j), c in self._items() if j]
+        return sum(terms, 0.0 * a) / self.v_s
+
+    def _items(self):
+        return zip(self.powers, self.coefficients, strict=True)
+
+
+@dataclass(frozen=True)
+class MeasuredClosure:
+    """A measured closure: the fit to all the data (``law``) and the same fit with each
+    replicate (seed, or time block of a single run) left out in turn (``jackknife``),
+    over the domain it was measured on (``rho_range``, ``v_range``). ``band`` and
+    :func:`jackknife_error` give the delete-one jackknife's standard error of the law or
+    of anything computed from it."""
+
+    law: PolynomialSurface
+    jackknife: tuple[PolynomialSurface, ...]
+    rho_range: tuple[float, float]
+    v_range: tuple[float, float]
+    replicate_kind: str  # "seeds" or "time blocks of one run"
+
+    def __call__(self, rho, v=0.0):
+        return self.law(rho, v)
+
+    def d_rho(self, rho, v=0.0):
+        return self.law.d_rho(rho, v)
+
+    def d_v(self, rho, v=0.0):
+        return self.law.d_v(rho, v)
+
+    def band(self, rho, v=0.0):
+        """(value, standard error) of the law at (rho, V)."""
+        return self.law(rho, v), jackknife_error([j(rho, v) for j in self.jackknife])
+
+
+def jackknife_error(values) -> np.ndarray:
+    """sqrt((m - 1)/m sum (x_i - mean)^2) of m delete-one estimates (NaN if m < 2)."""
+    x = np.asarray(values, dtype=float)
+    m = x.shape[0]
+    if m < 2:
+        return np.full(x.shape[1:], np.nan)
+    return np.sqrt((m - 1) / m * np.sum((x - x.mean(axis=0)) ** 2, axis=0))

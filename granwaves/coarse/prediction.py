@@ -1,0 +1,126 @@
+"""The theory's prediction from measured closures (issue 26, item 5).
+
+With the closures of :mod:`granwaves.coarse.closures` at a point's mean density rho0,
+:mod:`granwaves.theory.measured` gives the uniform flow V0 (f(rho0, V0) = rho0 g W,
+the balance of eq. ``eq:terminal``), the kinetic-wave speed J'(rho0) of eq.
+``eq:rekvel`` from the friction law, the same speed read off the measured flux-density
+relation dJ/drho (eq. ``eq:kvel`` for small fluctuations), and the growth rate of the
+generalised eq. ``eq:omega`` over the tube's wavenumbers 2 pi / L ... 2 pi / (1 cm).
+Each number's error is the delete-one jackknife over the closure's replicates:
+the quantity is recomputed with each jackknife law.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from granwaves.coarse.closures import Closures
+from granwaves.theory.laws import MeasuredClosure, jackknife_error
+from granwaves.theory.measured import growth, uniform_flow
+
+#: shortest wavelength of the stability band (cm): the binned fields' 1 cm, 5 diameters
+SHORTEST_WAVELENGTH = 1.0
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A value with its jackknife standard error and the replicates it came from."""
+
+    value: float
+    err: float
+    n: int
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """The theory's numbers for one point (cgs; V and speeds negative downward)."""
+
+    rho0: float
+    uniform_velocity: Estimate  # V0
+    kinetic_speed: Estimate  # J'(rho0) from f(rho, V)
+    flux_slope: Estimate  # dJ/drho of the measured J(rho)
+    sound_speed: Estimate  # sqrt(d sigma / d rho) at (rho0, V0)
+    max_growth: Estimate  # 1/s, largest Im omega of eq:omega (generalised)
+    k_at_max: float
+    branch_at_max: str
+    inside_measured_range: bool
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        return d
+
+
+def _estimate(fn: Callable[[int | None], float], n_jack: int) -> Estimate:
+    value = fn(None)
+    jack = [fn(i) for i in range(n_jack)]
+    good = [x for x in jack if math.isfinite(x)]
+    err = float(jackknife_error(good)) if len(good) == n_jack and n_jack >= 2 else math.nan
+    return Estimate(float(value), err, n_jack)
+
+
+def _law(c: MeasuredClosure, i: int | None):
+    return c.law if i is None else c.jackknife[i]
+
+
+def wavenumbers(length: float, n: int = 200) -> np.ndarray:
+    """2 pi / L ... 2 pi / SHORTEST_WAVELENGTH (the periodic tube's modes and between)."""
+    return np.linspace(2 * np.pi / length, 2 * np.pi / SHORTEST_WAVELENGTH, n)
+
+
+def predict(closures: Closures, rho0: float, W: float, g: float, length: float) -> Prediction:
+    """The prediction at ``rho0`` (module docstring)."""
+    fr, st, fl = closures.friction, closures.stress, closures.flux
+    n_jack = len(fr.jackknife)
+    k = wavenumbers(length)
+
+    def flow(i):
+        return uniform_flow(rho0, _law(fr, i), _law(st, i), W, g, fr.v_range)
+
+    flows = {i: flow(i) for i in [None, *range(n_jack)]}
+    g0 = growth(flows[None], k)
+
+    def max_growth(i):
+        return growth(flows[i], k).max_growth
+
+    lo, hi = fr.rho_range
+    return Prediction(
+        rho0=rho0,
+        uniform_velocity=_estimate(lambda i: flows[i].v0, n_jack),
+        kinetic_speed=_estimate(lambda i: flows[i].kinetic_speed, n_jack),
+        flux_slope=_estimate(lambda i: float(_law(fl, i).d_rho(rho0)), n_jack),
+        sound_speed=_estimate(lambda i: flows[i].sound_speed, n_jack),
+        max_growth=_estimate(max_growth, n_jack),
+        k_at_max=g0.k_at_max,
+        branch_at_max=g0.branch,
+        inside_measured_range=bool(lo <= rho0 <= hi),
+    )
+
+
+def curves(closures: Closures, rho: np.ndarray, W: float, g: float) -> dict[str, np.ndarray]:
+    """V0(rho) and J'(rho) from the friction law, dJ/drho of the flux law, each with its
+    jackknife error, on the densities ``rho`` (for the pictures)."""
+    fr, st, fl = closures.friction, closures.stress, closures.flux
+    n_jack = len(fr.jackknife)
+    out: dict[str, list] = {"V0": [], "V0_err": [], "Jp": [], "Jp_err": [], "dJ": [], "dJ_err": []}
+    for r in rho:
+
+        def fl_i(i, r=r):
+            return uniform_flow(r, _law(fr, i), _law(st, i), W, g, fr.v_range)
+
+        flows = {i: fl_i(i) for i in [None, *range(n_jack)]}
+        for key, fn in (
+            ("V0", lambda i, fs=flows: fs[i].v0),
+            ("Jp", lambda i, fs=flows: fs[i].kinetic_speed),
+            ("dJ", lambda i, r=r: float(_law(fl, i).d_rho(r))),
+        ):
+            e = _estimate(fn, n_jack)
+            out[key].append(e.value)
+            out[f"{key}_err"].append(e.err)
+    return {k: np.asarray(v) for k, v in out.items()}
