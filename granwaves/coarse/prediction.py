@@ -51,6 +51,8 @@ class Prediction:
     k_at_max: float
     branch_at_max: str
     inside_measured_range: bool
+    balance: Estimate  # <f> / (rho0 g W) over the cells at rho0 (no fit): 1 = balanced
+    v_searched: tuple[float, float]  # the velocities measured at rho0 (the root's range)
 
     def as_dict(self) -> dict:
         d = asdict(self)
@@ -61,7 +63,8 @@ def _estimate(fn: Callable[[int | None], float], n_jack: int) -> Estimate:
     value = fn(None)
     jack = [fn(i) for i in range(n_jack)]
     good = [x for x in jack if math.isfinite(x)]
-    err = float(jackknife_error(good)) if len(good) == n_jack and n_jack >= 2 else math.nan
+    ok = math.isfinite(value) and len(good) == n_jack and n_jack >= 2
+    err = float(jackknife_error(good)) if ok else math.nan
     return Estimate(float(value), err, n_jack)
 
 
@@ -74,14 +77,37 @@ def wavenumbers(length: float, n: int = 200) -> np.ndarray:
     return np.linspace(2 * np.pi / length, 2 * np.pi / SHORTEST_WAVELENGTH, n)
 
 
+def measured_velocities(closures: Closures, rho0: float) -> tuple[float, float]:
+    """The V range of the cells at the density cell of ``rho0`` holding enough samples:
+    the uniform flow is searched there only (the fit is not extrapolated)."""
+    i = int(np.clip(np.searchsorted(closures.rho_centres, rho0), 0, closures.rho_centres.size - 1))
+    if i > 0 and abs(closures.rho_centres[i - 1] - rho0) < abs(closures.rho_centres[i] - rho0):
+        i -= 1
+    full = closures.total.count[i] >= closures.min_count
+    if not full.any():
+        return (math.nan, math.nan)
+    v = closures.v_centres[full]
+    return (float(v.min()), float(v.max()))
+
+
+def balance(closures: Closures, rho0: float, W: float, g: float) -> Estimate:
+    """<f> / (rho0 g W) of the samples in the density cell of ``rho0`` (all V), with the
+    error between replicates: below 1, the states at that density accelerate."""
+    mean, err, _ = closures.cell_table("f", marginal=True)
+    i = int(np.argmin(np.abs(closures.rho_centres - rho0)))
+    weight = closures.rho_centres[i] * g * W
+    return Estimate(float(mean[i] / weight), float(err[i] / weight), closures.n_replicates)
+
+
 def predict(closures: Closures, rho0: float, W: float, g: float, length: float) -> Prediction:
     """The prediction at ``rho0`` (module docstring)."""
     fr, st, fl = closures.friction, closures.stress, closures.flux
     n_jack = len(fr.jackknife)
     k = wavenumbers(length)
+    v_range = measured_velocities(closures, rho0)
 
     def flow(i):
-        return uniform_flow(rho0, _law(fr, i), _law(st, i), W, g, fr.v_range)
+        return uniform_flow(rho0, _law(fr, i), _law(st, i), W, g, v_range)
 
     flows = {i: flow(i) for i in [None, *range(n_jack)]}
     g0 = growth(flows[None], k)
@@ -100,6 +126,8 @@ def predict(closures: Closures, rho0: float, W: float, g: float, length: float) 
         k_at_max=g0.k_at_max,
         branch_at_max=g0.branch,
         inside_measured_range=bool(lo <= rho0 <= hi),
+        balance=balance(closures, rho0, W, g),
+        v_searched=v_range,
     )
 
 
@@ -110,9 +138,10 @@ def curves(closures: Closures, rho: np.ndarray, W: float, g: float) -> dict[str,
     n_jack = len(fr.jackknife)
     out: dict[str, list] = {"V0": [], "V0_err": [], "Jp": [], "Jp_err": [], "dJ": [], "dJ_err": []}
     for r in rho:
+        v_range = measured_velocities(closures, r)
 
-        def fl_i(i, r=r):
-            return uniform_flow(r, _law(fr, i), _law(st, i), W, g, fr.v_range)
+        def fl_i(i, r=r, vr=v_range):
+            return uniform_flow(r, _law(fr, i), _law(st, i), W, g, vr)
 
         flows = {i: fl_i(i) for i in [None, *range(n_jack)]}
         for key, fn in (

@@ -7,6 +7,7 @@ a verdict ("agrees" / "differs" with the reason) and the figures.
 
 * :mod:`.theory`       Fig. dvsk
 * :mod:`.tubes`        Fig. mdtube, Table vdense, Fig. fdtube, Fig. dtube
+* :mod:`.closures`     the paper's theory with its simulation's closures (issue 26)
 * :mod:`.long_states`  long-lived states of the mean flow (issue 23)
 * :mod:`.friction`     Fig. mdstube, the mu_wp regimes, open question (b)
 * :mod:`.regime_map`   the regime map per start and tangential law, Janssen, mu_wp = 0.6 long
@@ -18,6 +19,7 @@ a verdict ("agrees" / "differs" with the reason) and the figures.
 
 from __future__ import annotations
 
+from granwaves.report.closures import theory_with_closures
 from granwaves.report.contact_law import paper_exact_contact
 from granwaves.report.friction import mu_wp_regimes, question_b, static_friction
 from granwaves.report.hoppers import hopper_sections
@@ -33,6 +35,7 @@ STUDIES = (
     tube_sections,
     long_states,
     fig_dtube,
+    theory_with_closures,
     static_friction,
     mu_wp_regimes,
     friction_map_sections,

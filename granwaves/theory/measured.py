@@ -59,6 +59,8 @@ def uniform_velocity(
     searched in ``v_range`` (the velocities the closure was measured at); NaN when the
     balance has no root there."""
     lo, hi = sorted(v_range)
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return float("nan")
 
     def excess(v: float) -> float:
         return friction(rho, v) - rho * g * W
