@@ -188,3 +188,25 @@ def test_no_contact_stress_is_refused():
     ds.attrs["cg_contact_stress"] = 0
     with pytest.raises(InputError, match="dump_stress"):
         steady_samples(ds)
+
+
+def test_cell_comparison_tells_one_law_from_two():
+    """compare_cells: two sets of seeds of one law give chi2/dof ~ 1; a friction 30 %
+    larger in one of them is told apart (the locality test of the report)."""
+    from granwaves.coarse.closures import compare_cells
+
+    rng = np.random.default_rng(11)
+
+    def point(scale: float):
+        reps = []
+        for _ in range(4):
+            s = synthetic_run(rng, seed_bias=0.0)
+            s["f"] = s["f"] * scale
+            reps.append(cell_sums(s, OPTS))
+        return measure_closures(reps, "seeds", OPTS)
+
+    a, b, c = point(1.0), point(1.0), point(1.3)
+    same, other = compare_cells(a, b), compare_cells(a, c)
+    assert same.n_cells > 50
+    assert 0.5 < same.chi2_dof < 2.0 and same.fraction_within_2sigma > 0.85
+    assert other.chi2_dof > 3 * same.chi2_dof

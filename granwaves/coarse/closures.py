@@ -219,8 +219,11 @@ def cell_table(
         mean = np.where(n_tot >= min_count, s_tot / n_tot, np.nan)
         per = np.array([np.where(n > 0, s / n, np.nan) for n, s in map(reduce, replicates)])
     m = np.sum(np.isfinite(per), axis=0)
-    with np.errstate(invalid="ignore"):
-        err = np.where(m >= 2, np.nanstd(per, axis=0, ddof=1) / np.sqrt(np.maximum(m, 1)), np.nan)
+    filled = np.where(np.isfinite(per), per, 0.0)
+    centre = filled.sum(axis=0) / np.maximum(m, 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        var = np.where(np.isfinite(per), (per - centre) ** 2, 0.0).sum(axis=0) / (m - 1)
+        err = np.where(m >= 2, np.sqrt(var / np.maximum(m, 1)), np.nan)
     return mean, err, n_tot
 
 
@@ -288,3 +291,24 @@ def measure_closures(
         replicates=reps,
         min_count=opts.min_count,
     )
+
+
+@dataclass(frozen=True)
+class CellComparison:
+    """Two points' cell means of one field on their shared (rho, V) cells."""
+
+    n_cells: int
+    chi2_dof: float
+    fraction_within_2sigma: float  # ~0.95 if both points follow one law
+
+
+def compare_cells(a: Closures, b: Closures, name: str = "f") -> CellComparison:
+    """Is the closure local (the same function of (rho, V) at two points)? z per shared
+    cell with both errors between replicates."""
+    ma, ea, _ = a.cell_table(name)
+    mb, eb, _ = b.cell_table(name)
+    ok = np.isfinite(ma) & np.isfinite(mb) & np.isfinite(ea) & np.isfinite(eb) & (ea + eb > 0)
+    if not ok.any():
+        return CellComparison(0, float("nan"), float("nan"))
+    z = (ma[ok] - mb[ok]) / np.hypot(ea[ok], eb[ok])
+    return CellComparison(int(ok.sum()), float(np.mean(z**2)), float(np.mean(np.abs(z) < 2)))

@@ -153,3 +153,56 @@ def curves(closures: Closures, rho: np.ndarray, W: float, g: float) -> dict[str,
             out[key].append(e.value)
             out[f"{key}_err"].append(e.err)
     return {k: np.asarray(v) for k, v in out.items()}
+
+
+@dataclass(frozen=True)
+class ContinuumRun:
+    """The continuum run from one DEM run's CG state at the start of its steady record,
+    and the DEM over the same span, measured alike (every ``lag_s``)."""
+
+    t0: float
+    span: float
+    continuum_speed: float  # median pattern speed (cm/s)
+    dem_speed: float
+    continuum_contrast: float  # std/mean of rho at the end of the span
+    dem_contrast: float  # mean over the span
+    clipped_fraction: float
+    rho: np.ndarray  # continuum snapshots (for the picture)
+    dem_rho: np.ndarray
+
+
+def continuum_run(
+    ds, closures: Closures, W: float, g: float, skip: float = 0.1, span: float = 2.0,
+    lag_s: float = 0.05, stride: int = 2,
+) -> ContinuumRun:  # fmt: skip
+    """:func:`granwaves.theory.closure_continuum.evolve` from the CG density and velocity
+    of the first frame of the steady record (every ``stride``-th grid point), with the
+    point's central closures, for ``span`` seconds (at most the rest of the record)."""
+    from granwaves.theory.closure_continuum import ClosureFlow, contrast, evolve, pattern_speed
+
+    time = ds["time"].values
+    i0 = int(np.floor(skip * time.size))
+    dt = float(time[1] - time[0])
+    span = min(span, float(time[-1] - time[i0]))
+    every = max(1, int(round(lag_s / dt)))
+    y = ds["y"].values[::stride]
+    dy = float(y[1] - y[0])
+    length = dy * y.size
+    rho0 = ds["density"].values[i0, ::stride]
+    v0 = ds["velocity_y"].values[i0, ::stride]
+    fr = closures.friction
+    flow = ClosureFlow(fr, closures.stress, W, g, fr.rho_range, fr.v_range)
+    ev = evolve(rho0, v0, length, flow, span, every * dt)
+    dem = ds["density"].values[i0 : i0 + ev.time.size * every : every, ::stride]
+    settle = max(1, ev.time.size // 10)  # the first tenth: the continuum's own transient
+    return ContinuumRun(
+        t0=float(time[i0]),
+        span=span,
+        continuum_speed=float(np.median(pattern_speed(ev.rho[settle:], dy, every * dt))),
+        dem_speed=float(np.median(pattern_speed(dem[settle:], dy, every * dt))),
+        continuum_contrast=float(contrast(ev.rho)[-1]),
+        dem_contrast=float(np.mean(contrast(dem))),
+        clipped_fraction=ev.clipped_fraction,
+        rho=ev.rho,
+        dem_rho=dem,
+    )

@@ -29,8 +29,9 @@ from granwaves.coarse.closures import (
     steady_samples,
 )
 from granwaves.coarse.dataset import NETCDF_FILE
-from granwaves.coarse.prediction import Estimate, predict
-from granwaves.report.closures_figures import closure_figure, speed_figure
+from granwaves.coarse.prediction import Estimate, continuum_run, predict
+from granwaves.report.closures_figures import closure_figure, spacetime_figure, speed_figure
+from granwaves.report.closures_locality import locality_section
 from granwaves.report.common import Context, PointGroup, Section, agree, pm, point_groups
 from granwaves.report.regime_map import workflow
 from granwaves.report.wave_rows import shown_waves
@@ -45,32 +46,55 @@ def _dataset(run_dir: Path):
 
     nc = run_dir / NETCDF_FILE
     if nc.exists():
-        return xr.load_dataset(nc, engine="h5netcdf")
+        return xr.open_dataset(nc, engine="h5netcdf")
     return coarse_grain_run(run_dir, write=True)
+
+
+def _run_dirs(wf, group: PointGroup) -> list[Path]:
+    dirs = [wf.run_dir(p) for p in group.points]
+    return [d for d in dirs if (d / "dump.lammpstrj").exists() or (d / NETCDF_FILE).exists()]
+
+
+def _mean_err(values: list[float]) -> tuple[float, float]:
+    x = np.asarray([v for v in values if math.isfinite(v)])
+    if x.size == 0:
+        return math.nan, math.nan
+    return float(x.mean()), float(x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else math.nan
+
+
+def continuum_runs(wf, group: PointGroup, closures, span: float) -> list:
+    """The continuum from each run's CG state at the start of its steady record."""
+    sc = group.scenario
+    out = []
+    for d in _run_dirs(wf, group):
+        with _dataset(d) as ds:
+            out.append(
+                continuum_run(ds, closures, sc.geometry.width, sc.run.gravity, OPTS.skip, span)
+            )
+    return out
 
 
 def point_closures(wf, group: PointGroup):
     """The group's closures (replicates: its seeds, or time blocks of its one run) and
     its mean density rho0 (the CG density's mean: mass over the tube's area)."""
-    dirs = [wf.run_dir(p) for p in group.points]
-    dirs = [d for d in dirs if (d / "dump.lammpstrj").exists()]
     samples, rho0 = [], []
-    for d in dirs:
-        ds = _dataset(d)
-        samples.append(steady_samples(ds, OPTS))
-        rho0.append(float(ds["density"].mean()))
+    for d in _run_dirs(wf, group):
+        with _dataset(d) as ds:
+            samples.append(steady_samples(ds, OPTS))
+            rho0.append(float(ds["density"].mean()))
+    blocks = [block_replicates(s, OPTS) for s in samples]  # per run (the locality test)
     if len(samples) == 1:
-        reps, kind = block_replicates(samples[0], OPTS), "time blocks of one run"
+        reps, kind = blocks[0], "time blocks of one run"
     else:
         reps, kind = [cell_sums(s, OPTS) for s in samples], "seeds"
-    return measure_closures(reps, kind, OPTS), float(np.mean(rho0))
+    return measure_closures(reps, kind, OPTS), float(np.mean(rho0)), blocks
 
 
 def _z(a: Estimate, value: float, err: float) -> tuple[bool, float]:
     return agree(a.value, a.err, value, err)
 
 
-def _row(label: dict, group: PointGroup, closures, rho0: float) -> dict:
+def _row(label: dict, group: PointGroup, closures, rho0: float, cont: list) -> dict:
     sc = group.scenario
     W, g, L = sc.geometry.width, sc.run.gravity, sc.geometry.length
     p = predict(closures, rho0, W, g, L)
@@ -85,6 +109,9 @@ def _row(label: dict, group: PointGroup, closures, rho0: float) -> dict:
         ok, z = _z(p.flux_slope, w.speed.mean, w.speed.err)
         if best is None or (math.isfinite(z) and z < best[2]):
             best = (w, ok, z)
+    c_speed = _mean_err([c.continuum_speed for c in cont])
+    d_speed = _mean_err([c.dem_speed for c in cont])
+    c_ok, c_z = agree(*c_speed, *d_speed)
     row = {
         **label,
         "n0 (1/cm^2)": round(sc.particles.count / (L * W), 2),
@@ -102,6 +129,14 @@ def _row(label: dict, group: PointGroup, closures, rho0: float) -> dict:
         "growth theory (1/s)": pm(p.max_growth.value, p.max_growth.err, 2),
         "DEM growth (1/s)": pm(lead.growth.mean, lead.growth.err, 3) if lead else "n/a",
         "DEM dynamic": "yes" if dem_dynamic else "no",
+        "continuum pattern speed": pm(*c_speed),
+        "DEM CG pattern speed": pm(*d_speed),
+        "z (continuum vs DEM)": round(c_z, 1) if math.isfinite(c_z) else "n/a",
+        "contrast continuum (end) / DEM": " / ".join(
+            pm(*_mean_err(x), 2)
+            for x in ([c.continuum_contrast for c in cont], [c.dem_contrast for c in cont])
+        ),
+        "closures clipped": f"{max((c.clipped_fraction for c in cont), default=0):.1%}",
         "replicates": f"{closures.n_replicates} {closures.replicate_kind}",
     }
     verdict = {
@@ -109,6 +144,8 @@ def _row(label: dict, group: PointGroup, closures, rho0: float) -> dict:
         "speed_agrees": bool(best and best[1]),
         "theory_grows": bool(grows),
         "dem_dynamic": dem_dynamic,
+        "continuum_agrees": bool(c_ok),
+        "continuum": cont,
         "prediction": p,
         "waves": waves,
         "rho0": rho0,
@@ -123,8 +160,10 @@ def _study(ctx: Context, name: str, key, label, quick_filter=None):
     for g in groups:
         if not g.analysis.runs:
             continue
-        closures, rho0 = point_closures(wf, g)
-        row = _row(label(g), g, closures, rho0)
+        closures, rho0, blocks = point_closures(wf, g)
+        cont = continuum_runs(wf, g, closures, 0.5 if ctx.quick else 2.0)
+        row = _row(label(g), g, closures, rho0, cont)
+        row["_verdict"]["blocks"] = blocks
         rows.append(row)
         made.append((g, closures, row["_verdict"]))
     return wf, rows, made
@@ -135,13 +174,16 @@ def _summary(rows, made, what: str) -> tuple[str, str, str]:
     uniform = sum(v["uniform_flow"] for _, _, v in made)
     speed = sum(v["speed_agrees"] for _, _, v in made)
     grow_match = sum(v["theory_grows"] == v["dem_dynamic"] for _, _, v in made)
+    cont = sum(v["continuum_agrees"] for _, _, v in made)
     ours = (
         f"{what}: the measured friction balances the weight (a uniform flow exists) at the "
         f"mean density in {uniform}/{n}; the kinetic-wave speed dJ/drho of the measured "
         f"J(rho) agrees with a DEM wave in {speed}/{n}; the theory's growth verdict matches "
-        f"the DEM's (dynamic waves or not) in {grow_match}/{n}"
+        f"the DEM's (dynamic waves or not) in {grow_match}/{n}; the continuum run from the "
+        f"DEM's state moves its pattern at the DEM's speed in {cont}/{n}"
     )
-    verdict = "agrees" if speed == n and grow_match == n and uniform == n else "differs"
+    good = (uniform, speed, grow_match, cont)
+    verdict = "agrees" if all(x == n for x in good) else "differs"
     why = (
         "per point: f/(rho g W) at n0 is the friction of the states at the mean density "
         "over their weight, no fit (below 1: they accelerate, no uniform flow there); V0 "
@@ -149,7 +191,11 @@ def _summary(rows, made, what: str) -> tuple[str, str, str]:
         "rho0 dV0/drho (eq:rekvel with the measured f); dJ/drho the slope of the measured "
         "flux-density relation (eq:kvel); growth: the largest Im omega of eq:omega with the "
         "measured derivatives over k = 2 pi/L … 2 pi/1 cm (unstable at "
-        f"{GROWTH_SIGMA:g} jackknife errors above 0). Errors: jackknife over the seeds."
+        f"{GROWTH_SIGMA:g} jackknife errors above 0); the continuum: eq:motion with the "
+        "measured f and sigma (theory/closure_continuum.py) from each run's CG density and "
+        "velocity at the start of its steady record, 2 s, its pattern speed (median "
+        "cross-correlation shift every 50 ms) against the DEM's CG density measured alike. "
+        "Errors: jackknife over the seeds (closures), scatter between seeds (continuum)."
     )
     return ours, verdict, why
 
@@ -165,12 +211,14 @@ def theory_with_closures(ctx: Context) -> list[Section]:
         quick_filter=lambda p: p.scenario.particles.count == 225,
     )
     figs = [closure_figure(ctx, made, "closures_tube.png", "N")]
+    figs.append(spacetime_figure(ctx, made, "closures_spacetime_tube.png", "N"))
     figs.append(
         speed_figure(
             ctx, made, "closures_speeds_tube.png", "N", lambda g: g.scenario.particles.count
         )
     )
     ours, verdict, why = _summary(rows, made, "Table vdense's N")
+    local = locality_section(made, "N", wf.command())
     sections.append(
         Section(
             "closures_tube",
@@ -185,6 +233,7 @@ def theory_with_closures(ctx: Context) -> list[Section]:
             [{k: v for k, v in r.items() if k != "_verdict"} for r in rows],
         )
     )
+    sections += [local] if local else []
     if ctx.quick:  # Fig. dtube's four gamma_n are not in --quick
         return sections
     wf, rows, made = _study(
@@ -194,6 +243,7 @@ def theory_with_closures(ctx: Context) -> list[Section]:
         lambda g: {"gamma_n": g.scenario.contact.gamma_n},
     )
     figs = [closure_figure(ctx, made, "closures_dtube.png", "gamma_n")]
+    figs.append(spacetime_figure(ctx, made, "closures_spacetime_dtube.png", "gamma_n"))
     figs.append(
         speed_figure(
             ctx, made, "closures_speeds_dtube.png", "gamma_n", lambda g: g.scenario.contact.gamma_n

@@ -47,7 +47,8 @@ def closure_figure(ctx: Context, made, name: str, label: str) -> str:
     ax.set_xlabel("V (cm/s)")
     ax.set_ylabel("f / (rho g W)")
     ax.set_title(f"wall friction f(rho, V), {label} = {_value(g0, label)}", fontsize=9)
-    ax.legend(fontsize=6)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=6)
     for n, (g, c, v) in enumerate(made):
         color = f"C{n}"
         tag = f"{label} = {_value(g, label)}"
@@ -111,3 +112,28 @@ def speed_figure(ctx: Context, made, name: str, label: str, x_of) -> str:
     ax.set_title("kinetic-wave speed: theory with measured closures vs DEM", fontsize=9)
     fig.tight_layout()
     return ctx.save_figure(fig, name)
+
+
+def spacetime_figure(ctx: Context, made, name: str, label: str) -> str:
+    """Space-time density of the DEM (CG) and of the continuum run from its state, for
+    the first seed of each point: the same span, the same colour scale."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, len(made), figsize=(3.4 * len(made), 6.4), squeeze=False)
+    for col, (g, _, v) in enumerate(made):
+        if not v["continuum"]:
+            continue
+        run = v["continuum"][0]
+        vmax = float(np.nanpercentile(run.dem_rho, 99))
+        for row, (data, what) in enumerate(((run.dem_rho, "DEM (CG)"), (run.rho, "continuum"))):
+            ax = axes[row, col]
+            extent = (0.0, ax_length(g), run.t0 + run.span, run.t0)
+            ax.imshow(data, aspect="auto", extent=extent, vmin=0, vmax=vmax, cmap="viridis")
+            ax.set_title(f"{label} = {_value(g, label)}: {what}", fontsize=8)
+            ax.set_xlabel("y (cm)")
+            ax.set_ylabel("t (s)")
+    fig.tight_layout()
+    return ctx.save_figure(fig, name)
+
+
+def ax_length(g) -> float:
+    return float(g.scenario.geometry.length)

@@ -75,9 +75,12 @@ class _Rhs:
     def speed(self, rho, v):
         rc, vc = self._closures(rho, v)
         st = self.flow.stress
-        h = 1e-6
-        ds_drho = (st(rc + h, vc) - st(rc - h, vc)) / (2 * h)
-        ds_dv = (st(rc, vc + 1e-3) - st(rc, vc - 1e-3)) / 2e-3
+        if hasattr(st, "d_rho") and hasattr(st, "d_v"):
+            ds_drho, ds_dv = st.d_rho(rc, vc), st.d_v(rc, vc)
+        else:
+            h = 1e-6
+            ds_drho = (st(rc + h, vc) - st(rc - h, vc)) / (2 * h)
+            ds_dv = (st(rc, vc + 1e-3) - st(rc, vc - 1e-3)) / 2e-3
         return (
             np.abs(v)
             + np.sqrt(np.maximum(ds_drho, 0.0))

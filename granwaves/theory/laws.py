@@ -114,21 +114,28 @@ class PolynomialSurface:
             np.asarray(v, float) - self.v_c
         ) / self.v_s
 
-    def __call__(self, rho, v=0.0):
+    def _pows(self, rho, v):
         a, b = self._ab(rho, v)
-        return sum(
-            c * a**i * b**j for (i, j), c in zip(self.powers, self.coefficients, strict=True)
-        )
+        n = max(max(i, j) for i, j in self.powers) + 1
+        pa, pb = [np.ones_like(a)], [np.ones_like(b)]
+        for _ in range(n):
+            pa.append(pa[-1] * a)
+            pb.append(pb[-1] * b)
+        return pa, pb
+
+    def __call__(self, rho, v=0.0):
+        pa, pb = self._pows(rho, v)
+        return sum(c * pa[i] * pb[j] for (i, j), c in self._items())
 
     def d_rho(self, rho, v=0.0):
-        a, b = self._ab(rho, v)
-        terms = [c * i * a ** max(i - 1, 0) * b**j for (i, j), c in self._items() if i]
-        return sum(terms, 0.0 * a) / self.rho_s
+        pa, pb = self._pows(rho, v)
+        out = sum((c * i * pa[i - 1] * pb[j] for (i, j), c in self._items() if i), 0.0 * pa[0])
+        return out / self.rho_s
 
     def d_v(self, rho, v=0.0):
-        a, b = self._ab(rho, v)
-        terms = [c * j * a**i * b ** max(j - 1, 0) for (i, j), c in self._items() if j]
-        return sum(terms, 0.0 * a) / self.v_s
+        pa, pb = self._pows(rho, v)
+        out = sum((c * j * pa[i] * pb[j - 1] for (i, j), c in self._items() if j), 0.0 * pa[0])
+        return out / self.v_s
 
     def _items(self):
         return zip(self.powers, self.coefficients, strict=True)
