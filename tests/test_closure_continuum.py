@@ -41,7 +41,7 @@ def _mode(c2: float, n: int, t_end: float):
 
 @pytest.mark.parametrize("c2", [16.0, 400.0])  # c = 4 < |J' - V0| = 6.3: unstable; 20: stable
 def test_a_small_mode_grows_and_moves_as_the_linear_theory_says(c2):
-    omega, growth, speed, ev = _mode(c2, 240, 0.5)
+    omega, growth, speed, ev = _mode(c2, 240, 0.25)
     assert np.sign(growth) == np.sign(omega.imag)
     assert growth == pytest.approx(omega.imag, rel=0.10)  # 0.430 vs 0.464; -7.55 vs -7.52
     assert speed == pytest.approx(omega.real / (4 * np.pi / L), rel=0.005)

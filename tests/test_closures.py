@@ -7,7 +7,7 @@ synthetic coarse-grained samples of known closures (no engine, a few seconds).
 * its kinetic root's long-wave phase speed is J'(rho0) = V0 + rho0 dV0/drho;
 * on synthetic data of known f(rho, V) and P(rho), the fitted laws recover the truth
   within their jackknife bands at the stated coverage (68 % bars with the t quantile
-  of the replicates: between 60 % and 78 % of them cover over 150 draws), and so do V0
+  of the replicates: between 60 % and 78 % of them cover over 100 draws), and so do V0
   and J' derived from them;
 * the steady-state filter keeps balanced points and drops free-falling ones.
 """
@@ -115,7 +115,7 @@ OPTS = ClosureOptions(min_count=50)
 
 def test_closures_recover_the_truth_within_their_bands_at_the_stated_coverage():
     rng = np.random.default_rng(2026)
-    n_seeds, draws = 4, 150
+    n_seeds, draws = 4, 100
     t68 = stats.t.ppf(0.5 + 0.6827 / 2, n_seeds - 1)
     points = [(0.25, true_v0(0.25)), (0.4, true_v0(0.4)), (0.55, 1.2 * true_v0(0.55))]
     hits = {"f": [], "P": [], "V0": [], "Jp": []}

@@ -94,6 +94,20 @@ def _z(a: Estimate, value: float, err: float) -> tuple[bool, float]:
     return agree(a.value, a.err, value, err)
 
 
+def _nearest(estimate: Estimate, waves):
+    """(wave, agrees, |z|) of the wave nearest ``estimate`` in z (None without waves)."""
+    best = None
+    for w in waves:
+        ok, z = _z(estimate, w.speed.mean, w.speed.err)
+        if math.isfinite(z) and (best is None or z < best[2]):
+            best = (w, ok, z)
+    return best
+
+
+def _ztext(best) -> str | float:
+    return round(best[2], 1) if best else "n/a"
+
+
 def _row(label: dict, group: PointGroup, closures, rho0: float, cont: list) -> dict:
     sc = group.scenario
     W, g, L = sc.geometry.width, sc.run.gravity, sc.geometry.length
@@ -104,11 +118,8 @@ def _row(label: dict, group: PointGroup, closures, rho0: float, cont: list) -> d
     lead = a.leading_branch
     dem_dynamic = any(b.verdict == "dynamic" and not b.weak_only for b in a.branches)
     grows = math.isfinite(p.max_growth.err) and p.max_growth.value > GROWTH_SIGMA * p.max_growth.err
-    best = None  # the DEM wave closest to the predicted kinetic speed (flux slope)
-    for w in waves:
-        ok, z = _z(p.flux_slope, w.speed.mean, w.speed.err)
-        if best is None or (math.isfinite(z) and z < best[2]):
-            best = (w, ok, z)
+    best = _nearest(p.flux_slope, waves)  # the DEM wave nearest the flux slope
+    best_f = _nearest(p.kinetic_speed, waves)  # ... and nearest J' from f
     c_speed = _mean_err([c.continuum_speed for c in cont])
     d_speed = _mean_err([c.dem_speed for c in cont])
     c_ok, c_z = agree(*c_speed, *d_speed)
@@ -123,9 +134,8 @@ def _row(label: dict, group: PointGroup, closures, rho0: float, cont: list) -> d
         "dJ/drho (measured J)": pm(p.flux_slope.value, p.flux_slope.err),
         "DEM waves": ", ".join(f"{w.direction} {pm(w.speed.mean, w.speed.err)}" for w in waves)
         or "none",
-        "z (dJ/drho vs nearest wave)": round(best[2], 1)
-        if best and math.isfinite(best[2])
-        else "n/a",
+        "z (dJ/drho vs nearest wave)": _ztext(best),
+        "z (J' vs nearest wave)": _ztext(best_f),
         "growth theory (1/s)": pm(p.max_growth.value, p.max_growth.err, 2),
         "DEM growth (1/s)": pm(lead.growth.mean, lead.growth.err, 3) if lead else "n/a",
         "DEM dynamic": "yes" if dem_dynamic else "no",
@@ -142,6 +152,7 @@ def _row(label: dict, group: PointGroup, closures, rho0: float, cont: list) -> d
     verdict = {
         "uniform_flow": math.isfinite(p.uniform_velocity.value),
         "speed_agrees": bool(best and best[1]),
+        "kinetic_agrees": bool(best_f and best_f[1]),
         "theory_grows": bool(grows),
         "dem_dynamic": dem_dynamic,
         "continuum_agrees": bool(c_ok),

@@ -53,8 +53,6 @@ def closure_figure(ctx: Context, made, name: str, label: str) -> str:
         color = f"C{n}"
         tag = f"{label} = {_value(g, label)}"
         r = c.rho_centres
-        lo, hi = c.friction.rho_range
-        x = np.linspace(lo, hi, 80)
         for ax, name_, closure, scale in (
             (axes[1], "f", None, lambda rr: rr * G * W),
             (axes[2], "sigma", c.pressure, None),
@@ -64,8 +62,14 @@ def closure_figure(ctx: Context, made, name: str, label: str) -> str:
             s = scale(r) if scale else 1.0
             ax.errorbar(r, m / s, yerr=e / s, fmt="o", ms=2.5, color=color, label=tag)
             if closure is not None:
-                _band(ax, x, closure, 0.0, color)
-        _band(axes[3], x, c.compressibility, 0.0, color, tag)
+                _band(ax, np.linspace(*closure.rho_range, 80), closure, 0.0, color)
+        z = c.compressibility
+        n_tot = c.total.count.sum(axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratio = c.total.sums["sigma"].sum(axis=1) / c.total.sums["rhoT"].sum(axis=1)
+        ratio[n_tot < c.min_count] = np.nan
+        axes[3].plot(r, ratio, "o", ms=2.5, color=color)
+        _band(axes[3], np.linspace(*z.rho_range, 80), z, 0.0, color, tag)
         for ax in axes[1:]:
             ax.axvline(v["rho0"], color=color, lw=0.6, ls="--")
     axes[1].axhline(1.0, color="k", lw=0.8, ls=":")
