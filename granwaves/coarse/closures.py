@@ -12,7 +12,9 @@ summed in cells of (rho, V) (fixed edges, so that runs can be summed apart):
 * the flux-density relation J(rho) = <rho V> (``momentum_y``).
 
 Each is fitted by weighted least squares (weights: the samples per cell) to a
-polynomial (:class:`granwaves.theory.laws.PolynomialSurface`); the band is the
+polynomial (:class:`granwaves.theory.laws.PolynomialSurface`), of its logarithm for the
+positive f, sigma, P and Z (:class:`~granwaves.theory.laws.LogPolynomialSurface`: they
+rise steeply towards jamming, and a polynomial of the value overshoots); the band is the
 delete-one jackknife over the replicates: the seeds (the error that counts), or, when a
 point has a single seed, contiguous time blocks of its run (said so in
 ``replicate_kind``). Everything derived from the closures (the uniform flow, J', the
@@ -28,7 +30,7 @@ import numpy as np
 
 from granwaves.analysis.flux import running_mean
 from granwaves.errors import InputError
-from granwaves.theory.laws import MeasuredClosure, PolynomialSurface
+from granwaves.theory.laws import LogPolynomialSurface, MeasuredClosure, PolynomialSurface
 
 #: what is summed per cell (besides the count)
 SUMMED = ("f", "sigma", "rhoT", "j", "f2", "sigma2", "j2")
@@ -238,7 +240,7 @@ def _cells(sums: CellSums, name: str, marginal: bool, opts: ClosureOptions, cent
     return rr[keep], vv[keep], s[keep] / n[keep], n[keep]
 
 
-def _closure(total, replicates, name, marginal, opts, centres, kind, ratio_of=None):
+def _closure(total, replicates, name, marginal, opts, centres, kind, ratio_of=None, log=True):
     degree = opts.degree_1d if marginal else opts.degree
     powers = _powers(degree, not marginal)
     rho, v, _, n = _cells(total, name, marginal, opts, centres)
@@ -251,12 +253,15 @@ def _closure(total, replicates, name, marginal, opts, centres, kind, ratio_of=No
         float(rho.mean()), float(np.ptp(rho) / 2 or 1), float(v.mean()), float(np.ptp(v) / 2 or 1)
     )
 
-    def fit(sums: CellSums) -> PolynomialSurface:
+    def fit(sums: CellSums):
         r, vv, y, w = _cells(sums, name, marginal, opts, centres)
         if ratio_of is not None:  # Z = sum sigma / sum rhoT per cell
             _, _, den, _ = _cells(sums, ratio_of, marginal, opts, centres)
             y = y / den
-        return _fit(r, vv, y, w, powers, s)
+        if not log:
+            return _fit(r, vv, y, w, powers, s)
+        pos = y > 0  # the log of a positive closure (cells of a non-positive mean: none)
+        return LogPolynomialSurface(_fit(r[pos], vv[pos], np.log(y[pos]), w[pos], powers, s))
 
     law = fit(total)
     jack = tuple(fit(total - rep) for rep in replicates) if len(replicates) > 1 else ()
@@ -281,7 +286,7 @@ def measure_closures(
         friction=_closure(*args, "f", False, opts, centres, kind),
         stress=_closure(*args, "sigma", False, opts, centres, kind),
         pressure=_closure(*args, "sigma", True, opts, centres, kind),
-        flux=_closure(*args, "j", True, opts, centres, kind),
+        flux=_closure(*args, "j", True, opts, centres, kind, log=False),
         compressibility=_closure(*args, "sigma", True, opts, centres, kind, ratio_of="rhoT"),
         replicate_kind=kind,
         n_replicates=len(reps),

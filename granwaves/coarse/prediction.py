@@ -77,14 +77,25 @@ def wavenumbers(length: float, n: int = 200) -> np.ndarray:
     return np.linspace(2 * np.pi / length, 2 * np.pi / SHORTEST_WAVELENGTH, n)
 
 
-def measured_velocities(closures: Closures, rho0: float) -> tuple[float, float]:
-    """The V range of the cells at the density cell of ``rho0`` holding enough samples:
-    the uniform flow is searched there only (the fit is not extrapolated)."""
-    i = int(np.clip(np.searchsorted(closures.rho_centres, rho0), 0, closures.rho_centres.size - 1))
-    if i > 0 and abs(closures.rho_centres[i - 1] - rho0) < abs(closures.rho_centres[i] - rho0):
-        i -= 1
-    full = closures.total.count[i] >= closures.min_count
+def _cell_index(closures: Closures, rho0: float) -> int:
+    return int(np.argmin(np.abs(closures.rho_centres - rho0)))
+
+
+def measured_velocities(closures: Closures, rho0: float, W: float = 1.0, g: float = 981.0):
+    """Where the uniform flow is searched: the V range of the cells at rho0 holding enough
+    samples, if those cells *straddle* the weight (some cell's friction two errors above
+    rho0 g W and some two below: the data themselves cross the balance); otherwise
+    (NaN, NaN): the measured states at rho0 do not balance, and the fit is not trusted
+    to (its extrapolation at the edge of the data finds spurious roots)."""
+    i = _cell_index(closures, rho0)
+    mean, err, _ = closures.cell_table("f")
+    full = np.isfinite(mean[i]) & np.isfinite(err[i])
     if not full.any():
+        return (math.nan, math.nan)
+    weight = closures.rho_centres[i] * g * W
+    above = np.any(mean[i, full] - 2 * err[i, full] > weight)
+    below = np.any(mean[i, full] + 2 * err[i, full] < weight)
+    if not (above and below):
         return (math.nan, math.nan)
     v = closures.v_centres[full]
     return (float(v.min()), float(v.max()))
@@ -94,7 +105,7 @@ def balance(closures: Closures, rho0: float, W: float, g: float) -> Estimate:
     """<f> / (rho0 g W) of the samples in the density cell of ``rho0`` (all V), with the
     error between replicates: below 1, the states at that density accelerate."""
     mean, err, _ = closures.cell_table("f", marginal=True)
-    i = int(np.argmin(np.abs(closures.rho_centres - rho0)))
+    i = _cell_index(closures, rho0)
     weight = closures.rho_centres[i] * g * W
     return Estimate(float(mean[i] / weight), float(err[i] / weight), closures.n_replicates)
 
@@ -104,7 +115,7 @@ def predict(closures: Closures, rho0: float, W: float, g: float, length: float) 
     fr, st, fl = closures.friction, closures.stress, closures.flux
     n_jack = len(fr.jackknife)
     k = wavenumbers(length)
-    v_range = measured_velocities(closures, rho0)
+    v_range = measured_velocities(closures, rho0, W, g)
 
     def flow(i):
         return uniform_flow(rho0, _law(fr, i), _law(st, i), W, g, v_range)
@@ -138,7 +149,7 @@ def curves(closures: Closures, rho: np.ndarray, W: float, g: float) -> dict[str,
     n_jack = len(fr.jackknife)
     out: dict[str, list] = {"V0": [], "V0_err": [], "Jp": [], "Jp_err": [], "dJ": [], "dJ_err": []}
     for r in rho:
-        v_range = measured_velocities(closures, r)
+        v_range = measured_velocities(closures, r, W, g)
 
         def fl_i(i, r=r, vr=v_range):
             return uniform_flow(r, _law(fr, i), _law(st, i), W, g, vr)

@@ -142,6 +142,24 @@ class PolynomialSurface:
 
 
 @dataclass(frozen=True)
+class LogPolynomialSurface:
+    """exp(log_law(rho, V)): a positive closure whose logarithm is a
+    :class:`PolynomialSurface` (stresses and friction that rise steeply towards
+    jamming), with exact partial derivatives."""
+
+    log_law: PolynomialSurface
+
+    def __call__(self, rho, v=0.0):
+        return np.exp(self.log_law(rho, v))
+
+    def d_rho(self, rho, v=0.0):
+        return self(rho, v) * self.log_law.d_rho(rho, v)
+
+    def d_v(self, rho, v=0.0):
+        return self(rho, v) * self.log_law.d_v(rho, v)
+
+
+@dataclass(frozen=True)
 class MeasuredClosure:
     """A measured closure: the fit to all the data (``law``) and the same fit with each
     replicate (seed, or time block of a single run) left out in turn (``jackknife``),
@@ -149,8 +167,8 @@ class MeasuredClosure:
     :func:`jackknife_error` give the delete-one jackknife's standard error of the law or
     of anything computed from it."""
 
-    law: PolynomialSurface
-    jackknife: tuple[PolynomialSurface, ...]
+    law: PolynomialSurface | LogPolynomialSurface
+    jackknife: tuple[PolynomialSurface | LogPolynomialSurface, ...]
     rho_range: tuple[float, float]
     v_range: tuple[float, float]
     replicate_kind: str  # "seeds" or "time blocks of one run"
