@@ -180,6 +180,7 @@ class ContinuumRun:
     clipped_fraction: float
     rho: np.ndarray  # continuum snapshots (for the picture)
     dem_rho: np.ndarray
+    failure: str = ""  # why the continuum stopped (empty: it ran the span)
 
 
 def continuum_run(
@@ -189,7 +190,13 @@ def continuum_run(
     """:func:`granwaves.theory.closure_continuum.evolve` from the CG density and velocity
     of the first frame of the steady record (every ``stride``-th grid point), with the
     point's central closures, for ``span`` seconds (at most the rest of the record)."""
-    from granwaves.theory.closure_continuum import ClosureFlow, contrast, evolve, pattern_speed
+    from granwaves.theory.closure_continuum import (
+        ClosureFlow,
+        ContinuumBlowUp,
+        contrast,
+        evolve,
+        pattern_speed,
+    )
 
     time = ds["time"].values
     i0 = int(np.floor(skip * time.size))
@@ -203,8 +210,17 @@ def continuum_run(
     v0 = ds["velocity_y"].values[i0, ::stride]
     fr = closures.friction
     flow = ClosureFlow(fr, closures.stress, W, g, fr.rho_range, fr.v_range)
-    ev = evolve(rho0, v0, length, flow, span, every * dt)
-    dem = ds["density"].values[i0 : i0 + ev.time.size * every : every, ::stride]
+    n_frames = int(round(span / (every * dt))) + 1
+    dem = ds["density"].values[i0 : i0 + n_frames * every : every, ::stride]
+    try:
+        ev = evolve(rho0, v0, length, flow, span, every * dt)
+    except ContinuumBlowUp as exc:
+        nan = math.nan
+        empty = np.empty((0, rho0.size))
+        dem_speed = float(np.median(pattern_speed(dem, dy, every * dt)))
+        return ContinuumRun(float(time[i0]), span, nan, dem_speed, nan,
+                            float(np.mean(contrast(dem))), nan, empty, dem, str(exc))  # fmt: skip
+    dem = dem[: ev.time.size]
     settle = max(1, ev.time.size // 10)  # the first tenth: the continuum's own transient
     return ContinuumRun(
         t0=float(time[i0]),

@@ -147,6 +147,7 @@ def _row(label: dict, group: PointGroup, closures, rho0: float, cont: list) -> d
             for x in ([c.continuum_contrast for c in cont], [c.dem_contrast for c in cont])
         ),
         "closures clipped": f"{max((c.clipped_fraction for c in cont), default=0):.1%}",
+        "continuum failed": sum(bool(c.failure) for c in cont),
         "replicates": f"{closures.n_replicates} {closures.replicate_kind}",
     }
     verdict = {

@@ -127,8 +127,12 @@ def spacetime_figure(ctx: Context, made, name: str, label: str) -> str:
         if not v["continuum"]:
             continue
         run = v["continuum"][0]
+        if run.rho.size == 0:
+            axes[1, col].set_title(f"continuum: {run.failure}"[:60], fontsize=7)
         vmax = float(np.nanpercentile(run.dem_rho, 99))
         for row, (data, what) in enumerate(((run.dem_rho, "DEM (CG)"), (run.rho, "continuum"))):
+            if data.size == 0:
+                continue
             ax = axes[row, col]
             extent = (0.0, ax_length(g), run.t0 + run.span, run.t0)
             ax.imshow(data, aspect="auto", extent=extent, vmin=0, vmax=vmax, cmap="viridis")

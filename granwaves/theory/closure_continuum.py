@@ -11,7 +11,8 @@ The paper's own integration (:mod:`granwaves.theory.continuum`) is a staggered l
 for its smooth model force; the measured closures meet near-empty and near-jammed
 regions, so this one is a shock-capturing finite-volume scheme: MUSCL reconstruction
 of (rho, V) with the minmod limiter, the local Lax-Friedrichs (Rusanov) flux with the
-largest characteristic speed |V| + sqrt(max(d sigma/d rho, 0)) + |d sigma/d V| / rho,
+largest characteristic speed |V| + sqrt(max(d sigma/d rho, 0)) + |d sigma/d V| / rho
+(rho, V and the derivatives taken where the closures are evaluated),
 and Heun's (SSP-RK2) step at Courant number ``courant``; mass is conserved to rounding.
 A closure is evaluated only inside the domain it was measured on: (rho, V) are clipped
 to ``rho_range`` and ``v_range`` before it is called (outside, a fitted polynomial says
@@ -29,6 +30,10 @@ from granwaves.theory.measured import Closure
 
 #: densities below this are vacuum (V is set to 0 there)
 RHO_FLOOR = 1.0e-6
+
+
+class ContinuumBlowUp(InputError):
+    """The integration produced non-finite values or a vanishing time step."""
 
 
 @dataclass(frozen=True)
@@ -81,11 +86,7 @@ class _Rhs:
             h = 1e-6
             ds_drho = (st(rc + h, vc) - st(rc - h, vc)) / (2 * h)
             ds_dv = (st(rc, vc + 1e-3) - st(rc, vc - 1e-3)) / 2e-3
-        return (
-            np.abs(v)
-            + np.sqrt(np.maximum(ds_drho, 0.0))
-            + np.abs(ds_dv) / np.maximum(rho, RHO_FLOOR)
-        )
+        return np.abs(v) + np.sqrt(np.maximum(ds_drho, 0.0)) + np.abs(ds_dv) / rc
 
     def __call__(self, u: np.ndarray) -> tuple[np.ndarray, float]:
         rho = np.maximum(u[0], RHO_FLOOR)
@@ -142,8 +143,8 @@ def evolve(
         k2, _ = rhs(u1)
         u = 0.5 * (u + u1 + dt * k2)
         t += dt
-        if not np.all(np.isfinite(u)):
-            raise InputError(f"the integration blew up at t = {t:.4g} (closures out of range?)")
+        if not np.all(np.isfinite(u)) or dt < 1e-9 * t_end:
+            raise ContinuumBlowUp(f"the integration blew up at t = {t:.4g} (dt = {dt:.3g})")
         if t >= next_sample - 1e-12:
             rho = np.maximum(u[0], RHO_FLOOR)
             times.append(t)
