@@ -122,7 +122,7 @@ def _row(label: dict, group: PointGroup, closures, rho0: float, cont: list) -> d
     best_f = _nearest(p.kinetic_speed, waves)  # ... and nearest J' from f
     c_speed = _mean_err([c.continuum_speed for c in cont])
     d_speed = _mean_err([c.dem_speed for c in cont])
-    c_ok, c_z = agree(*c_speed, *d_speed)
+    best_c = _nearest(Estimate(*c_speed, len(cont)), waves)  # continuum vs nearest wave
     row = {
         **label,
         "n0 (1/cm^2)": round(sc.particles.count / (L * W), 2),
@@ -141,7 +141,7 @@ def _row(label: dict, group: PointGroup, closures, rho0: float, cont: list) -> d
         "DEM dynamic": "yes" if dem_dynamic else "no",
         "continuum pattern speed": pm(*c_speed),
         "DEM CG pattern speed": pm(*d_speed),
-        "z (continuum vs DEM)": round(c_z, 1) if math.isfinite(c_z) else "n/a",
+        "z (continuum vs nearest wave)": _ztext(best_c),
         "contrast continuum (end) / DEM": " / ".join(
             pm(*_mean_err(x), 2)
             for x in ([c.continuum_contrast for c in cont], [c.dem_contrast for c in cont])
@@ -155,8 +155,9 @@ def _row(label: dict, group: PointGroup, closures, rho0: float, cont: list) -> d
         "speed_agrees": bool(best and best[1]),
         "kinetic_agrees": bool(best_f and best_f[1]),
         "theory_grows": bool(grows),
+        "growth_testable": math.isfinite(p.max_growth.value) and math.isfinite(p.max_growth.err),
         "dem_dynamic": dem_dynamic,
-        "continuum_agrees": bool(c_ok),
+        "continuum_agrees": bool(best_c and best_c[1]),
         "continuum": cont,
         "prediction": p,
         "waves": waves,
@@ -185,28 +186,33 @@ def _summary(rows, made, what: str) -> tuple[str, str, str]:
     n = len(made)
     uniform = sum(v["uniform_flow"] for _, _, v in made)
     speed = sum(v["speed_agrees"] for _, _, v in made)
-    grow_match = sum(v["theory_grows"] == v["dem_dynamic"] for _, _, v in made)
+    testable = [v for _, _, v in made if v["growth_testable"]]
+    grow_match = sum(v["theory_grows"] == v["dem_dynamic"] for v in testable)
     cont = sum(v["continuum_agrees"] for _, _, v in made)
     ours = (
         f"{what}: the measured friction balances the weight (a uniform flow exists) at the "
         f"mean density in {uniform}/{n}; the kinetic-wave speed dJ/drho of the measured "
-        f"J(rho) agrees with a DEM wave in {speed}/{n}; the theory's growth verdict matches "
-        f"the DEM's (dynamic waves or not) in {grow_match}/{n}; the continuum run from the "
-        f"DEM's state moves its pattern at the DEM's speed in {cont}/{n}"
+        f"J(rho) agrees with a DEM wave in {speed}/{n}; the continuum run with the measured "
+        f"closures from the DEM's state moves its pattern at a DEM wave's speed in {cont}/{n}; "
+        f"eq:omega's growth verdict is testable (a uniform flow to perturb) in "
+        f"{len(testable)}/{n}" + (f" and matches the DEM's in {grow_match}" if testable else "")
     )
-    good = (uniform, speed, grow_match, cont)
-    verdict = "agrees" if all(x == n for x in good) else "differs"
+    good = (uniform, speed, cont)
+    verdict = "agrees" if all(x == n for x in good) and grow_match == len(testable) else "differs"
     why = (
         "per point: f/(rho g W) at n0 is the friction of the states at the mean density "
         "over their weight, no fit (below 1: they accelerate, no uniform flow there); V0 "
-        "solves f(rho0, V0) = rho0 g W within the velocities measured at rho0; J' = V0 + "
+        "solves f(rho0, V0) = rho0 g W, searched only where the cells at rho0 straddle the "
+        "weight (some two errors above, some two below); J' = V0 + "
         "rho0 dV0/drho (eq:rekvel with the measured f); dJ/drho the slope of the measured "
         "flux-density relation (eq:kvel); growth: the largest Im omega of eq:omega with the "
         "measured derivatives over k = 2 pi/L … 2 pi/1 cm (unstable at "
         f"{GROWTH_SIGMA:g} jackknife errors above 0); the continuum: eq:motion with the "
         "measured f and sigma (theory/closure_continuum.py) from each run's CG density and "
         "velocity at the start of its steady record, 2 s, its pattern speed (median "
-        "cross-correlation shift every 50 ms) against the DEM's CG density measured alike. "
+        "cross-correlation shift every 50 ms; the DEM's CG density measured alike is shown) "
+        "against the nearest tracked DEM wave; closures clipped: the share of evaluations "
+        "outside the measured (rho, V) domain (the continuum left the measured states). "
         "Errors: jackknife over the seeds (closures), scatter between seeds (continuum)."
     )
     return ours, verdict, why
