@@ -39,6 +39,9 @@ from granwaves.report.wave_rows import shown_waves
 OPTS = ClosureOptions()
 #: the theory calls the uniform flow unstable at this many jackknife errors above zero
 GROWTH_SIGMA = 3.0
+#: a continuum run whose closure evaluations were clipped more often than this (it left
+#: the measured (rho, V) domain) is not compared with the DEM
+MAX_CLIPPED = 0.5
 
 
 def _dataset(run_dir: Path):
@@ -122,7 +125,11 @@ def _row(label: dict, group: PointGroup, closures, rho0: float, cont: list) -> d
     best_f = _nearest(p.kinetic_speed, waves)  # ... and nearest J' from f
     c_speed = _mean_err([c.continuum_speed for c in cont])
     d_speed = _mean_err([c.dem_speed for c in cont])
-    best_c = _nearest(Estimate(*c_speed, len(cont)), waves)  # continuum vs nearest wave
+    clipped = max(
+        (c.clipped_fraction for c in cont if math.isfinite(c.clipped_fraction)), default=0.0
+    )
+    # a continuum that left the measured states (its closures mostly clipped) predicts nothing
+    best_c = _nearest(Estimate(*c_speed, len(cont)), waves) if clipped <= MAX_CLIPPED else None
     row = {
         **label,
         "n0 (1/cm^2)": round(sc.particles.count / (L * W), 2),
@@ -141,12 +148,14 @@ def _row(label: dict, group: PointGroup, closures, rho0: float, cont: list) -> d
         "DEM dynamic": "yes" if dem_dynamic else "no",
         "continuum pattern speed": pm(*c_speed),
         "DEM CG pattern speed": pm(*d_speed),
-        "z (continuum vs nearest wave)": _ztext(best_c),
+        "z (continuum vs nearest wave)": _ztext(best_c)
+        if clipped <= MAX_CLIPPED
+        else "n/a (left the measured states)",
         "contrast continuum (end) / DEM": " / ".join(
             pm(*_mean_err(x), 2)
             for x in ([c.continuum_contrast for c in cont], [c.dem_contrast for c in cont])
         ),
-        "closures clipped": f"{max((c.clipped_fraction for c in cont), default=0):.1%}",
+        "closures clipped": f"{clipped:.1%}",
         "continuum failed": sum(bool(c.failure) for c in cont),
         "replicates": f"{closures.n_replicates} {closures.replicate_kind}",
     }
@@ -212,7 +221,8 @@ def _summary(rows, made, what: str) -> tuple[str, str, str]:
         "velocity at the start of its steady record, 2 s, its pattern speed (median "
         "cross-correlation shift every 50 ms; the DEM's CG density measured alike is shown) "
         "against the nearest tracked DEM wave; closures clipped: the share of evaluations "
-        "outside the measured (rho, V) domain (the continuum left the measured states). "
+        "outside the measured (rho, V) domain (above 50 %: the continuum left the measured "
+        "states and is not compared). "
         "Errors: jackknife over the seeds (closures), scatter between seeds (continuum)."
     )
     return ours, verdict, why

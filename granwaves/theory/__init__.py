@@ -8,7 +8,11 @@
   ``eq:rekvelmu``, v_c, ``eq:vtp`` and the stagnant-zone spacing ``eq:tubesep``.
 * :mod:`~granwaves.theory.hopper`: eq. ``eq:hopsol`` (first order in theta), its
   residuals in eq. ``eq:hopsteady``/``eq:hop1`` and U_h of eq. ``eq:hopgroup``.
-* :mod:`~granwaves.theory.laws`: the Bagnold laws f_ij(p) (power laws f0 p^m).
+* :mod:`~granwaves.theory.laws`: the Bagnold laws f_ij(p) (power laws f0 p^m) and
+  closures measured from a simulation (issue 26), with their jackknife band.
+* :mod:`~granwaves.theory.measured`: eq. ``eq:motion`` with measured f(rho, V) and
+  sigma(rho, V): the uniform flow, J' and eq. ``eq:omega`` generalised;
+  :mod:`~granwaves.theory.closure_continuum` integrates it.
 * :mod:`~granwaves.theory.figures`: omega(k) and the space-time picture.
 
 Where the paper's printed equations are off, each module's docstring says so
