@@ -104,6 +104,12 @@ def speed_figure(ctx: Context, made, name: str, label: str, x_of) -> str:
         if np.isfinite(p.kinetic_speed.value):
             ax.errorbar(x, p.kinetic_speed.value, yerr=p.kinetic_speed.err, fmt="^", color="C2",
                         label="theory: J' from f(rho, V)")  # fmt: skip
+        speeds = [c.continuum_speed for c in v["continuum"] if c.clipped_fraction <= 0.5]
+        speeds = [x for x in speeds if np.isfinite(x)]
+        if speeds:
+            err = np.std(speeds, ddof=1) / np.sqrt(len(speeds)) if len(speeds) > 1 else 0.0
+            ax.errorbar(x + 0.02 * x, np.mean(speeds), yerr=err, fmt="D", color="C1",
+                        label="continuum with the measured closures")  # fmt: skip
         for w in v["waves"]:
             ax.errorbar(x + 0.01 * x, w.speed.mean, yerr=w.speed.err, fmt="o", color="C3",
                         label="DEM waves (tracked)")  # fmt: skip
