@@ -190,6 +190,7 @@ def continuum_run(
     """:func:`granwaves.theory.closure_continuum.evolve` from the CG density and velocity
     of the first frame of the steady record (every ``stride``-th grid point), with the
     point's central closures, for ``span`` seconds (at most the rest of the record)."""
+    # lazy: granwaves.theory.closure_continuum +2.58 ms at import (bench_imports.py)
     from granwaves.theory.closure_continuum import (
         ClosureFlow,
         ContinuumBlowUp,

@@ -221,6 +221,7 @@ def _attach_exact(session: LammpsSession, geometry_section: dict):
 
 def _attach_gas(session: LammpsSession, spec: dict):
     """The gas coupling on ``session``'s instance (loads numpy and scipy)."""
+    # lazy: granwaves.engines.gas +544 ms at import (bench_imports.py)
     from granwaves.engines.gas import attach
 
     return attach(session.lmp, spec)

@@ -45,6 +45,7 @@ MAX_CLIPPED = 0.5
 
 
 def _dataset(run_dir: Path):
+    # lazy: xarray +368 ms at import (bench_imports.py)
     import xarray as xr
 
     nc = run_dir / NETCDF_FILE

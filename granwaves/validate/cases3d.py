@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from granwaves.model import ScenarioModel
 from granwaves.rundir import DUMP_FILE
 from granwaves.validate.common import contact_crossings, load_spec, rel_error, run_engine
 
@@ -81,6 +82,7 @@ def collision_spec3d(csv: Path, r: float, dt: float, steps: int) -> dict:
 def measure3d(dump: Path, kind: str, r: float) -> dict:
     """Overlap per step and restitution of the pair (along y) or of the wall bounce (the
     radial distance from the axis: delta = r + rho - D/2)."""
+    # lazy: granwaves.dumpbins +504 ms at import (bench_imports.py)
     from granwaves.dumpbins import read_dump
 
     d = read_dump(dump)
@@ -102,8 +104,8 @@ def collision3d(
     workdir: Path, kind: str = "pair", v_impact: float = 100.0, dt: float = 1.0e-6, tol=1.0e-3
 ) -> dict:
     """One 3-d collision in LAMMPS against the contact ODE (see the module docstring)."""
+    # lazy: granwaves.dem.reference +19.7 ms at import (bench_imports.py)
     from granwaves.dem.reference import normal_collision
-    from granwaves.model import ScenarioModel
 
     t_start = time.perf_counter()
     base = ScenarioModel.from_spec(
