@@ -310,31 +310,30 @@ def slip_time(v0: float, mu: float, gravity: float, mass: str, mu_roll: float = 
     return v0 / (gravity * (mu + (mu - mu_roll) / k))
 
 
-def check_material(spec: dict) -> None:
+def check_material(model) -> None:
     """InputError naming the ``[material]`` key whose value is impossible, or the key the
-    material law cannot go with."""
-    m = spec["material"]
-    if spec["contact"]["model"] == MATERIAL_MODEL:
-        if spec["run"]["radius_classes"] != 0:
+    material law cannot go with (``model``: the scenario's
+    :class:`granwaves.model.ScenarioModel`)."""
+    m = model.material
+    if model.contact.model == MATERIAL_MODEL:
+        if model.run.radius_classes != 0:
             raise InputError(
                 "run.radius_classes must be 0 with contact.model = 'hertz_mindlin': "
                 "hertz/material is exact at every radius (no classes to map)"
             )
-        if spec["particles"]["init"] == "settled":
+        if model.particles.init == "settled":
             raise InputError(
                 "particles.init = 'settled' is not available with contact.model = "
                 "'hertz_mindlin' (the settling stage's floor speaks the paper's law); use "
                 "'spaced', 'lattice' or 'file'"
             )
-    if m["youngs_modulus"] <= 0:
-        raise InputError(
-            f"material.youngs_modulus must be positive (Pa), got {m['youngs_modulus']}"
-        )
-    if not -1.0 < m["poisson_ratio"] < 0.5:
-        raise InputError(f"material.poisson_ratio must be in (-1, 0.5), got {m['poisson_ratio']}")
+    if m.youngs_modulus <= 0:
+        raise InputError(f"material.youngs_modulus must be positive (Pa), got {m.youngs_modulus}")
+    if not -1.0 < m.poisson_ratio < 0.5:
+        raise InputError(f"material.poisson_ratio must be in (-1, 0.5), got {m.poisson_ratio}")
     for key in ("restitution", "wall_restitution"):
-        if not 0.0 < m[key] <= 1.0:
-            raise InputError(f"material.{key} must be in (0, 1], got {m[key]}")
+        if not 0.0 < getattr(m, key) <= 1.0:
+            raise InputError(f"material.{key} must be in (0, 1], got {getattr(m, key)}")
     for key in (
         "friction",
         "wall_friction",
@@ -343,5 +342,5 @@ def check_material(spec: dict) -> None:
         "rolling_stiffness",
         "rolling_damping",
     ):
-        if m[key] < 0:
-            raise InputError(f"material.{key} must not be negative, got {m[key]}")
+        if getattr(m, key) < 0:
+            raise InputError(f"material.{key} must not be negative, got {getattr(m, key)}")

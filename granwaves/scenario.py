@@ -257,7 +257,7 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
             raise InputError(f"particles.init_file {init_file} is not a regular file")
         if not init_file.is_file():
             raise InputError(f"particles.init_file {init_file} does not exist")
-    check_material(spec)
+    check_material(model)
     check_timestep(model)
     check_gas(model)
 

@@ -161,8 +161,8 @@ def pattern_speed(rho: np.ndarray, dy: float, dt: float, lag: int = 1) -> np.nda
     cross-correlation of the density fluctuation (parabolic sub-grid peak): the speed of
     the dominant pattern, for the continuum and the DEM's CG density alike."""
     d = rho - rho.mean(axis=1, keepdims=True)
-    spec = np.fft.rfft(d, axis=1)
-    corr = np.fft.irfft(spec[lag:] * np.conj(spec[:-lag]), n=d.shape[1], axis=1)
+    spectrum = np.fft.rfft(d, axis=1)
+    corr = np.fft.irfft(spectrum[lag:] * np.conj(spectrum[:-lag]), n=d.shape[1], axis=1)
     n = d.shape[1]
     i = np.argmax(corr, axis=1)
     c0 = corr[np.arange(corr.shape[0]), i]

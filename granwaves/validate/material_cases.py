@@ -31,6 +31,7 @@ import numpy as np
 from granwaves.material_law import rolling_deceleration, rolling_speed, slip_time
 from granwaves.model import ScenarioModel
 from granwaves.rundir import DUMP_FILE
+from granwaves.scenario import apply_sets
 from granwaves.validate.common import (
     collision_rows,
     collision_spec,
@@ -95,10 +96,9 @@ def collision(
     work.mkdir(parents=True, exist_ok=True)
     csv = write_init_csv(work / "start.csv", collision_rows(kind, RADIUS, v_impact, gap))
     spec = collision_spec(csv, 2.0, RADIUS, dt, steps, mass)
-    spec["contact"]["model"] = "hertz_mindlin"
-    spec["particles"]["density"] = 2.5
-    spec["material"][key] = float(restitution)
-    spec["material"]["friction" if kind == "pair" else "wall_friction"] = 0.0
+    frictionless = "material.friction" if kind == "pair" else "material.wall_friction"
+    sets = ['contact.model="hertz_mindlin"', "particles.density=2.5", f"{frictionless}=0.0"]
+    apply_sets(spec, [*sets, f"material.{key}={float(restitution)!r}"])
     run_dir = run_engine(spec, work / "lammps", "lammps", "verlet")
     got = measure_collision(run_dir / DUMP_FILE, kind, RADIUS)
     t0, t1 = contact_crossings(got["overlap"], got["t"] * dt)
