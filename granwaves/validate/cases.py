@@ -24,9 +24,8 @@ import numpy as np
 from granwaves.model import ScenarioModel
 from granwaves.model.schema import DEFAULT_MASS
 from granwaves.rundir import DUMP_FILE
-from granwaves.validate.common import collision_rows
+from granwaves.validate.common import COLLISION_KEYS, collision_errors, collision_rows
 from granwaves.validate.common import collision_spec as _collision_spec
-from granwaves.validate.common import contact_crossings as _crossings
 from granwaves.validate.common import load_spec as _load
 from granwaves.validate.common import measure_collision as _measure
 from granwaves.validate.common import rel_error as _rel
@@ -116,15 +115,7 @@ def collision(
             continue
         run_dir = _run_engine(spec, work / label, engine, integrator)
         got = _measure(run_dir / DUMP_FILE, kind, r)
-        t0, t1 = _crossings(got["overlap"], got["t"] * dt)
-        res = {
-            "restitution": got["restitution"],
-            "contact_time": t1 - t0,
-            "max_overlap": float(got["overlap"].max()),
-        }
-        res["restitution_rel_error"] = _rel(res["restitution"], ref.restitution)
-        res["contact_time_rel_error"] = _rel(res["contact_time"], ref.contact_time)
-        res["max_overlap_rel_error"] = _rel(res["max_overlap"], ref.max_overlap)
+        res = collision_errors(got, dt, {k: getattr(ref, k) for k in COLLISION_KEYS})
         res["passed"] = bool(
             res["restitution_rel_error"] <= tol and res["contact_time_rel_error"] <= tol
         )

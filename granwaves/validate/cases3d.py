@@ -27,7 +27,13 @@ import numpy as np
 
 from granwaves.model import ScenarioModel
 from granwaves.rundir import DUMP_FILE
-from granwaves.validate.common import contact_crossings, load_spec, rel_error, run_engine
+from granwaves.validate.common import (
+    COLLISION_KEYS,
+    collision_errors,
+    collision_spec,
+    load_spec,
+    run_engine,
+)
 
 #: the pipe of the cases: diameter (cm), length (cm)
 PIPE_DIAMETER = 1.0
@@ -60,23 +66,8 @@ def collision_rows3d(kind: str, r: float, v_impact: float, gap: float) -> list[t
 
 def collision_spec3d(csv: Path, r: float, dt: float, steps: int) -> dict:
     """The spheres of ``csv`` in the periodic pipe: no gravity, every step in the dump."""
-    return load_spec(
-        [
-            "geometry.dimension=3",
-            f"geometry.width={PIPE_DIAMETER!r}",
-            f"geometry.length={PIPE_LENGTH!r}",
-            'particles.mass="sphere"',
-            'particles.init="file"',
-            f'particles.init_file="{csv}"',
-            f"particles.radius_mean={r!r}",
-            "particles.radius_sd=0.0",
-            "run.gravity=0.0",
-            f"run.dt={dt!r}",
-            f"run.steps={steps}",
-            "run.sample_every=1",
-            "run.dump=true",
-        ]
-    )
+    pipe = ("geometry.dimension=3", f"geometry.width={PIPE_DIAMETER!r}")
+    return collision_spec(csv, PIPE_LENGTH, r, dt, steps, "sphere", pipe)
 
 
 def measure3d(dump: Path, kind: str, r: float) -> dict:
@@ -123,14 +114,7 @@ def collision3d(
     csv = _write_csv(work / "start.csv", collision_rows3d(kind, r, v_impact, gap))
     run_dir = run_engine(collision_spec3d(csv, r, dt, steps), work / "lammps", "lammps", "verlet")
     got = measure3d(run_dir / DUMP_FILE, kind, r)
-    t0, t1 = contact_crossings(got["overlap"], got["t"] * dt)
-    res = {
-        "restitution": got["restitution"],
-        "contact_time": t1 - t0,
-        "max_overlap": float(got["overlap"].max()),
-    }
-    for key in ("restitution", "contact_time", "max_overlap"):
-        res[f"{key}_rel_error"] = rel_error(res[key], getattr(ref, key))
+    res = collision_errors(got, dt, {k: getattr(ref, k) for k in COLLISION_KEYS})
     res["passed"] = bool(
         res["restitution_rel_error"] <= tol
         and res["contact_time_rel_error"] <= tol

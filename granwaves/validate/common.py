@@ -72,9 +72,16 @@ def collision_rows(kind: str, r: float, v_impact: float, gap: float) -> list[tup
 
 
 def collision_spec(
-    csv: Path, length: float, r: float, dt: float, steps: int, mass: str = DEFAULT_MASS
+    csv: Path,
+    length: float,
+    r: float,
+    dt: float,
+    steps: int,
+    mass: str = DEFAULT_MASS,
+    extra: tuple[str, ...] = (),
 ) -> dict:
-    """Two discs (or one and a wall) from ``csv``: no gravity, every step sampled."""
+    """Two discs (or one and a wall) from ``csv``: no gravity, every step sampled;
+    ``extra``: more ``--set`` assignments (e.g. the 3-d pipe's geometry)."""
     return load_spec(
         [
             f'particles.mass="{mass}"',
@@ -88,6 +95,7 @@ def collision_spec(
             f"run.steps={steps}",
             "run.sample_every=1",
             "run.dump=true",
+            *extra,
         ]
     )
 
@@ -108,6 +116,25 @@ def measure_collision(dump: Path, kind: str, r: float) -> dict:
         overlap = r - d["x"][:, 0]
         e = -d["vx"][-1, 0] / d["vx"][0, 0]
     return {"t": t, "overlap": overlap, "restitution": float(e)}
+
+
+#: what a collision case measures, in its JSON's order
+COLLISION_KEYS = ("restitution", "contact_time", "max_overlap")
+
+
+def collision_errors(got: dict, dt: float, want: dict[str, float]) -> dict:
+    """A measured collision (:func:`measure_collision`'s dict, steps of ``dt``): its
+    restitution, contact time and deepest overlap, and each one's relative error against
+    ``want`` (the same keys)."""
+    t0, t1 = contact_crossings(got["overlap"], got["t"] * dt)
+    res = {
+        "restitution": got["restitution"],
+        "contact_time": t1 - t0,
+        "max_overlap": float(got["overlap"].max()),
+    }
+    for key in COLLISION_KEYS:
+        res[f"{key}_rel_error"] = rel_error(res[key], want[key])
+    return res
 
 
 def stats_json(s: dict) -> dict:

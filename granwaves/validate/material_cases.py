@@ -33,9 +33,10 @@ from granwaves.model import ScenarioModel
 from granwaves.rundir import DUMP_FILE
 from granwaves.scenario import apply_sets
 from granwaves.validate.common import (
+    COLLISION_KEYS,
+    collision_errors,
     collision_rows,
     collision_spec,
-    contact_crossings,
     load_spec,
     measure_collision,
     rel_error,
@@ -101,16 +102,9 @@ def collision(
     apply_sets(spec, [*sets, f"material.{key}={float(restitution)!r}"])
     run_dir = run_engine(spec, work / "lammps", "lammps", "verlet")
     got = measure_collision(run_dir / DUMP_FILE, kind, RADIUS)
-    t0, t1 = contact_crossings(got["overlap"], got["t"] * dt)
-    res = {
-        "restitution": got["restitution"],
-        "contact_time": t1 - t0,
-        "max_overlap": float(got["overlap"].max()),
-    }
-    for name in ("restitution", "contact_time", "max_overlap"):
-        want = ref.duration if name == "contact_time" else getattr(ref, name)
-        res[f"{name}_rel_error"] = rel_error(res[name], want)
-    errors = [res[f"{n}_rel_error"] for n in ("restitution", "contact_time", "max_overlap")]
+    want = {"restitution": ref.restitution, "contact_time": ref.duration}
+    res = collision_errors(got, dt, {**want, "max_overlap": ref.max_overlap})
+    errors = [res[f"{n}_rel_error"] for n in COLLISION_KEYS]
     hertz = {
         "contact_time": law.contact_time(m_eff, r_eff, v_impact),
         "max_overlap": law.max_overlap(m_eff, r_eff, v_impact),
