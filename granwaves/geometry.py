@@ -316,12 +316,8 @@ class Geometry(ABC):
         return np.minimum(left, right)
 
 
-@dataclass(frozen=True)
-class Tube(Geometry):
-    """A vertical channel of constant width W: side walls x = 0 and x = W (the paper's
-    section "Waves without static friction")."""
-
-    kind: ClassVar[str] = "tube"
+class StraightWalls:
+    """Walls parallel to the axis (the 2-d tube, the 3-d pipe): half-angle 0."""
 
     @classmethod
     def check_angle(cls, theta: float) -> None:
@@ -332,19 +328,13 @@ class Tube(Geometry):
     def half_angle_deg(self) -> float:
         return 0.0
 
-    @property
-    def plane_walls(self) -> bool:
-        return self.periodic
-
 
 @dataclass(frozen=True)
-class Hopper(Geometry):
-    """Two walls opening upward at ``half_angle_deg`` from the bottom opening W0 = ``width``
-    (the paper's section "Density waves in hoppers")."""
+class OpeningWalls:
+    """Walls opening upward at ``half_angle`` degrees from the bottom opening (the 2-d
+    hopper, the 3-d cone)."""
 
     half_angle: float = 0.0
-    kind: ClassVar[str] = "hopper"
-    width_name: ClassVar[str] = "bottom opening"
 
     @classmethod
     def check_angle(cls, theta: float) -> None:
@@ -356,9 +346,30 @@ class Hopper(Geometry):
         return self.half_angle
 
     @classmethod
-    def from_section(cls, table: dict) -> Hopper:
+    def from_section(cls, table: dict):
         periodic = table["boundary"] == "periodic"
         return cls(table["length"], table["width"], periodic, table["half_angle_deg"])
+
+
+@dataclass(frozen=True)
+class Tube(StraightWalls, Geometry):
+    """A vertical channel of constant width W: side walls x = 0 and x = W (the paper's
+    section "Waves without static friction")."""
+
+    kind: ClassVar[str] = "tube"
+
+    @property
+    def plane_walls(self) -> bool:
+        return self.periodic
+
+
+@dataclass(frozen=True)
+class Hopper(OpeningWalls, Geometry):
+    """Two walls opening upward at ``half_angle_deg`` from the bottom opening W0 = ``width``
+    (the paper's section "Density waves in hoppers")."""
+
+    kind: ClassVar[str] = "hopper"
+    width_name: ClassVar[str] = "bottom opening"
 
     @property
     def label(self) -> str:

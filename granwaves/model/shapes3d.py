@@ -26,7 +26,7 @@ from typing import ClassVar
 import numpy as np
 
 from granwaves.errors import InputError
-from granwaves.geometry import GEOMETRIES, Geometry
+from granwaves.geometry import GEOMETRIES, Geometry, OpeningWalls, StraightWalls
 
 #: the golden angle (rad): the azimuths of the spaced start (Vogel's spiral)
 GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))
@@ -177,19 +177,10 @@ class Round(Geometry):
 
 
 @dataclass(frozen=True)
-class Pipe(Round):
+class Pipe(StraightWalls, Round):
     """A vertical cylinder of diameter D = ``width`` (Raafat, Hansen & Nagel's pipe)."""
 
     kind: ClassVar[str] = "tube"
-
-    @classmethod
-    def check_angle(cls, theta: float) -> None:
-        if theta != 0:
-            raise InputError('geometry.half_angle_deg must be 0 for a tube; use kind = "hopper"')
-
-    @property
-    def half_angle_deg(self) -> float:
-        return 0.0
 
     @property
     def label(self) -> str:
@@ -206,18 +197,12 @@ class Pipe(Round):
 
 
 @dataclass(frozen=True)
-class Cone(Round):
+class Cone(OpeningWalls, Round):
     """A conical hopper: bottom opening of diameter D0 = ``width`` at y = 0, the wall at
     ``half_angle_deg`` from the axis (its geometry only: no deck yet, see
     :meth:`check_section`)."""
 
-    half_angle: float = 0.0
     kind: ClassVar[str] = "hopper"
-
-    @classmethod
-    def check_angle(cls, theta: float) -> None:
-        if not 0 <= theta < 90:
-            raise InputError(f"geometry.half_angle_deg must be in [0, 90), got {theta}")
 
     @classmethod
     def check_section(cls, table: dict, largest_diameter: float) -> None:
@@ -230,15 +215,6 @@ class Cone(Round):
             "LAMMPS deck yet (issue 25: the cone's wall and open-bottom parking in 3-d are "
             'not built); use kind = "tube" (the pipe) or geometry.dimension = 2'
         )
-
-    @property
-    def half_angle_deg(self) -> float:
-        return self.half_angle
-
-    @classmethod
-    def from_section(cls, table: dict) -> Cone:
-        periodic = table["boundary"] == "periodic"
-        return cls(table["length"], table["width"], periodic, table["half_angle_deg"])
 
     @property
     def label(self) -> str:
