@@ -130,7 +130,7 @@ def test_quick_keeps_one_seed_three_values_and_shortens(tmp_path, tube_spec_file
         tmp_path, tube_spec_file, '"particles.density" = [1.0, 1.5, 2.0, 4.0, 8.0]'
     ).read_text()
     path = tmp_path / "s.toml"
-    path.write_text(sweep.replace('"run.steps" = 2000', '"run.steps" = 100000'))
+    path.write_text(sweep.replace('"run.steps" = 2000', '"run.steps" = 200000'))
     points = load_plan(path)
     quick = quick_points(points, ["particles.density"])
     assert len(points) == 10 and len(quick) == 3

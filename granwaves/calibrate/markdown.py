@@ -40,7 +40,7 @@ def summary_markdown(summary: dict[str, Any]) -> str:
     """The calibration's result as Markdown (written as ``summary.md``)."""
     lines = ["# Calibration", ""]
     if summary.get("quick"):
-        lines += ["*`--quick`: one seed, 1/5 of the steps, ≤ 3 values per parameter.*", ""]
+        lines += ["*`--quick`: one seed, 1/10 of the steps, ≤ 3 values per parameter.*", ""]
     lines += ["Sweeps: " + ", ".join(f"`{s}`" for s in summary.get("sweeps", [])), ""]
     if summary.get("best") is None:
         return "\n".join(lines + ["No parameter point has every target evaluated.", ""])

@@ -25,7 +25,7 @@ from granwaves.sweep.plan import Point, load_plan, point_id, swept_keys
 SEED_KEY = "particles.seed"
 #: --quick: runs shortened by this factor (durations and sample counts), <= 3 values
 #: per parameter (first, middle, last), one seed per point
-QUICK_STEPS_DIVISOR = 5
+QUICK_STEPS_DIVISOR = 10
 QUICK_MIN_SAMPLES = 100
 QUICK_MAX_VALUES = 3
 
@@ -90,7 +90,7 @@ def infer_parameters(
 
 
 def quick_points(points: list[Point], params: list[str]) -> list[Point]:
-    """``--quick``: one seed per point, <= 3 values per parameter, runs 1/5 as long."""
+    """``--quick``: one seed per point, <= 3 values per parameter, runs 1/10 as long."""
     keep_values: dict[str, set] = {}
     for k in params:
         vals = sorted({_freeze(lookup(p.spec, k)) for p in points})

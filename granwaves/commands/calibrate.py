@@ -42,7 +42,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--quick",
         action="store_true",
-        help="one seed, runs 1/5 as long, <= 3 values per parameter (a few minutes; CI)",
+        help="one seed, runs 1/10 as long, <= 3 values per parameter (a few minutes; CI)",
     )
     p.add_argument("--collect", action="store_true", help="do not run: evaluate what the runs left")
     p.add_argument(
