@@ -99,3 +99,15 @@ def test_emptied_open_hopper_has_no_wave_in_waves_and_analyze(tmp_path):
     proc = gw("analyze", d, "--json", "--no-figures")
     a = json.loads(proc.stdout)
     assert a["branches"] == [] and a["wave_speed"] is None
+
+
+def test_inferred_overlap_uses_the_runs_mass_convention():
+    """Spheres of the same radius and density are 4r/3 times heavier than discs: the
+    inferred Hertz overlap at the same impact speed is (4r/3)^(2/5) times deeper."""
+    fields = _fields(-120.0, -20.0)
+    disc = check_validity(fields, ScenarioModel.from_spec(PAPER))
+    sphere_spec = {**PAPER, "particles": {**PAPER["particles"], "mass": "sphere"}}
+    sphere = check_validity(fields, ScenarioModel.from_spec(sphere_spec))
+    ratio = (4.0 * 0.1 / 3.0) ** 0.4
+    assert sphere.impact_speed == disc.impact_speed
+    assert sphere.max_overlap == pytest.approx(disc.max_overlap * ratio, rel=1e-12)

@@ -14,7 +14,8 @@ made before it existed; the result says "inferred"): the Hertz overlap at the im
 speeds the fields show, as follows.
 
 The paper's normal law ``F = kn delta^1.5 + ...`` (eq. ``eq:fnormal``) is a small-strain
-contact law. Two discs of effective mass ``m_eff = m / 2`` meeting at relative speed v
+contact law. Two particles of effective mass ``m_eff = m / 2`` (the run's own mass,
+``particles.mass``: discs ``rho pi r^2``, spheres ``4/3 rho pi r^3``) meeting at relative speed v
 compress, in the undamped limit (energy conservation of ``m_eff delta'' = -kn
 delta^1.5``), to
 
@@ -171,13 +172,12 @@ def check_validity(
     r = float(scenario.particles.radius_mean)
     if scenario.material_law is not None:  # Hertz-Mindlin: kn of 4/3 E* at the mean pair
         kn = scenario.material_law.equivalent_kn(r / 2.0)
-    rho = float(scenario.particles.density)
     # with a recorded wall overlap (fallback), the record replaces the container term,
     # which took |v_y| as an impact speed whenever wall.mu > 0 (a factor 50 too high for
     # free-falling tubes, issue 21)
     container = 0.0 if fallback else container_speed(fields, scenario)
     v = max(impact_speed(fields), container)
-    m_eff = 0.5 * rho * math.pi * r * r
+    m_eff = 0.5 * scenario.particles.mean_mass
     delta = hertz_overlap(kn, m_eff, v, scenario.contact.normal)
     frac = delta / (2.0 * r)
     if frac > MAX_OVERLAP_FRACTION:
