@@ -102,7 +102,7 @@ def test_emptied_open_hopper_has_no_wave_in_waves_and_analyze(tmp_path):
 
 
 def test_inferred_overlap_uses_the_runs_mass_convention():
-    """Spheres of the same radius and density are 4r/3 times heavier than discs: the
+    """Spheres of the same radius and density weigh 4r/3 times a disc (cgs): the
     inferred Hertz overlap at the same impact speed is (4r/3)^(2/5) times deeper."""
     fields = _fields(-120.0, -20.0)
     disc = check_validity(fields, ScenarioModel.from_spec(PAPER))
