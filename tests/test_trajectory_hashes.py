@@ -125,9 +125,12 @@ HASHES: dict[tuple[str, str], dict[str, str]] = {
         "bins.chunk": "b49900473d1a8226bcdbe41be4e40b9d041fd43ab08b43f52936e3eccbfe4463",
         "outflow.dat": "b1b70d7abfa1c9ef7dc3cb426823e01b311ca75fbd972e130d0a250cf6ec02b3",
     },
+    # changed on purpose (session 9): the paper's law's discs rotate with a disc's inertia
+    # (fix nve/sphere disc, I = m r^2 / 2), no longer a sphere's 2/5 m r^2
+    # (tests/test_rotation_inertia.py)
     ("rotation_tube", "lammps"): {
-        "dump": "49711aa7f3a364a846ae26895659179640235ab2fc5998a409909382bbfb3502",
-        "bins.chunk": "cfc3bdb6bedd704ca0f6ae3b86311fc91aba0e01c12c887a7343c6f0286489d5",
+        "dump": "57e516e36c18839f5c9c27dbffcc7cf738d6c09fa1071e98bb5409b7f1a33750",
+        "bins.chunk": "45e3f8b80358e42966bc465c5b41d4a7df41bb61cce0f61c58776b60755d954f",
     },
     ("tube", "numpy"): {
         "dump": "c65e21eced40a327d64af6179fcf0cc414c119b99734fd953b8242ab45b2629f",

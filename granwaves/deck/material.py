@@ -46,11 +46,12 @@ def material_block(model: DeckModel) -> str:
 
 
 def integrator(model: DeckModel) -> str:
-    """``fix integrate all ...``: nve, or nve/sphere when the deck rotates; the material
-    law's discs (particles.mass = "disc") rotate with a disc's inertia m r^2 / 2."""
+    """``fix integrate all ...``: nve, or nve/sphere when the deck rotates; discs
+    (particles.mass = "disc", 2-d) rotate with a disc's inertia m r^2 / 2
+    (``nve/sphere disc``), under either contact law."""
     if not model.run.rotation:
         return "nve"
-    if model.material is not None and model.particles.mass_convention == "disc":
+    if model.particles.mass_convention == "disc" and model.geometry.dimension == 2:
         return "nve/sphere disc"
     return "nve/sphere"
 

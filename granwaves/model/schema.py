@@ -194,7 +194,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "c_pair_virial[1], [2], [4]: xx, yy, xy) for the coarse-grained contact stress "
             "(granwaves analyze --cg); adds no neighbour list: the same trajectory",
         ),
-        "rotation": Key(False, "", "integrate disc rotation (fix nve/sphere); off: fix nve"),
+        "rotation": Key(
+            False,
+            "",
+            "integrate rotation (fix nve/sphere; 2-d discs: nve/sphere disc); off: fix nve",
+        ),
         "integrator": Key(
             "verlet",
             "",
