@@ -224,6 +224,9 @@ class Parking:
     outflow_fix: str = "outflow"
     outflow_values: tuple[str, ...] = ("v_n_in", "v_n_out")
     file: str = OUTFLOW_FILE
+    #: 3-d: the slots of a row also run along z, ``zcols`` of them from ``z0``
+    z0: float = 0.0
+    zcols: int = 1
 
     @classmethod
     def layout(cls, geom: Geometry, packing: Packing) -> Parking:

@@ -20,6 +20,7 @@ per class, whose per-atom forces are summed into ``v_wall_fx`` / ``v_wall_fy``.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -211,21 +212,35 @@ def _sum(classes: list[ContactClass], column: int, fixes: tuple[str, ...]) -> st
 
 
 def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, str]:
-    """The places of flow.lmp that the geometry's recipe (``Geometry.wall_template``) fills:
-    walls that need nothing more than their fixes (the periodic tube), or the half-planes
-    with the periodic hopper's lid and the open bottom's parking."""
+    """The places of flow.lmp that the geometry's recipe (``Geometry.wall_template``) fills.
+
+    The recipe says what it needs by its sections: every recipe has ``walls`` (given the
+    class fixes and the per-atom wall force summed over them, one ``sum_f<axis>`` per
+    coordinate of the geometry); a ``sums`` section is used only when the force is not a
+    single fix's own array (the periodic tube); an ``outflow`` section marks the recipe of
+    a bounded geometry with a lid and an open bottom (the hopper's, the cone's): its
+    parking parameters, its lid fixes (the ids its ``lid_fix`` section names) and the
+    lines it adds to the system, the boundary and the thermo output."""
     geom, recipe = model.geometry, model.geometry.wall_template
+    sections = templates.sections(recipe)
     numbers = {name: _num(value) for name, value in geom.deck_parameters().items()}
 
     def part(name: str, values: dict | None = None) -> str:
         return templates.section(recipe, name, values)
+
+    def sums_of(fixes: tuple[str, ...], prefix: str) -> dict[str, str]:
+        axes = enumerate(geom.coordinates, start=2)  # f_<fix>[1] is the contact flag
+        return {f"{prefix}_f{a}": _sum(classes, k, fixes) for k, a in axes}
 
     fixes = "\n".join(
         part("fix", {"fix": f"walls{c.suffix}", "group": c.group, "model": _wall_model(model, c)})
         for c in classes
     )
     fx, fy = model.walls.force_columns
-    sums = {"sum_fx": _sum(classes, 2, ("walls",)), "sum_fy": _sum(classes, 3, ("walls",))}
+    sums = sums_of(("walls",), "sum")
+    walls_values = {"fixes": fixes, **sums}
+    if "sums" in sections:
+        walls_values["sums"] = "" if fx.startswith("f_") else part("sums", sums)
     values = {
         "title": part("title"),
         "axes": part("axes"),
@@ -238,23 +253,11 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
             else "wall_fx, wall_fy = wall force on each disc"
         ),
     }
-    if model.walls.style == "cylinder":  # the 3-d pipe: its wall force's three components
-        sums["sum_fz"] = _sum(classes, 4, ("walls",))
+    if "outflow" not in sections:  # walls only: the periodic tube, the pipe
         values.update(
             parameters=part("parameters", numbers),
             system_note="",
-            walls=part("walls", {"fixes": fixes, **sums}).rstrip("\n"),
-            boundary="",
-            outflow="",
-            thermo="",
-        )
-        return values
-    if model.walls.style != "halfplanes":
-        walls_sums = "" if fx.startswith("f_") else part("sums", sums)
-        values.update(
-            parameters=part("parameters", numbers),
-            system_note="",
-            walls=part("walls", {"fixes": fixes, "sums": walls_sums}).rstrip("\n"),
+            walls=part("walls", walls_values).rstrip("\n"),
             boundary="",
             outflow="",
             thermo="",
@@ -263,32 +266,24 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
     park = model.parking
     if park is None:
         extra = {"y_out": _num(geom.length), "park_x0": "0.0", "park_y0": "0.0"}
-        extra.update(park_pitch="0.0", park_cols=1)
+        extra.update(park_pitch="0.0", park_cols=1, park_z0="0.0", park_zcols=1)
     else:
         extra = {"y_out": _num(park.y_out), "park_x0": _num(park.x0)}
         extra.update(park_y0=_num(park.y0), park_pitch=_num(park.pitch), park_cols=park.cols)
+        extra.update(park_z0=_num(park.z0), park_zcols=park.zcols)
     extra.update(numbers, open=0 if park is None else 1)
-    lid = ("walls", "lid_left", "lid_right")
+    lid = ("walls", *re.findall(r"\bfix (\w+)@\{suffix\}", sections["lid_fix"]))
     lid_fixes = "\n".join(
         part("lid_fix", {"suffix": c.suffix, "group": c.group, "model": _wall_model(model, c)})
         for c in classes
     )
-    walls = part(
-        "walls",
-        {
-            "fixes": fixes,
-            "lid_fixes": lid_fixes,
-            "lid_sum_fx": _sum(classes, 2, lid),
-            "lid_sum_fy": _sum(classes, 3, lid),
-            **sums,
-        },
-    )
+    walls_values.update(lid_fixes=lid_fixes, **sums_of(lid, "lid_sum"))
     values.update(
         parameters=part("parameters", extra),
-        system_note=templates.sections(recipe)["system"],
-        walls=walls,
-        boundary=templates.sections(recipe)["boundary"],
-        outflow=templates.sections(recipe)["outflow"],
+        system_note=sections["system"],
+        walls=part("walls", walls_values),
+        boundary=sections["boundary"],
+        outflow=sections["outflow"],
         thermo="v_n_in ",
     )
     return values
