@@ -109,10 +109,12 @@ def spaced_positions(
     :func:`relax_overlaps`; the y spacing is then only nearly equal (the largest
     shift from y_i is reported by :func:`max_y_shift`). ``by_area`` (the pour of a
     settled start, :mod:`granwaves.pour`): y at equal steps of the area below instead,
-    the same in a tube, sparser at a hopper's narrow bottom.
+    the same in a tube, sparser at a hopper's narrow bottom; a 3-d cone's spaced start
+    is always at equal steps of the volume below (equal heights would pack its narrow
+    bottom far denser than its top).
     """
     n = len(radii)
-    if by_area and geom.tan_theta > 0:
+    if (by_area or geom.dimension == 3) and geom.tan_theta > 0:
         ys = area_heights(geom, n)
     else:
         ys = (np.arange(n) + 0.5) * geom.length / n

@@ -49,6 +49,9 @@ def pour_geometry(geom: Geometry, radii: np.ndarray) -> Geometry:
 
 def area_heights(geom: Geometry, n: int) -> np.ndarray:
     """The heights of n discs at equal steps of the area below them: y_i solves
-    W0 y + tan(theta) y^2 = (i + 1/2) A / N (for a tube: (i + 1/2) L / N)."""
+    W0 y + tan(theta) y^2 = (i + 1/2) A / N (for a tube: (i + 1/2) L / N); in a 3-d
+    cone at equal steps of the volume below them (``Cone.height_of_volume``)."""
     h = geom.length
+    if geom.dimension == 3:
+        return geom.height_of_volume((np.arange(n) + 0.5) / n * geom.area)
     return height_of_area(geom, (np.arange(n) + 0.5) / n * h * (geom.width + h * geom.tan_theta))

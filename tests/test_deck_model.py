@@ -26,14 +26,18 @@ WORKFLOWS = Path(__file__).resolve().parent.parent / "workflows"
 
 def _deck_shape(spec: dict) -> str:
     """What decides a deck's structure: every key but the seed, the start's agitation, the
-    density and the time step it sets (run.dt_from_contact: dt, steps, sample_every), which
-    change numbers in the deck, never its commands or layout."""
+    density, the width (the Beverloo sweeps' openings) and the time step it sets
+    (run.dt_from_contact: dt, steps, sample_every), which change numbers in the deck,
+    never its commands or layout."""
     import json
 
     p = {k: v for k, v in spec["particles"].items() if k not in ("seed", "init_velocity_sd")}
     p.pop("density")
     run = {k: v for k, v in spec["run"].items() if k not in ("dt", "steps", "sample_every")}
-    return json.dumps({**spec, "particles": p, "run": run}, sort_keys=True, default=str)
+    g = {k: v for k, v in spec["geometry"].items() if k != "width"}
+    return json.dumps(
+        {**spec, "geometry": g, "particles": p, "run": run}, sort_keys=True, default=str
+    )
 
 
 def _specs():

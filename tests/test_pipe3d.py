@@ -145,7 +145,7 @@ def test_pipe_and_cone_volumes_and_starts():
         (["--set", "run.radius_classes=2"], "run.radius_classes >= 1 is not available"),
         (
             ["--set", 'geometry.kind="hopper"', "--set", "geometry.half_angle_deg=10.0"],
-            'geometry.kind = "hopper" with geometry.dimension = 3 (a conical hopper) has no',
+            'geometry.boundary = "periodic" is not available with geometry.kind = "hopper"',
         ),
     ],
 )

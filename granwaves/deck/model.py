@@ -147,7 +147,8 @@ class Walls:
     ``fixes``: every wall fix as (id, atom type of its group, None = all discs)."""
 
     # "xplane" (the periodic tube) | "halfplanes" (bounded, inclined or open) | "cylinder"
-    # (the 3-d pipe of diameter ``width``, walls_cylinder.lmp)
+    # (the 3-d pipe of diameter ``width``, walls_cylinder.lmp) | "cone" (the 3-d hopper of
+    # opening ``width`` and ``half_angle``, walls_cone.lmp)
     style: str
     lo: float = 0.0
     hi: float = 0.0
@@ -239,6 +240,10 @@ class Parking:
         y_out = 2.0 * geom.length
         x0 = float(lo) + 0.5 * ((float(hi) - float(lo)) - (cols - 1) * pitch)
         y0 = y_out + pitch
+        if geom.dimension == 3:  # layers of cols x cols slots over the round top
+            rows = max(1, -(-packing.count // (cols * cols)))
+            box_top = y0 + (rows - 1 + PARK_TOP_ROWS) * pitch
+            return cls(y_out, x0, y0, pitch, cols, rows, box_top, z0=x0, zcols=cols)
         box_top = y0 + (rows - 1 + PARK_TOP_ROWS) * pitch
         return cls(y_out, x0, y0, pitch, cols, rows, box_top)
 
@@ -352,10 +357,15 @@ def build_model(scenario: ScenarioModel, packing: Packing) -> DeckModel:
     fixes: tuple[tuple[str, int | None], ...] = (("walls", None),)
     if classes is not None:
         fixes = tuple((f"walls_{t}", t) for t in range(1, classes.k + 1))
-    if geom.dimension == 3:  # the pipe: a region cylinder, the box's bins (the tube's)
-        walls = Walls("cylinder", width=lammps_number(geom.width), fixes=fixes)
-        bins = Bins(nbins, 0.0, "lower", None, "mixed", ("vy", "v_wall_fy", "mass"))
-        tube = True
+    if geom.dimension == 3:  # a round wall: the pipe's region cylinder, the cone's cone
+        angle = lammps_number(geom.half_angle_deg)
+        walls = Walls(geom.wall_style, width=lammps_number(geom.width), half_angle=angle)
+        walls = replace(walls, fixes=fixes)
+        tube = angle == 0  # the pipe: the box's bins (the tube's); the cone: [0, L)
+        length = lammps_number(geom.length)
+        bins = Bins(nbins, length, "0.0", (0.0, length), "yes", ("vy", "v_wall_fy", "mass"))
+        if tube:
+            bins = Bins(nbins, 0.0, "lower", None, "mixed", ("vy", "v_wall_fy", "mass"))
     elif tube:
         walls = Walls("xplane", lo=0.0, hi=lammps_number(geom.width), fixes=fixes)
         bins = Bins(nbins, 0.0, "lower", None, "mixed", ("vy", walls.force_columns[1], "mass"))

@@ -22,20 +22,9 @@ from granwaves.deck.model import LAMMPS_MASS_KEYWORD, Bins, Box, Dump, Parking, 
 from granwaves.errors import RunFailed
 from granwaves.normal_law import NORMAL_LAWS
 
-_AVE_CHUNK_KEYWORDS = {
-    "norm",
-    "ave",
-    "bias",
-    "adof",
-    "cdof",
-    "file",
-    "overwrite",
-    "format",
-    "title1",
-    "title2",
-    "title3",
-    "discard",
-}
+_AVE_CHUNK_KEYWORDS = set(
+    "norm ave bias adof cdof file overwrite format title1 title2 title3 discard".split()
+)
 
 
 # ---- radius classes: per-type coefficients --------------------------------------
@@ -230,6 +219,8 @@ class OpenBottomRule:
     y0: float
     pitch: float
     cols: int
+    z0: float = 0.0  # 3-d: the slots also run along z (zcols of them)
+    zcols: int = 1
 
 
 @dataclass(frozen=True)
@@ -238,7 +229,7 @@ class DeckOutputs:
 
     boundary: str  # e.g. "ff pp pp" (dump header)
     wall_fix: str  # id of the fix wall/gran(/region) whose per-atom array is f_<id>[k]
-    walls: tuple  # ("xplane", lo, hi), ("halfplanes", width, half_angle), ("cylinder", D)
+    walls: tuple  # ("xplane", lo, hi), ("halfplanes" | "cone", width, half_angle), ("cylinder", D)
     lid: bool  # the periodic hopper's block-region lid over the shoulders
     chunk_rule: ChunkRule
     chunk_fix: str
@@ -282,6 +273,9 @@ class DeckOutputs:
         elif re.search(r"\bregion\s+pipe\b", wall_words):  # walls_cylinder.lmp, along y
             find(r"^region\s+pipe\s+cylinder\s+y\s+(\S+\s+){3}INF\s+INF\b", "pipe cylinder")
             walls = ("cylinder", float(var["diameter"]))
+        elif re.search(r"\bregion\s+cone\b", wall_words):  # walls_cone.lmp, along y
+            find(r"^region\s+cone\s+cone\s+y\s.*\s0\.0\s+\$\{y_out\}\s+open 1 open 2", "cone")
+            walls = ("cone", float(var["diameter"]), float(var["half_angle"]))
         else:
             # hopper.lmp: region plane half-planes through (0, 0) and (W0, 0) with normals
             # (cos t, sin t) and (-cos t, sin t), t = half_angle * PI / 180
@@ -360,7 +354,7 @@ class DeckOutputs:
         park = outflow = None
         if var.get("open") == "1":
             if not any(
-                re.match(r"^if\s.*fix\s+park\s+all\s+set\s+1\s+0\s+region\s+gone", ln)
+                re.match(r"^(if\s.*)?fix\s+park\s+all\s+set\s+1\s+0\s+region\s+gone", ln)
                 for ln in lines
             ):
                 raise RunFailed("deck.lmp: an open bottom without the parking fix")
@@ -370,6 +364,8 @@ class DeckOutputs:
                 y0=float(var["park_y0"]),
                 pitch=float(var["park_pitch"]),
                 cols=int(var["park_cols"]),
+                z0=float(var.get("park_z0", 0.0)),
+                zcols=int(var.get("park_zcols", 1)),
             )
             o = find(
                 r'fix\s+(\S+)\s+all\s+ave/time\s+\S+\s+1\s+\S+\s+(.*?)\s+file\s+(\S+?)"?$',
@@ -418,7 +414,7 @@ class ParsedDeck:
     walls: Walls
     bins: Bins
     dump: Dump | None
-    parking: tuple[float, float, float, float, int] | None  # y_out, x0, y0, pitch, cols
+    parking: tuple | None  # y_out, x0, y0, pitch, cols, z0, zcols
     types: np.ndarray
     pair_k_N: tuple[tuple[float, ...], ...] | None
     wall_k_N: tuple[float, ...] | None
@@ -448,6 +444,8 @@ def parse(input_text: str, data_text: str) -> ParsedDeck:
         walls = Walls("xplane", lo=out.walls[1], hi=out.walls[2], fixes=out.wall_fixes)
     elif out.walls[0] == "cylinder":
         walls = Walls("cylinder", width=out.walls[1], fixes=out.wall_fixes)
+    elif out.walls[0] == "cone":
+        walls = Walls("cone", width=out.walls[1], half_angle=out.walls[2], fixes=out.wall_fixes)
     else:
         width, angle, fixes = out.walls[1], out.walls[2], out.wall_fixes
         walls = Walls("halfplanes", width=width, half_angle=angle, lid=out.lid, fixes=fixes)
@@ -477,7 +475,7 @@ def parse(input_text: str, data_text: str) -> ParsedDeck:
     park = None
     if out.park is not None:
         p = out.park
-        park = (p.y_out, p.x0, p.y0, p.pitch, p.cols)
+        park = (p.y_out, p.x0, p.y0, p.pitch, p.cols, p.z0, p.zcols)
     return ParsedDeck(
         box=Box(box["x"], box["y"], box["z"], out.boundary),
         walls=walls,
@@ -492,9 +490,9 @@ def parse(input_text: str, data_text: str) -> ParsedDeck:
     )
 
 
-def parking_of(model_parking: Parking | None) -> tuple[float, float, float, float, int] | None:
+def parking_of(model_parking: Parking | None) -> tuple | None:
     """The model's parking rule in the terms :func:`parse` reads back."""
     if model_parking is None:
         return None
     p = model_parking
-    return (p.y_out, p.x0, p.y0, p.pitch, p.cols)
+    return (p.y_out, p.x0, p.y0, p.pitch, p.cols, p.z0, p.zcols)

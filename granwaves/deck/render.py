@@ -218,9 +218,10 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
     class fixes and the per-atom wall force summed over them, one ``sum_f<axis>`` per
     coordinate of the geometry); a ``sums`` section is used only when the force is not a
     single fix's own array (the periodic tube); an ``outflow`` section marks the recipe of
-    a bounded geometry with a lid and an open bottom (the hopper's, the cone's): its
-    parking parameters, its lid fixes (the ids its ``lid_fix`` section names) and the
-    lines it adds to the system, the boundary and the thermo output."""
+    a bounded geometry with an open bottom (the hopper's, the cone's): its parking
+    parameters and the lines it adds to the system, the boundary and the thermo output,
+    and, with a ``lid_fix`` section, the lid's fixes (the ids that section names) whose
+    forces join the sums (the periodic 2-d hopper)."""
     geom, recipe = model.geometry, model.geometry.wall_template
     sections = templates.sections(recipe)
     numbers = {name: _num(value) for name, value in geom.deck_parameters().items()}
@@ -272,12 +273,13 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
         extra.update(park_y0=_num(park.y0), park_pitch=_num(park.pitch), park_cols=park.cols)
         extra.update(park_z0=_num(park.z0), park_zcols=park.zcols)
     extra.update(numbers, open=0 if park is None else 1)
-    lid = ("walls", *re.findall(r"\bfix (\w+)@\{suffix\}", sections["lid_fix"]))
-    lid_fixes = "\n".join(
-        part("lid_fix", {"suffix": c.suffix, "group": c.group, "model": _wall_model(model, c)})
-        for c in classes
-    )
-    walls_values.update(lid_fixes=lid_fixes, **sums_of(lid, "lid_sum"))
+    if "lid_fix" in sections:  # the periodic 2-d hopper's lid over its shoulders
+        lid = ("walls", *re.findall(r"\bfix (\w+)@\{suffix\}", sections["lid_fix"]))
+        lid_fixes = "\n".join(
+            part("lid_fix", {"suffix": c.suffix, "group": c.group, "model": _wall_model(model, c)})
+            for c in classes
+        )
+        walls_values.update(lid_fixes=lid_fixes, **sums_of(lid, "lid_sum"))
     values.update(
         parameters=part("parameters", extra),
         system_note=sections["system"],

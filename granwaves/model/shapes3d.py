@@ -5,8 +5,8 @@ The pipe (``geometry.kind = "tube"``, ``geometry.dimension = 3``) is the cylinde
 diameter D = ``geometry.width`` about the line x = z = D/2 (so x and z span [0, D], as
 the 2-d tube's x spans [0, W]). The cone (``kind = "hopper"``) has its bottom opening of
 diameter D0 = ``geometry.width`` at y = 0 and the wall radius R(y) = D0/2 + y tan(theta)
-about the same line x = z = D0/2: its shape is here, its deck is not built yet (a
-scenario of it is refused, :meth:`Cone.check_section`). Positions are (N, 3) arrays
+about the same line x = z = D0/2, open at the bottom (its deck: ``walls_cone.lmp``;
+a periodic cone is refused, :meth:`Cone.check_section`). Positions are (N, 3) arrays
 (x, y, z); the fields' "area" of a bin is its volume, so count / area is a number
 density and ``mass / (density area)`` the packing fraction of spheres of
 ``particles.mass = "sphere"``.
@@ -42,6 +42,8 @@ class Round(Geometry):
     lammps_boundary: ClassVar[str] = "f p f"
     space_template: ClassVar[str] = "space3d.lmp"
     width_name: ClassVar[str] = "diameter"
+    #: the deck model's ``Walls.style`` (granwaves.deck.model)
+    wall_style: ClassVar[str] = ""
 
     @property
     def centre(self) -> float:
@@ -181,6 +183,7 @@ class Pipe(StraightWalls, Round):
     """A vertical cylinder of diameter D = ``width`` (Raafat, Hansen & Nagel's pipe)."""
 
     kind: ClassVar[str] = "tube"
+    wall_style: ClassVar[str] = "cylinder"
 
     @property
     def label(self) -> str:
@@ -199,26 +202,60 @@ class Pipe(StraightWalls, Round):
 @dataclass(frozen=True)
 class Cone(OpeningWalls, Round):
     """A conical hopper: bottom opening of diameter D0 = ``width`` at y = 0, the wall at
-    ``half_angle_deg`` from the axis (its geometry only: no deck yet, see
-    :meth:`check_section`)."""
+    ``half_angle_deg`` from the axis (``walls_cone.lmp``: a region cone with open ends
+    under fix wall/gran/region, the open bottom's parking in x, y and z)."""
 
     kind: ClassVar[str] = "hopper"
+    wall_style: ClassVar[str] = "cone"
 
     @classmethod
     def check_section(cls, table: dict, largest_diameter: float) -> None:
-        """The cone's shape (volumes, starts) is here; its LAMMPS deck (a region cone with
-        open ends under fix wall/gran/region, the open bottom's parking in 3-d) is not
-        built yet, so a scenario of it is refused naming the keys."""
+        """The cone's bottom is open: a periodic cone (the 2-d hopper's re-feed through
+        its seam) needs a lid over the top's shoulders with a rim at the opening's radius,
+        which this deck does not build, so it is refused naming the key."""
         super().check_section(table, largest_diameter)
-        raise InputError(
-            'geometry.kind = "hopper" with geometry.dimension = 3 (a conical hopper) has no '
-            "LAMMPS deck yet (issue 25: the cone's wall and open-bottom parking in 3-d are "
-            'not built); use kind = "tube" (the pipe) or geometry.dimension = 2'
-        )
+        if table["boundary"] == "periodic":
+            raise InputError(
+                'geometry.boundary = "periodic" is not available with geometry.kind = '
+                '"hopper" and geometry.dimension = 3 (a conical hopper: its periodic '
+                "re-feed needs a lid over the top's shoulders, not built); use "
+                'geometry.boundary = "open" (the discharge)'
+            )
 
     @property
     def label(self) -> str:
         return f"cone {self.half_angle_deg:g} deg"
+
+    @property
+    def wall_template(self) -> str:
+        return "walls_cone.lmp"
+
+    def wall_r_eff(self, radius: float) -> float:
+        """LAMMPS's R_eff at the cone's wall, mapped at the opening: region cone gives its
+        inside the contact radius -2 R(y) at the contact's height, and at the opening
+        R_eff = r D0 / (D0 - r) (walls_cone.lmp says what this means higher up)."""
+        return radius * self.width / (self.width - radius)
+
+    def wall_distance(self, x: np.ndarray) -> np.ndarray:
+        """Signed distance of points (N, 3) from the wall, positive inside, as region cone
+        measures it: to the nearest point of the generator from the rim (D0/2, 0) up
+        (the deck continues it above L), so below the rim's normal it is the distance to
+        the rim itself (the perpendicular (R(y) - rho) cos(theta) elsewhere)."""
+        rho, y = self.radial(x), x[:, 1]
+        r0, h = 0.5 * self.width, self.length
+        dr, dy = h * self.tan_theta, h  # the generator's direction (dr, dy)
+        s = np.maximum(((rho - r0) * dr + y * dy) / (dr * dr + dy * dy), 0.0)
+        dist = np.hypot(rho - (r0 + s * dr), y - s * dy)
+        return np.where(self.radius_at(y) >= rho, dist, -dist)
+
+    def height_of_volume(self, volume: np.ndarray | float) -> np.ndarray:
+        """The height y whose cone below holds ``volume``: pi ((R0 + t y)^3 - R0^3) / (3 t)
+        = volume (t = tan(theta); pi R0^2 y for t = 0)."""
+        r0, t = 0.5 * self.width, self.tan_theta
+        v = np.asarray(volume, dtype=float)
+        if t == 0:
+            return v / (math.pi * r0 * r0)
+        return (np.cbrt(3.0 * t * v / math.pi + r0**3) - r0) / t
 
 
 #: (``geometry.kind``, ``geometry.dimension``) -> its class

@@ -12,6 +12,7 @@ a verdict ("agrees" / "differs" with the reason) and the figures.
 * :mod:`.friction`     Fig. mdstube, the mu_wp regimes, open question (b)
 * :mod:`.regime_map`   the regime map per start and tangential law, Janssen, mu_wp = 0.6 long
 * :mod:`.hoppers`      Fig. mdhop, Table vhop, Fig. dhopper, Fig. mdohop
+* :mod:`.beverloo`     Beverloo's law: the open wedge (2-d) and cone (3-d) (issue 25)
 * :mod:`.questions`    open questions (a) and (c)
 * :mod:`.contact_law`  the paper-exact contact law
 * :mod:`.unstated`     what the paper left unstated: the calibration (issue 15)
@@ -19,6 +20,7 @@ a verdict ("agrees" / "differs" with the reason) and the figures.
 
 from __future__ import annotations
 
+from granwaves.report.beverloo import beverloo
 from granwaves.report.closures import theory_with_closures
 from granwaves.report.contact_law import paper_exact_contact
 from granwaves.report.friction import mu_wp_regimes, question_b, static_friction
@@ -40,6 +42,7 @@ STUDIES = (
     mu_wp_regimes,
     friction_map_sections,
     hopper_sections,
+    beverloo,
     question_a,
     question_b,
     question_c,
