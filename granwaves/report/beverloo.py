@@ -106,7 +106,7 @@ def beverloo(ctx: Context) -> list[Section]:
     """The 2-d wedge's and the 3-d cone's discharge rates over five openings (5-10 d)."""
     if ctx.quick:  # 35 settled discharges, about 20 slot-minutes: not in --quick
         return []
-    rows, made, texts, verdicts = [], {}, [], []
+    rows, made, texts, verdicts, shorts = [], {}, [], [], []
     commands = []
     for dim, (name, label) in STUDY.items():
         wf = run_workflow(name, ctx.out, ctx.jobs, ctx.quick)
@@ -130,6 +130,10 @@ def beverloo(ctx: Context) -> list[Section]:
             for lo, hi in OTHER_WINDOWS
             for f in [_fit(runs, d, (lo, hi))]
         )
+        ok = [r for r in runs if r.rate.usable]
+        ops = sorted({r.opening for r in ok})
+        means = [np.mean([r.rate.rate for r in ok if r.opening == op]) for op in ops]
+        raw = float(np.polyfit(np.log(ops), np.log(means), 1)[0])  # W ~ D0^n, k = 0
         unusable = sum(not r.rate.usable for r in runs)
         unsteady = sum(r.rate.usable and not r.rate.steady for r in runs)
         texts.append(
@@ -138,7 +142,12 @@ def beverloo(ctx: Context) -> list[Section]:
             f"z = {z:.1f}); at n = {EXPONENT[dim]:g}: k = {fixed.k:.2f} ± {fixed.k_err:.2f}, "
             f"C = {c:.2f} (rho_b = {rho_b:.3g}), chi2 = {fixed.chi2:.1f}/{fixed.dof}; "
             f"{free.runs} runs ({unusable} clogged or unmeasured, {unsteady} unsteady), seed "
-            f"scatter {100 * free.scatter:.1f} %; other windows (fraction out) {others}"
+            f"scatter {100 * free.scatter:.1f} %; other windows (fraction out) {others}; "
+            f"a power of D0 alone (k = 0): n = {raw:.2f}"
+        )
+        shorts.append(
+            f"{label} n = {free.exponent:.2f} ± {free.exponent_err:.2f} against "
+            f"{EXPONENT[dim]:g} (z = {z:.1f}), at Beverloo's n chi2 = {fixed.chi2:.1f}/{fixed.dof}"
         )
         for op in sorted({r.opening for r in runs}):
             at = [r.rate for r in runs if r.opening == op and r.rate.usable]
@@ -159,10 +168,13 @@ def beverloo(ctx: Context) -> list[Section]:
     figs = [_figure(ctx, made)]
     verdict = "agrees" if all(verdicts) else "differs"
     why = (
-        "the free fits' exponents are Beverloo's within two standard errors (seed scatter)"
-        if verdict == "agrees"
-        else "a free fit's exponent is more than two standard errors from Beverloo's: "
-        + "; ".join(t.split(";")[0] for t, ok in zip(texts, verdicts, strict=True) if not ok)
+        "; ".join(shorts)
+        + " (errors: the seeds' scatter). The rate is the outflow's slope while 10-50 % "
+        "of the particles have left, fixed before the runs; the exponent moves with that "
+        "window (shown): a window-dependent n means the discharges are not steady long "
+        "enough at the large openings (their start-up after the floor goes is a few "
+        "sqrt(D0/g), and they empty soon after), and over a factor 2 in D0 the exponent "
+        "and k trade off. A steady window needs longer discharges (more particles)."
     )
     return [
         Section(
