@@ -23,6 +23,7 @@ import numpy as np
 from granwaves import __version__
 from granwaves.bins_follower import BinsFollower
 from granwaves.binsfile import fields_from_chunks
+from granwaves.checkpoint import remove_checkpoints, save_start
 from granwaves.engines import get_engine
 from granwaves.engines.start import Start, make_start
 from granwaves.errors import InputError, RunFailed
@@ -183,6 +184,7 @@ def run_scenario(
     run.claim(manifest["spec_hash"], overwrite)
     run.path.mkdir(parents=True, exist_ok=True)
     run.clear_stale_outputs()
+    remove_checkpoints(run.path)  # an earlier run's: this run starts from step 0
     run.start(manifest)
     t0 = time.perf_counter()
     try:
@@ -211,6 +213,8 @@ def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> di
         run.manifest["settled"] = start.settled
         if start.settle_log is not None and start.settle_log.exists():
             run.write_text("settle.log", start.settle_log.read_text())
+    if start.scenario.run.checkpoint_every > 0:  # a resume's deck model is built from it
+        save_start(run.path, start.packing)
     update, close = _progress_bar(start.scenario.run.steps, quiet)
     beside = BesideTheRun(run.bins, pictures=plot)
     try:
@@ -218,7 +222,14 @@ def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> di
     finally:
         close()
         parsed = beside.finish()
-    fields = fields_from_chunks(run.bins, prepared.scenario, parsed)
+    return finish_run(run, prepared.scenario, result, parsed, plot)
+
+
+def finish_run(run: RunDir, scenario: ScenarioModel, result, parsed, plot: bool) -> dict:
+    """After the engine: the fields, the pictures, the manifest's facts and status ``ok``
+    (a run's and a resumed run's: :mod:`granwaves.resume`); ``parsed``: the bins read
+    beside the run, or None (read the file)."""
+    fields = fields_from_chunks(run.bins, scenario, parsed)
     saving = Concurrently(fields.save, run.fields)  # zlib lets go: the pictures meanwhile
     try:
         run.manifest["versions"].update(result.versions)
@@ -239,7 +250,9 @@ def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> di
         saving.wait()
     facts["mean_vy"] = fields_mean_vy(fields)  # the sweep's table reads it here, not the npz
     facts[HASHES_KEY] = output_hashes(run.path)  # what this manifest vouches for
-    return run.finish(**facts)
+    manifest = run.finish(**facts)
+    remove_checkpoints(run.path)  # a finished run needs none
+    return manifest
 
 
 def draw_pictures(directory: Path, fields) -> list[str]:

@@ -238,6 +238,12 @@ def validate(spec: dict[str, dict[str, Any]]) -> None:
             f"run.overlap_every must be 0 (once per sample) or a divisor of "
             f"run.sample_every={run['sample_every']}, got {k}"
         )
+    k = run["checkpoint_every"]
+    if k < 0 or (k > 0 and k % run["sample_every"]):
+        raise InputError(
+            f"run.checkpoint_every must be 0 (no checkpoints) or a multiple of "
+            f"run.sample_every={run['sample_every']}, got {k}"
+        )
     if run["bin_height"] > g["length"]:
         raise InputError(
             f"run.bin_height={run['bin_height']} is larger than geometry.length={g['length']}"
@@ -330,6 +336,7 @@ HASH_NEUTRAL_DEFAULTS = {
     ("run", "overlap_every"): 0,
     ("run", "overlap_record"): "bound",  # issue 21: the exact LAMMPS record
     ("run", "dump_stress"): False,  # issue 26: the pair virial in the dump
+    ("run", "checkpoint_every"): 0,  # issue 25 item 9: checkpoints, off
     ("contact", "model"): "paper",  # issue 25: the material law
     **{("material", k): v for k, v in DEFAULTS["material"].items()},
     ("geometry", "dimension"): 2,  # issue 25: 3-d pipes and cones

@@ -17,7 +17,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     # lazy: granwaves.scenario +110 ms at import (bench_imports.py)
     from granwaves.scenario import add_set_option
 
-    p.add_argument("spec", help="scenario file (TOML); see workflows/tube.toml")
+    p.add_argument(
+        "spec",
+        nargs="?",
+        help="scenario file (TOML); see workflows/tube.toml (with --resume: optional, "
+        "checked against the run's)",
+    )
+    p.add_argument(
+        "--resume",
+        metavar="DIR",
+        help="continue the killed or timed-out run in DIR from its last checkpoint "
+        "(run.checkpoint_every > 0)",
+    )
     p.add_argument("-o", "--output", help="run directory (default: runs/<spec name>)")
     p.add_argument("--engine", default="lammps", help="lammps (default), numpy or liggghts")
     add_set_option(p)
@@ -64,9 +75,14 @@ def _run(args: argparse.Namespace) -> int:
     from granwaves.api import load_scenario
     from granwaves.api import run as run_api
     from granwaves.engines.lammps_engine import check_ranks
+    from granwaves.errors import InputError
     from granwaves.scenario import parse_set
 
     check_ranks(args.np, args.oversubscribe)  # before the scenario is even read
+    if args.resume is not None:
+        return _resume(args)
+    if args.spec is None:
+        raise InputError("granwaves run needs a scenario file SPEC (or --resume DIR)")
     overrides = dict(parse_set(a) for a in args.sets)
     scenario = load_scenario(args.spec, overrides, origin="--set")
     out = Path(args.output) if args.output else Path("runs") / Path(args.spec).stem
@@ -88,5 +104,37 @@ def _run(args: argparse.Namespace) -> int:
         sys.stderr.write(
             f"granwaves run: {manifest['steps']} steps in {manifest['wall_s']:.2f} s "
             f"({rate:,.0f} steps/s) with {manifest['engine']} -> {out}\n"
+        )
+    return 0
+
+
+def _resume(args: argparse.Namespace) -> int:
+    """``granwaves run [SPEC] --resume DIR``: :func:`granwaves.resume.resume_run`."""
+    # lazy: granwaves.api +216 ms, granwaves.resume +0 ms more at import (bench_imports.py)
+    from granwaves.api import load_scenario
+    from granwaves.errors import InputError
+    from granwaves.resume import Finished, resume_run
+    from granwaves.scenario import parse_set
+
+    if args.output is not None or args.overwrite or args.np != 1:
+        raise InputError("--resume DIR continues DIR on one rank: drop -o, --overwrite, --np")
+    spec = None
+    if args.spec is not None or args.sets:
+        if args.spec is None:
+            raise InputError("--set with --resume needs the scenario file SPEC it changes")
+        overrides = dict(parse_set(a) for a in args.sets)
+        spec = load_scenario(args.spec, overrides, origin="--set").spec
+    try:
+        manifest = resume_run(args.resume, spec, quiet=args.quiet, plot=not args.no_plot)
+    except Finished as done:
+        sys.stderr.write(f"granwaves run: {done}\n")
+        return 0
+    if args.json:
+        print(json.dumps({"directory": str(args.resume), **manifest}))
+    else:
+        step = manifest["resumed"][-1]["from_step"]
+        sys.stderr.write(
+            f"granwaves run: resumed at step {step}, {manifest['steps']} steps in "
+            f"{manifest['wall_s']:.2f} s with {manifest['engine']} -> {args.resume}\n"
         )
     return 0

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from granwaves.checkpoint import chunks_between
 from granwaves.errors import InputError
 
 if TYPE_CHECKING:  # annotations only: this module loads without numpy
@@ -95,6 +96,8 @@ class Capabilities:
     models: tuple[str, ...] = ("paper", "hertz_mindlin")
     # gas.enabled = true: the 1-D gas (issue 27; LAMMPS through a fix external callback)
     gas: bool = True
+    # run.checkpoint_every > 0: checkpoints and granwaves run --resume (issue 25 item 9)
+    checkpoints: bool = True
 
 
 #: what each engine can do: the one table the scenario is checked against (an engine
@@ -129,6 +132,7 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
         # (its nve/sphere has no disc keyword): a wrong mapping, refused (README)
         models=("paper",),
         gas=False,
+        checkpoints=False,  # one subprocess run of the whole deck
     ),
 }
 
@@ -139,6 +143,7 @@ _NEEDS = {
     "open_bottom": ("geometry.boundary", '= "open"'),
     "dump_stress": ("run.dump_stress", "= true (the pair virial in the dump)"),
     "gas": ("gas.enabled", "= true (the 1-D gas coupled through a Python callback)"),
+    "checkpoints": ("run.checkpoint_every", "> 0 (checkpoints for granwaves run --resume)"),
     "lid": (
         "geometry.half_angle_deg",
         '> 0 with geometry.boundary = "periodic" (the top closed by a block-region lid)',
@@ -211,6 +216,14 @@ def check_capabilities(
             f"gas.enabled = true needs one rank, not --np {ranks}: its callback runs in "
             "the process of the lammps Python module"
         )
+    if scenario.run.checkpoint_every > 0 and (
+        scenario.gas.enabled or scenario.run.overlap_record == "exact"
+    ):
+        key = "gas.enabled = true" if scenario.gas.enabled else "run.overlap_record = 'exact'"
+        raise InputError(
+            f"run.checkpoint_every > 0 with {key} is not available: the state this keeps "
+            "in Python beside the engine is not in the checkpoints; set run.checkpoint_every = 0"
+        )
     if scenario.run.overlap_record == "exact":
         if not caps.exact_overlaps:
             raise InputError(
@@ -229,6 +242,7 @@ def check_capabilities(
         "lid": g.has_lid,
         "dump_stress": bool(scenario.run.dump_stress),
         "gas": bool(scenario.gas.enabled),
+        "checkpoints": scenario.run.checkpoint_every > 0,
     }
     for name, wanted in wants.items():
         if wanted and not getattr(caps, name):
@@ -257,6 +271,11 @@ class Session(ABC):  # noqa: B024 - abort() and snapshot() have defaults on purp
     def close(self) -> EngineResult:
         """End the run (files flushed and closed); what the engine reports."""
 
+    def checkpoint(self, wall_s: float) -> None:
+        """Write a checkpoint of the state now (:mod:`granwaves.checkpoint`); ``wall_s``:
+        the run's wall time so far."""
+        raise InputError(f"the {type(self).__name__} cannot write checkpoints")
+
     def __enter__(self) -> Session:
         return self
 
@@ -273,10 +292,10 @@ def chunk_size(steps: int) -> int:
     return max(1000, steps // 100)
 
 
-def chunks(steps: int) -> list[int]:
-    """The ``advance`` sizes of a whole run of ``steps`` (one, of 0 steps, for 0)."""
-    size = chunk_size(steps)
-    return [min(size, steps - done) for done in range(0, steps, size)] or [0]
+def chunks(steps: int, checkpoint_every: int = 0) -> list[int]:
+    """The ``advance`` sizes of a whole run of ``steps`` (one, of 0 steps, for 0), ending
+    on every checkpoint step (``run.checkpoint_every``; 0: none)."""
+    return chunks_between(0, steps, chunk_size(steps), checkpoint_every)
 
 
 class Engine(ABC):
@@ -337,9 +356,34 @@ class Engine(ABC):
                 session.advance(steps)
                 progress(steps)
                 return session.close()
-            done = 0
-            for n in chunks(steps):
-                session.advance(n)
-                done += n
-                progress(done)
-            return session.close()
+            return advance_all(
+                session, chunks(steps, scenario.run.checkpoint_every), scenario, progress
+            )
+
+    def resume(
+        self,
+        scenario: ScenarioModel,
+        packing: Packing,
+        directory: Path,
+        state: dict,
+        progress: Progress,
+    ) -> EngineResult:
+        """Continue the run of ``directory`` from its checkpoint ``state`` to the end."""
+        raise InputError(f"the {self.name} engine cannot resume a run")
+
+
+def advance_all(
+    session: Session, sizes: list[int], scenario: ScenarioModel, progress: Progress, wall_s=0.0
+) -> EngineResult:
+    """Advance ``session`` by ``sizes`` (a checkpoint after each one that ends on a
+    multiple of ``run.checkpoint_every`` before the end), then close it; ``wall_s``: the
+    wall time of the run before this session (a resume)."""
+    every, end = scenario.run.checkpoint_every, session.step + sum(sizes)
+    for n in sizes:
+        session.advance(n)
+        if every and session.step % every == 0 and session.step < end:
+            session.checkpoint(wall_s + getattr(session, "wall_s", 0.0))
+        progress(session.step)
+    result = session.close()
+    result.wall_s += wall_s
+    return result

@@ -22,6 +22,13 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from granwaves.checkpoint import (
+    RESUME_LOG,
+    chunks_between,
+    cut_outputs,
+    join_log,
+    join_outputs,
+)
 from granwaves.engines import lammps_worker
 from granwaves.engines.base import (
     ENGINE_CAPABILITIES,
@@ -29,15 +36,18 @@ from granwaves.engines.base import (
     EngineResult,
     Progress,
     Session,
+    chunk_size,
     chunks,
 )
 from granwaves.engines.decks import DeckCache, deck_facts
+from granwaves.engines.lammps_checkpoint import inertia_factor, resumed_setup
 from granwaves.engines.lammps_session import LammpsSession, error_line
 from granwaves.errors import InputError, RunFailed
 from granwaves.model import ScenarioModel
 from granwaves.overlaps import lammps_record
 from granwaves.packing import Packing
 from granwaves.rundir import DECK_FILE, LOG_FILE
+from granwaves.templates import section
 
 _RUN_LINE = re.compile(r"^run\s+\$\{steps\}\s*$", re.MULTILINE)
 
@@ -181,7 +191,9 @@ class LammpsEngine(Engine):
         self.np = self.ranks = np
         self.deck = DeckCache()
         if np > 1:
-            self.capabilities = replace(self.capabilities, incremental=False, snapshot=False)
+            self.capabilities = replace(
+                self.capabilities, incremental=False, snapshot=False, checkpoints=False
+            )
 
     def prepare(self) -> None:
         """On one rank: the worker process, started now (its start-up overlaps the packing;
@@ -231,12 +243,64 @@ class LammpsEngine(Engine):
             deck = self.deck(scenario, packing)
             deck.write(directory)
             worker = lammps_worker.take()
-            steps = chunks(scenario.run.steps)
+            every = scenario.run.checkpoint_every
+            steps = chunks(scenario.run.steps, every)
             exact = _exact_overlaps(scenario)
             setup = split_run(deck.input_text)
+            checkpoint = None
+            if every:
+                checkpoint = {"every": every, "wall_s": 0.0, "inertia": inertia_factor(setup)}
             result = worker.run(
-                directory, setup, steps, progress, exact_overlaps=exact, gas=_gas(scenario)
+                directory,
+                setup,
+                steps,
+                progress,
+                exact_overlaps=exact,
+                gas=_gas(scenario),
+                checkpoint=checkpoint,
             )
+        return self._with_overlap_record(result, directory, scenario, packing)
+
+    def resume(
+        self,
+        scenario: ScenarioModel,
+        packing: Packing,
+        directory: Path,
+        state: dict,
+        progress: Progress,
+    ) -> EngineResult:
+        """Continue the run of ``directory`` from its checkpoint ``state``
+        (:mod:`granwaves.engines.lammps_checkpoint`): its deck.lmp with ``read_restart``,
+        the outputs cut back to the checkpoint and joined after the run."""
+        directory = Path(directory)
+        if self.np > 1:
+            raise InputError(f"--np {self.np}: a resume runs on one rank (the forces are put back)")
+        every, step = scenario.run.checkpoint_every, int(state["step"])
+        restart = state["files"][0]
+        setup = resumed_setup(
+            split_run((directory / DECK_FILE).read_text()),
+            section("checkpoint.lmp", "resume", {"step": step, "restart": restart}),
+        )
+        cut_outputs(directory, state["outputs"], aside=True)
+        steps = chunks_between(step, scenario.run.steps, chunk_size(scenario.run.steps), every)
+        checkpoint = {"every": every, "wall_s": float(state.get("wall_s", 0.0)), "resume": state}
+        checkpoint["inertia"] = inertia_factor(setup)
+        result = lammps_worker.take().run(
+            directory,
+            setup,
+            steps,
+            progress,
+            log_file=RESUME_LOG,
+            checkpoint=checkpoint,
+        )
+        join_outputs(directory, step)
+        join_log(directory, step)
+        return self._with_overlap_record(result, directory, scenario, packing)
+
+    def _with_overlap_record(
+        self, result: EngineResult, directory: Path, scenario: ScenarioModel, packing: Packing
+    ) -> EngineResult:
+        """``max_overlap_over_diameter``: the deck's bound, or the exact record beside it."""
         bound = self.overlap_record(directory, scenario, packing)
         exact = result.info.get("max_overlap_over_diameter")
         if exact is None:

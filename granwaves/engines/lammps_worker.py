@@ -75,11 +75,16 @@ class LammpsWorker:
         log_file: str = LOG_FILE,
         exact_overlaps: dict | None = None,
         gas: dict | None = None,
+        checkpoint: dict | None = None,
     ) -> EngineResult:
         """Run ``setup`` then ``chunks`` in ``directory``; ``progress(step)`` per chunk;
-        ``exact_overlaps``: see :class:`~granwaves.engines.lammps_session.LammpsSession`."""
+        ``exact_overlaps``: see :class:`~granwaves.engines.lammps_session.LammpsSession`;
+        ``checkpoint``: ``{"every": steps, "wall_s": s before, "inertia": I / (m r^2),
+        "resume": state or None}``
+        (:mod:`granwaves.engines.lammps_checkpoint`)."""
         job = {"directory": str(Path(directory).resolve()), "log": log_file}
         job.update(setup=setup, chunks=chunks, exact_overlaps=exact_overlaps, gas=gas)
+        job["checkpoint"] = checkpoint
         version, finished = "?", False
         self._idle = False
         try:
@@ -99,7 +104,7 @@ class LammpsWorker:
                 elif "finished" in message:
                     finished = True
                     return EngineResult(
-                        sum(chunks), message["finished"], {"lammps": version}, message["info"]
+                        message["step"], message["finished"], {"lammps": version}, message["info"]
                     )
             raise RunFailed(self._died())
         except BrokenPipeError:
@@ -226,6 +231,7 @@ def main(parent: int) -> int:
 
     # lazy: granwaves.engines.lammps_libs +1.0 ms, granwaves.engines.lammps_session +2.8 ms at
     #   import (bench_imports.py)
+    from granwaves.engines.lammps_checkpoint import resume_session, write_checkpoint
     from granwaves.engines.lammps_libs import load_libraries
     from granwaves.engines.lammps_session import LammpsSession, load_lammps
 
@@ -245,12 +251,21 @@ def main(parent: int) -> int:
                 exact_overlaps=job["exact_overlaps"],
                 gas=job.get("gas"),
             )
+            checkpoint = job.get("checkpoint") or {}
+            if checkpoint.get("resume"):
+                resume_session(session, checkpoint["resume"], checkpoint["inertia"])
+            end = session.step + sum(job["chunks"])
             send(version=session.version)
             for n in job["chunks"]:
                 session.advance(n)
+                every = checkpoint.get("every", 0)
+                if every and session.step % every == 0 and session.step < end:
+                    wall_s = checkpoint["wall_s"] + session.wall_s
+                    write_checkpoint(session, wall_s, checkpoint["inertia"])
                 send(done=session.step)
             result = session.close()
-            send(finished=result.wall_s, info=result.info)
+            wall_s = checkpoint.get("wall_s", 0.0) + result.wall_s
+            send(finished=wall_s, step=result.steps, info=result.info)
     except RunFailed as exc:
         send(failed=str(exc))
     except _Stopped:

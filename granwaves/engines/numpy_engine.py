@@ -27,6 +27,7 @@ predictor-corrector (:class:`granwaves.dem.integrators.Gear5`) instead of veloci
 
 from __future__ import annotations
 
+import pickle
 import time
 from contextlib import ExitStack
 from pathlib import Path
@@ -35,12 +36,29 @@ import numpy as np
 
 import granwaves
 from granwaves import overlaps
+from granwaves.checkpoint import (
+    KEEP,
+    chunks_between,
+    cut_outputs,
+    output_sizes,
+    remove_checkpoints,
+    write_state,
+)
 from granwaves.contact import LammpsContact
 from granwaves.deck import Deck, DeckModel
 from granwaves.dem import ReferenceDEM
 from granwaves.dem.parking import parking_hook, run_sampled
 from granwaves.dem.walls import WALL_GRAN, WALL_GRAN_REGION, StraightWall
-from granwaves.engines.base import ENGINE_CAPABILITIES, Engine, EngineResult, Session, Snapshot
+from granwaves.engines.base import (
+    ENGINE_CAPABILITIES,
+    Engine,
+    EngineResult,
+    Progress,
+    Session,
+    Snapshot,
+    advance_all,
+    chunk_size,
+)
 from granwaves.engines.decks import DeckCache, deck_facts
 from granwaves.engines.gas import GasForce, gas_force
 from granwaves.engines.lammps_files import ChunkBins, DumpWriter, Outflow, need, per_atom
@@ -111,7 +129,14 @@ class NumpySession(Session):
     run by n steps (sampling every ``run.sample_every`` steps of the global count).
     """
 
-    def __init__(self, model: DeckModel, directory: Path, dem, write_files: bool = True) -> None:
+    def __init__(
+        self,
+        model: DeckModel,
+        directory: Path,
+        dem,
+        write_files: bool = True,
+        resumed_step: int | None = None,
+    ) -> None:
         self.model = model
         self.directory = Path(directory).resolve()
         self.dem = dem
@@ -123,25 +148,34 @@ class NumpySession(Session):
         t0 = time.perf_counter()
         try:
             if write_files:
-                self._open_files()
-            self.dem.setup()
-            self._sample(dem)
+                self._open_files(append=resumed_step is not None)
+            if resumed_step is None:
+                self.dem.setup()
+                self._sample(dem)
+            else:  # a checkpoint's DEM, set up and sampled at its step: continue it
+                self.step, self._first = resumed_step, False
         except BaseException:
             self.abort()
             raise
         self.wall_s = time.perf_counter() - t0
 
-    def _open_files(self) -> None:
+    def _open_files(self, append: bool = False) -> None:
+        """The output files (``append``: a resume's, cut back to the checkpoint: their
+        headers are there already)."""
         model, d = self.model, self.directory
 
         def writer(name: str):
-            return self._files.enter_context(open(d / name, "w"))
+            fh = self._files.enter_context(open(d / name, "a" if append else "w"))
+            return _AfterHeader(fh) if append else fh
 
         self.bins = ChunkBins(writer(model.bins.file), model.bins, model.box)
         if model.dump is not None:
             self.dump = DumpWriter(writer(model.dump.file), model.dump, model.box)
         if model.parking is not None:
             self.outflow = Outflow(writer(model.parking.file), model.parking)
+        for out in (self.bins, self.dump, self.outflow):
+            if out is not None and isinstance(out.fh, _AfterHeader):
+                out.fh = out.fh.fh
         q0 = per_atom(self.dem, model.walls)
         need(q0, ("y", *model.bins.values), "fix ave/chunk")
         if self.dump is not None:
@@ -176,6 +210,23 @@ class NumpySession(Session):
         self.wall_s += time.perf_counter() - t0
         self.step += n
         self._first = False
+
+    def checkpoint(self, wall_s: float) -> None:
+        """The whole DEM (positions, velocities, forces, history springs, neighbour lists,
+        the integrator's state) and the deck model pickled, the files' sizes in
+        ``checkpoint.json`` (:mod:`granwaves.checkpoint`)."""
+        for out in (self.bins, self.dump, self.outflow):
+            if out is not None:
+                out.fh.flush()
+        name = f"checkpoint.{self.step}.pkl"
+        tmp = self.directory / f".{name}.tmp"
+        with open(tmp, "wb") as fh:
+            pickle.dump({"model": self.model, "dem": self.dem}, fh, pickle.HIGHEST_PROTOCOL)
+        tmp.replace(self.directory / name)
+        state = {"step": self.step, "engine": "numpy", "files": [name], "wall_s": wall_s}
+        state["outputs"] = output_sizes(self.directory)
+        write_state(self.directory, state)
+        remove_checkpoints(self.directory, keep=(*KEEP, name))
 
     def snapshot(self) -> Snapshot:
         d = self.dem
@@ -252,6 +303,36 @@ class NumpyEngine(Engine):
             deck.write(directory)
         dem = self.build_dem(scenario, packing, **overrides)
         return NumpySession(deck.model, directory, dem, write_files)
+
+    def resume(
+        self,
+        scenario: ScenarioModel,
+        packing: Packing,
+        directory: Path,
+        state: dict,
+        progress: Progress,
+    ) -> EngineResult:
+        """Continue from the pickled DEM of ``state``: bit for bit the uninterrupted run."""
+        directory = Path(directory)
+        with open(directory / state["files"][0], "rb") as fh:
+            saved = pickle.load(fh)  # noqa: S301 - the run directory's own checkpoint
+        cut_outputs(directory, state["outputs"], aside=False)
+        step = int(state["step"])
+        session = NumpySession(saved["model"], directory, saved["dem"], resumed_step=step)
+        steps = scenario.run.steps
+        sizes = chunks_between(step, steps, chunk_size(steps), scenario.run.checkpoint_every)
+        with session:
+            return advance_all(session, sizes, scenario, progress, float(state["wall_s"]))
+
+
+class _AfterHeader:
+    """A resumed output file: the writer's header is there already, not written again."""
+
+    def __init__(self, fh) -> None:
+        self.fh = fh
+
+    def write(self, text: str) -> int:
+        return len(text)
 
 
 def _list_skin(skin: float, r_mean: float, radius: np.ndarray, length: float) -> float:

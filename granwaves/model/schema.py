@@ -194,6 +194,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "c_pair_virial[1], [2], [4]: xx, yy, xy) for the coarse-grained contact stress "
             "(granwaves analyze --cg); adds no neighbour list: the same trajectory",
         ),
+        "checkpoint_every": Key(
+            0,
+            "steps",
+            "steps between checkpoints (LAMMPS restart files, the numpy engine's state) "
+            "from which granwaves run --resume DIR continues a killed run; 0 = none; a "
+            "multiple of run.sample_every (docs/checkpoints.md)",
+        ),
         "rotation": Key(False, "", "integrate disc rotation (fix nve/sphere); off: fix nve"),
         "integrator": Key(
             "verlet",

@@ -67,6 +67,7 @@ class RunParameters:
     steps_per_contact: float
     radius_classes: int
     dump_stress: bool = False
+    checkpoint_every: int = 0  # steps between checkpoints (granwaves.checkpoint); 0: none
 
     @property
     def samples(self) -> int:
