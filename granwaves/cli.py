@@ -32,6 +32,7 @@ COMMANDS: dict[str, str] = {
     "theory": "the paper's 1-D continuum equations, dispersion relations, tube/hopper formulas",
     "validate": "cross-check LAMMPS against the reference numpy DEM",
     "report": "reproduce the paper's figures and tables, with a verdict for each",
+    "export": "a run's particles and walls as VTK files for ParaView/OVITO (--vtk)",
 }
 
 

@@ -25,7 +25,7 @@ first matching prefix decides, so the more specific prefix comes first):
  3    deck, dem, packing, fields, fields_mean, dumpbins, bins_follower, plot_axes, plot
  4    engines                                        (LAMMPS, numpy)
  5    liggghts, runner, bundle                       (running a scenario)
- 6    analysis, validate
+ 6    analysis, validate, coarse, export
  7    sweep
  8    calibrate, report
  9    api_analysis, api
@@ -82,6 +82,7 @@ LAYERS: tuple[tuple[str, int], ...] = (
     ("analysis", 6),
     ("validate", 6),
     ("coarse", 6),
+    ("export", 6),
     ("sweep", 7),
     ("calibrate", 8),
     ("report", 8),

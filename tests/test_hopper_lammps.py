@@ -345,3 +345,34 @@ def test_bad_hopper_input_exit_2_naming_the_key(assignment, key, tmp_path, hoppe
     assert proc.returncode == 2, proc.stderr
     assert key in proc.stderr and "Traceback" not in proc.stderr
     assert not out.exists()
+
+
+def test_vtk_export_flags_the_parked_discs(open_run, tmp_path):
+    """``granwaves export --vtk`` of the open hopper: every frame holds all N discs, the
+    ``parked`` flag counts exactly the deck's outflow (outflow.dat, counted by LAMMPS), and
+    the walls are the two wedge planes x = -y tan(theta), x = W0 + y tan(theta) over
+    0 <= y <= L, as strips one largest diameter thick around z = 0 (no lid: open)."""
+    import meshio
+
+    from granwaves.export.vtk import export_vtk
+
+    spec = read_spec(open_run)
+    geom = ScenarioModel.from_spec(spec).geometry
+    done = export_vtk(open_run, tmp_path / "vtk")
+    log = read_outflow_file(open_run / OUTFLOW_FILE)
+    assert len(done.frames) == len(log["step"])
+    for path, n_out in zip(done.frames, log["n_out"], strict=True):
+        mesh = meshio.read(path)
+        assert mesh.points.shape == (spec["particles"]["count"], 3)
+        assert not mesh.points[:, 2].any()
+        assert int(mesh.point_data["parked"].sum()) == n_out
+    assert n_out > 50
+    walls = meshio.read(done.walls)
+    x, y, z = walls.points.T
+    assert y.min() == 0.0 and y.max() == geom.length
+    left = walls.cell_data["wall"][0] == 0  # "left" sorts before "right"
+    on_left = np.unique(walls.cells_dict["quad"][left])
+    np.testing.assert_allclose(x[on_left], -y[on_left] * geom.tan_theta, atol=1e-12)
+    others = np.setdiff1d(np.arange(len(x)), on_left)
+    np.testing.assert_allclose(x[others], geom.width + y[others] * geom.tan_theta, atol=1e-12)
+    np.testing.assert_allclose(np.abs(z), 1.0 * float(meshio.read(path).point_data["radius"].max()))

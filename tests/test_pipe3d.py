@@ -139,7 +139,6 @@ def test_pipe_and_cone_volumes_and_starts():
     ("sets", "message"),
     [
         (["--engine", "numpy"], "geometry.dimension = 3 (geometry.kind = 'tube') is not"),
-        (["--engine", "liggghts"], "geometry.dimension = 3 (geometry.kind = 'tube') is not"),
         (["--set", 'particles.mass="disc"'], "geometry.dimension = 3 needs particles.mass"),
         (["--set", "geometry.dimension=4"], "geometry.dimension must be one of 2, 3"),
         (["--set", "run.radius_classes=2"], "run.radius_classes >= 1 is not available"),

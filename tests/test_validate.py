@@ -268,9 +268,14 @@ def test_a_case_that_raises_is_a_failed_case(monkeypatch, tmp_path):
     assert not result["passed"] and "no contact" in result["cases"][0]["error"]
 
 
+#: the full set's LIGGGHTS pipe collisions (granwaves.validate.liggghts_cases3d)
+LIGGGHTS_PIPE_CASES = ("liggghts_pipe_pair_collision", "liggghts_pipe_wall_bounce")
+
+
 def test_full_plan_adds_the_integrator_case_and_longer_runs():
     assert [n for n, _ in plan(True)] == list(QUICK_CASES)
-    assert [n for n, _ in plan(False)] == [*QUICK_CASES, "gear5_integrator"]
+    pipe = () if liggghts_cases.liggghts_available() else LIGGGHTS_PIPE_CASES
+    assert [n for n, _ in plan(False)] == [*QUICK_CASES, *pipe, "gear5_integrator"]
 
 
 def test_unknown_case_exit_2():

@@ -225,6 +225,11 @@ class Parking:
     outflow_values: tuple[str, ...] = ("v_n_in", "v_n_out")
     file: str = OUTFLOW_FILE
 
+    @staticmethod
+    def left_height(geom: Geometry) -> float:
+        """``y_out``: a disc above it (or at y <= 0) has left the hopper (2 L)."""
+        return 2.0 * geom.length
+
     @classmethod
     def layout(cls, geom: Geometry, packing: Packing) -> Parking:
         """``[0, L)`` the hopper, ``[L, y_out = 2L)`` free space above its open top (free
@@ -233,7 +238,7 @@ class Parking:
         lo, hi = geom.x_limits(geom.length)  # the top: the widest part of the hopper
         cols = max(1, int(math.floor((float(hi) - float(lo)) / pitch)))
         rows = max(1, -(-packing.count // cols))
-        y_out = 2.0 * geom.length
+        y_out = cls.left_height(geom)
         x0 = float(lo) + 0.5 * ((float(hi) - float(lo)) - (cols - 1) * pitch)
         y0 = y_out + pitch
         box_top = y0 + (rows - 1 + PARK_TOP_ROWS) * pitch

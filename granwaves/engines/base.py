@@ -120,10 +120,12 @@ ENGINE_CAPABILITIES: dict[str, Capabilities] = {
         incremental=False,
         snapshot=False,
         max_ranks=1024,
-        masses=("disc",),
+        # particles.mass: 2-d discs' (LIGGGHTS's 2-d mass), 3-d spheres' (its 3-d mass);
+        # granwaves.liggghts.deck.check_supported refuses the other per dimension
+        masses=("disc", "sphere"),
         normal=("hertz",),
         exact_overlaps=False,
-        dimensions=(2,),  # granwaves.liggghts writes 2-d decks
+        dimensions=(2, 3),  # granwaves.liggghts: the 2-d tube and hopper, the 3-d pipe
         dump_stress=False,
         # the material law: LIGGGHTS 3.8's 2-d discs would rotate with a sphere's inertia
         # (its nve/sphere has no disc keyword): a wrong mapping, refused (README)

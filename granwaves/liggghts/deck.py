@@ -30,8 +30,10 @@ from granwaves.deck import (
     build_model,
     data_file_text,
 )
+from granwaves.deck.model import DUMP_FORMAT as DUMP_FORMAT_2D
+from granwaves.deck.model import DUMP_FORMAT_3D
 from granwaves.errors import InputError
-from granwaves.geometry import Geometry, disc_mass
+from granwaves.geometry import Geometry, particle_mass
 from granwaves.liggghts.mapping import LiggghtsPair, map_contact, reference_speed
 from granwaves.liggghts.meshes import hopper_meshes
 from granwaves.model import RunParameters, ScenarioModel
@@ -48,6 +50,19 @@ def check_supported(scenario: ScenarioModel) -> None:
             "LIGGGHTS integrates with fix nve (velocity Verlet); the paper's Gear "
             "predictor-corrector runs with --engine numpy"
         )
+    geom, mass = scenario.geometry, scenario.particles.mass
+    if geom.dimension == 2 and mass != "disc":
+        raise InputError(
+            f"particles.mass = {mass!r} is not available with the liggghts engine in 2-d: "
+            "LIGGGHTS with dimension 2 gives discs the disc mass rho pi r^2; use "
+            'particles.mass = "disc" or --engine lammps'
+        )
+    if geom.dimension == 3 and not geom.periodic:
+        raise InputError(
+            'geometry.boundary = "open" with geometry.dimension = 3 is not available with the '
+            "liggghts engine (the LIGGGHTS pipe deck is periodic along its axis); use "
+            'geometry.boundary = "periodic"'
+        )
     for part in ("contact", "wall"):
         law = getattr(scenario, part)
         if law.gamma_n < 0 or law.kn <= 0:
@@ -62,6 +77,14 @@ def check_supported(scenario: ScenarioModel) -> None:
 #: costs ~10 % (L = 15: 0.37 s at [-4, 4], 0.40 s at [-7.5, 7.5] for 5000 steps).
 Z_BOX_DATA = "-0.5 0.5"
 Z_HALF_MIN = 2.0
+#: integrate.lmp's plane constraint per dimension: discs stay in z = 0; spheres move in 3-d
+PLANAR = {
+    2: "fix             plane all enforce2d",
+    3: "# 3-d: spheres move in x, y and z (no fix enforce2d)",
+}
+#: the dump's format per dimension, the LAMMPS decks': 2-d z = vz = 0 to one digit, 3-d z
+#: and vz as x and vx
+DUMP_FORMAT = {2: DUMP_FORMAT_2D, 3: DUMP_FORMAT_3D}
 #: thermo lines per run (at most every THERMO_EVERY_MAX steps): the engine's progress
 PROGRESS_LINES = 20
 #: open bottom: park at most this many steps apart (a leaving disc falls freely in between)
@@ -125,12 +148,13 @@ def type_pair_mapping(
     k = len(type_radii)
     out: dict[tuple[int, int], LiggghtsPair] = {}
     for a in range(k):
-        # LIGGGHTS with dimension 2 sets m = density pi r^2 (checked)
+        # LIGGGHTS with dimension 2 sets m = density pi r^2, with dimension 3 the
+        # sphere's 4/3 pi r^3 density (checked): particles.mass as check_supported allows
         ra = float(type_radii[a])
-        ma = float(disc_mass(ra, p.density))
+        ma = float(particle_mass(ra, p.density, p.mass))
         for b in range(a, k):
             rb = float(type_radii[b])
-            mb = float(disc_mass(rb, p.density))
+            mb = float(particle_mass(rb, p.density, p.mass))
             pair = map_contact(scenario.contact, ra * rb / (ra + rb), ma * mb / (ma + mb), v_ref)
             out[(a + 1, b + 1)] = pair
         out[(a + 1, k + 1)] = map_contact(scenario.wall, ra, ma, v_wall)
@@ -212,6 +236,8 @@ def render_liggghts_deck(scenario: ScenarioModel, packing: Packing) -> LiggghtsD
             "outflow_block": outflow,
             "thermo_every": min(THERMO_EVERY_MAX, max(1, run.steps // PROGRESS_LINES)),
             "run_block": run_block,
+            "planar": PLANAR[geom.dimension],
+            "dump_format": DUMP_FORMAT[geom.dimension],
         },
     ).rstrip()
     values = {
@@ -235,12 +261,15 @@ def render_liggghts_deck(scenario: ScenarioModel, packing: Packing) -> LiggghtsD
     # atom type: the walls' (LIGGGHTS gives walls a type of their own)
     model = build_model(scenario, packing)
     data = data_file_text(replace(model, particles=replace(model.particles, ntypes=ntypes)))
-    if not tube:
+    if not tube and geom.dimension == 2:
         data = data.replace(f"{Z_BOX_DATA} zlo zhi", f"{_mesh_z_box(data)} zlo zhi")
     named = {f"{a}-{b}": v for (a, b), v in pairs.items()}
     bin_dy = float(edges[1] - edges[0])
     if tube:
         return LiggghtsDeck(_fill("tube.lmp", values), data, named, nbins, bin_dy)
+    if geom.dimension == 3:  # the pipe: a primitive ycylinder (pipe.lmp)
+        values["diameter"] = values.pop("width")
+        return LiggghtsDeck(_fill("pipe.lmp", values), data, named, nbins, bin_dy)
     meshes = _meshes(geom, data)
     ids = [name.removesuffix(".stl") for name in meshes]
     values.update(

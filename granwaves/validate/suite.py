@@ -21,6 +21,9 @@ material_*             Hertz-Mindlin (glass): pair / wall         same
 liggghts_*             when LIGGGHTS is installed: pair and wall  same, tube 100000 steps
                        collisions at 3, 10, 30, 100 cm/s; tube
                        LIGGGHTS vs LAMMPS (granwaves.validate.liggghts_cases)
+liggghts_pipe_*        --                                         3-d pair and wall collisions
+                                                                  in the pipe at 3-100 cm/s
+                                                                  (liggghts_cases3d, ~18 s)
 =====================  =========================================  ==========================
 """
 
@@ -37,6 +40,8 @@ from granwaves.validate import cases, cases3d, tube_cases
 
 QUICK = {"many_body_steps": 6000, "tube_steps": 40000, "tube_blocks": 10, "gear": False}
 FULL = {"many_body_steps": 20000, "tube_steps": 100000, "tube_blocks": 20, "gear": True}
+#: the LIGGGHTS pipe's collisions (8 LIGGGHTS runs, ~18 s) are in the full set only
+QUICK["liggghts_3d"], FULL["liggghts_3d"] = False, True
 
 
 def plan(quick: bool) -> list[tuple[str, Callable[[Path, dict], dict]]]:
@@ -91,13 +96,22 @@ def _liggghts_plan(p: dict) -> list[tuple[str, Callable[[Path, dict], dict]]]:
     # lazy: granwaves.validate +3.0 ms at import (bench_imports.py)
     from granwaves.validate import liggghts_cases as lc
 
+    # lazy: granwaves.validate.liggghts_cases3d +5.9 ms at import (bench_imports.py)
+    from granwaves.validate import liggghts_cases3d as lc3
+
     if lc.liggghts_available() is not None:
         return []
-    return [
+    out: list[tuple[str, Callable[[Path, dict], dict]]] = [
         ("liggghts_pair_collision", lambda w, c: lc.collision(w, "pair")),
         ("liggghts_wall_bounce", lambda w, c: lc.collision(w, "wall")),
         ("liggghts_tube_225", lambda w, c: lc.tube(w, p["tube_steps"], p["tube_blocks"], c)),
     ]
+    if p["liggghts_3d"]:
+        out += [
+            ("liggghts_pipe_pair_collision", lambda w, c: lc3.collision3d(w, "pair")),
+            ("liggghts_pipe_wall_bounce", lambda w, c: lc3.collision3d(w, "wall")),
+        ]
+    return out
 
 
 def run_suite(
