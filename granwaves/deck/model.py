@@ -229,6 +229,11 @@ class Parking:
     z0: float = 0.0
     zcols: int = 1
 
+    @staticmethod
+    def left_height(geom: Geometry) -> float:
+        """``y_out``: a disc above it (or at y <= 0) has left the hopper (2 L)."""
+        return 2.0 * geom.length
+
     @classmethod
     def layout(cls, geom: Geometry, packing: Packing) -> Parking:
         """``[0, L)`` the hopper, ``[L, y_out = 2L)`` free space above its open top (free
@@ -237,7 +242,7 @@ class Parking:
         lo, hi = geom.x_limits(geom.length)  # the top: the widest part of the hopper
         cols = max(1, int(math.floor((float(hi) - float(lo)) / pitch)))
         rows = max(1, -(-packing.count // cols))
-        y_out = 2.0 * geom.length
+        y_out = cls.left_height(geom)
         x0 = float(lo) + 0.5 * ((float(hi) - float(lo)) - (cols - 1) * pitch)
         y0 = y_out + pitch
         if geom.dimension == 3:  # layers of cols x cols slots over the round top
