@@ -46,3 +46,24 @@ def test_np2_conserves_count_and_matches_np1_statistically(tmp_path, tube_spec_f
         stats[k] = (blocks.mean(), blocks.std(ddof=1) / np.sqrt(len(blocks)))
     (m1, e1), (m2, e2) = stats[1], stats[2]
     assert abs(m1 - m2) < 4 * np.hypot(e1, e2), stats
+
+
+def test_a_3d_pipe_on_two_ranks_is_split_along_its_axis_and_runs_the_same(tmp_path, repo_root):
+    """``--np 2`` on the small pipe (workflows/pipe.toml: 60 frictionless spheres, 8000
+    steps): space3d.lmp's ``processors 1 * 1`` gives LAMMPS's 1 x 2 x 1 grid (the ranks
+    cut the axis y), every slice sample holds the 60 spheres, and the centre-of-mass
+    velocity (gravity minus the wall's drag, down to -65 cm/s) is np = 1's to round-off
+    (1.4e-14 cm/s measured): the decomposition changes the order of sums, not the physics."""
+    from granwaves import scenario
+    from granwaves.runner import run_scenario
+
+    spec = scenario.load(repo_root / "workflows" / "pipe.toml", ["run.dump=false"])
+    fields = {}
+    for ranks in (1, 2):
+        run_scenario(spec, tmp_path / f"np{ranks}", quiet=True, plot=False, ranks=ranks)
+        fields[ranks] = Fields.load(tmp_path / f"np{ranks}" / "fields.npz")
+    assert "1 by 2 by 1 MPI processor grid" in (tmp_path / "np2" / "log.lammps").read_text()
+    assert (fields[2].count.sum(axis=1) == 60).all()
+    v1, v2 = fields[1].cm_velocity(), fields[2].cm_velocity()
+    assert v1[-1] < -50.0
+    np.testing.assert_allclose(v2, v1, rtol=0, atol=1e-9 * np.abs(v1).max())

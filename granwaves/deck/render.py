@@ -297,15 +297,18 @@ def geometry_values(model: DeckModel, classes: list[ContactClass]) -> dict[str, 
 def space_values(model: DeckModel) -> dict[str, object]:
     """The places of flow.lmp that the geometry's dimension fills (its space template:
     ``plane.lmp`` in 2-d, ``space3d.lmp`` in 3-d): ``dimension``, the ``boundary`` line,
-    the 2-d-only commands, the largest eigenvalue of the pair virial (the overlap record)."""
+    the 2-d-only commands, the grid of MPI ranks (3-d: along the axis), the largest
+    eigenvalue of the pair virial (the overlap record)."""
     geom = model.geometry
     flags = {"flags": geom.lammps_boundary}
     denominator = deck_law(model).overlap_denominator(
         "${kN_pair_min}", "radius*${r_min}/(radius+${r_min})", "(radius+${r_min})"
     )
+    processors = templates.section(geom.space_template, "processors")
     return {
         "dimension": geom.dimension,
         "space_boundary": templates.section(geom.space_template, "boundary", flags),
+        "space_processors": processors + "\n" if processors else "",  # 3-d: along the axis
         "space_planar": templates.section(geom.space_template, "planar"),
         "space_overlap": templates.section(
             geom.space_template, "overlap", {"ov_denominator": denominator}
