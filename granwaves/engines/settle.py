@@ -92,6 +92,8 @@ def settle_inputs(model: ScenarioModel, engine: str) -> dict:
             extra.update(pour_length=length, pour_speed=POUR_SPEED, pour_fall="hexagonal")
         if model.geometry.tan_theta > 0:  # hoppers' pours are spaced by area
             extra["pour_spacing"] = "area"
+    if model.geometry.dimension == 3:  # settled.csv's 3-d columns (entries before lack them)
+        extra["columns"] = settled_header(model.geometry)
     return {
         **extra,
         "version": SETTLE_VERSION,
@@ -267,6 +269,7 @@ def _settle_lammps(deck, work: Path, geom_length: float):
         # "f fm p", 3-d "f fm f"); the settled positions and velocities in every dimension
         "settle_boundary": _floor_flags(model.geometry.lammps_boundary),
         "settled_columns": " ".join(["id", *axes, *(f"v{a}" for a in axes), "radius"]),
+        **_settled_extra(dim),
         **_pour_drag(deck, geom_length),
     }
     stage = templates.render("settle.lmp", values)
@@ -285,11 +288,28 @@ def _settle_lammps(deck, work: Path, geom_length: float):
     return x, v, walls, info
 
 
+#: 3-d: ``settled.csv``'s columns after wall_fy: the wall force's z part and each sphere's
+#: pair stress (LAMMPS compute stress/atom NULL pair: minus the pair virial, dyn cm)
+SETTLED_3D_EXTRA = ("wall_fz", *(f"pair_stress_{c}" for c in ("xx", "yy", "zz", "xy", "xz", "yz")))
+
+
 def settled_header(geom) -> str:
     """``settled.csv``'s columns: the positions and velocities of the geometry's
-    coordinates (2-d: x,y,vx,vy), the radius and the side walls' force."""
+    coordinates (2-d: x,y,vx,vy), the radius and the side walls' force (3-d: its three
+    parts and the pair stress, :data:`SETTLED_3D_EXTRA`)."""
     axes = geom.coordinates
-    return ",".join([*axes, *(f"v{a}" for a in axes), "radius", "wall_fx", "wall_fy"])
+    extra = SETTLED_3D_EXTRA if geom.dimension == 3 else ()
+    return ",".join([*axes, *(f"v{a}" for a in axes), "radius", "wall_fx", "wall_fy", *extra])
+
+
+def _settled_extra(dimension: int) -> dict[str, str]:
+    """settle.lmp's 3-d additions (2-d: none, the 2-d stage is unchanged): the pair stress
+    held by a fix ave/atom at the last step and the dumped columns of SETTLED_3D_EXTRA."""
+    if dimension != 3:
+        return {"settled_stress": "", "settled_extra": ""}
+    fix = "fix             settled_stress all ave/atom 1 1 1 c_pair_virial[*]\n"
+    columns = " v_wall_fz" + "".join(f" f_settled_stress[{k}]" for k in range(1, 7))
+    return {"settled_stress": fix, "settled_extra": columns}
 
 
 def _floor_flags(flags: str) -> str:
