@@ -11,6 +11,7 @@ a verdict ("agrees" / "differs" with the reason) and the figures.
 * :mod:`.long_states`  long-lived states of the mean flow (issue 23)
 * :mod:`.friction`     Fig. mdstube, the mu_wp regimes, open question (b)
 * :mod:`.regime_map`   the regime map per start and tangential law, Janssen, mu_wp = 0.6 long
+* :mod:`.janssen_pipe` Janssen's law in a pipe (3-d, issue 25; not in --quick)
 * :mod:`.hoppers`      Fig. mdhop, Table vhop, Fig. dhopper, Fig. mdohop
 * :mod:`.questions`    open questions (a) and (c)
 * :mod:`.contact_law`  the paper-exact contact law
@@ -23,6 +24,7 @@ from granwaves.report.closures import theory_with_closures
 from granwaves.report.contact_law import paper_exact_contact
 from granwaves.report.friction import mu_wp_regimes, question_b, static_friction
 from granwaves.report.hoppers import hopper_sections
+from granwaves.report.janssen_pipe import janssen_pipe
 from granwaves.report.long_states import long_states
 from granwaves.report.questions import question_a, question_c
 from granwaves.report.regime_map import friction_map_sections
@@ -39,6 +41,7 @@ STUDIES = (
     static_friction,
     mu_wp_regimes,
     friction_map_sections,
+    janssen_pipe,
     hopper_sections,
     question_a,
     question_b,
