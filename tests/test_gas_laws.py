@@ -103,9 +103,12 @@ def test_ergun_tends_to_kozeny_carman_at_low_reynolds():
         assert ratio == pytest.approx(150 / 180 * (1 + extra), rel=1e-6)
 
 
-def _terminal_velocity_dem(mu: float, rho: float, a: float, steps: int, dt: float) -> float:
-    """One disc (cylinder of unit length, density 1) falling through gas at rest in a
-    wide tube closed to the gas below (imposed flux 0): the reference DEM's speed."""
+def _terminal_velocity_dem(
+    mu: float, rho: float, a: float, steps: int, dt: float, interval: int = 1
+) -> float:
+    """One disc (cylinder of unit length, density 1) falling from rest through gas at rest
+    in a wide tube closed to the gas below (imposed flux 0), the gas evaluated every
+    ``interval`` steps: the reference DEM's speed after ``steps``."""
     width = length = 50.0
     coupling = GasCoupling(
         edges=np.array([0.0, length]),
@@ -128,7 +131,7 @@ def _terminal_velocity_dem(mu: float, rho: float, a: float, steps: int, dt: floa
         dt=dt,
         gravity=981.0,
         periodic_length=length,
-        external_force=HeldForce(coupling, 1, dt),
+        external_force=HeldForce(coupling, interval, dt),
     )
     dem.run(steps)
     return -float(dem.velocities[0, 1])
@@ -165,6 +168,33 @@ def test_terminal_velocity_of_one_disc_in_air():
     want = brentq(lambda u: sb(u) - weight, 1.0, 1e5, xtol=1e-12)
     assert 300 < AIR_RHO * want * 2 * a / AIR_MU < 1000
     assert u == pytest.approx(want, rel=1e-4)
+
+
+def test_held_drag_converges_at_first_order_in_the_coupling_interval():
+    """The paper's disc falling from rest in air for 0.5 s (one relaxation time u_t / g):
+    the DEM's speed against the equation of motion with Sucker-Brauer's drag integrated
+    independently (scipy, 1e-11). Holding the force over N steps is a first-order error
+    in N dt: 10 times smaller at N = 10 than at N = 100 (0.1 s); at N = 1 the DEM's own."""
+    from scipy.integrate import solve_ivp
+
+    a, dt, steps = 0.1, 1.0e-3, 500
+    mass = math.pi * a * a
+    weight = (1.0 - AIR_RHO) * mass * 981.0
+
+    def rate(_t, u):  # u: the fall speed
+        drag = 0.5 * AIR_RHO * u * u * 2 * a * sucker_brauer_cd(AIR_RHO * u * 2 * a / AIR_MU)
+        return (weight - drag) / mass
+
+    sol = solve_ivp(rate, (0.0, steps * dt), [1e-9], method="DOP853", rtol=1e-11, atol=1e-11)
+    want = float(sol.y[0, -1])
+    err = {
+        n: abs(_terminal_velocity_dem(AIR_MU, AIR_RHO, a, steps, dt, n) / want - 1.0)
+        for n in (100, 10, 1)
+    }
+    assert 200.0 < want < 400.0  # well short of the terminal 494 cm/s
+    assert 1e-2 < err[100] < 0.1, err
+    assert 6.0 < err[100] / err[10] < 15.0
+    assert err[1] < err[10] / 5.0, err
 
 
 def _settling_speed(law: str, phi: float, d: float, mu: float, rho: float, dim: int) -> float:
@@ -238,3 +268,25 @@ def test_the_loop_gas_exchanges_no_net_momentum_with_the_grains():
         assert abs(float(np.sum(sol.dpdy))) < 1e-9 * np.max(np.abs(sol.dpdy))
         assert f[:, 1].sum() == pytest.approx(buoyancy - wall, rel=1e-8, abs=1e-9)
         assert -150.0 < sol.q < -20.0  # the gas goes down, between the block and the rain
+
+
+@pytest.mark.parametrize("law", ["happel", "gebart", "ergun"])
+def test_per_cell_drag_sums_are_the_grain_by_grain_sums(law):
+    """The column's per-cell drag (granwaves.gas.cell_drag: dense cells summed once per
+    evaluation) is the grain-by-grain sum at any slip, dense and dilute cells alike."""
+    from granwaves.gas.cell_drag import CellDrag, GrainDrag
+
+    rng = np.random.default_rng(7)
+    nc, n = 6, 120
+    k = rng.integers(0, nc, n)
+    d = rng.uniform(0.15, 0.25, n)
+    volume = math.pi * d**2 / 4
+    phi = np.array([0.05, 0.15, 0.25, 0.45, 0.7, 0.85])  # three dilute, three dense
+    w = rng.normal(0.0, 20.0, n)
+    bed = DRAG_LAWS[law][0]
+    fast = CellDrag(bed, phi, k, d, volume, w, AIR_MU, AIR_RHO, nc)
+    slow = GrainDrag(bed, phi, k, d, volume, w, AIR_MU, AIR_RHO, nc)
+    for s in (rng.normal(0.0, 50.0, nc), np.zeros(nc), np.full(nc, -3e3)):
+        np.testing.assert_allclose(fast.grain_c(s), slow.grain_c(s), rtol=1e-12)
+        scale = np.abs(slow.c_of(s[k]) * (s[k] + w)).max()
+        np.testing.assert_allclose(fast.drag(s), slow.drag(s), rtol=1e-11, atol=1e-13 * scale)

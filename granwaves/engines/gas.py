@@ -55,14 +55,18 @@ class LammpsGas:
         self.lmp, self.held, self.dim = lmp, held, dimension
 
     def __call__(self, caller, step: int, nlocal: int, tag, x, fexternal) -> None:
-        ids = np.asarray(tag[:nlocal])
-        get = self.lmp.numpy.extract_atom
-        pos = np.array(x[:nlocal, : self.dim], dtype=float)
-        vel = np.array(get("v")[:nlocal, : self.dim], dtype=float)
-        mass = np.array(get("rmass")[:nlocal], dtype=float)
-        radius = np.array(get("radius")[:nlocal], dtype=float)
-        fexternal[:nlocal] = 0.0
-        fexternal[:nlocal, : self.dim] = self.held.evaluate(ids, pos, vel, mass, radius)
+        get = self.lmp.numpy.extract_atom  # views of LAMMPS's arrays, read only
+        dim = self.dim
+        f = self.held.evaluate(
+            tag[:nlocal],
+            x[:nlocal, :dim],
+            get("v")[:nlocal, :dim],
+            get("rmass")[:nlocal],
+            get("radius")[:nlocal],
+        )
+        if dim == 2:
+            fexternal[:nlocal, 2] = 0.0
+        fexternal[:nlocal, :dim] = f
 
 
 def attach(lmp, spec: dict) -> HeldForce:

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from granwaves.gas.cell_drag import cell_drag
+
 #: the solid fraction used for cells above it (keeps 1 - phi away from 0)
 PHI_MAX = 0.88
 
@@ -69,7 +71,8 @@ def solve_column(
 ) -> GasSolution:
     """Solve the column for grains in cells ``cell`` (indices; -1: outside the gas) with
     volumes, diameters and axial velocities; ``law`` a :data:`granwaves.gas.drag.DRAG_LAWS`
-    law (its ``prepare`` once, then ``c(slip)`` per trial flux); ``flux`` imposed, or
+    law (summed per cell by :func:`granwaves.gas.cell_drag.cell_drag` once, then per trial
+    flux); ``flux`` imposed, or
     None: the reduced pressure returns to itself (found by secant steps from ``guess``,
     the last evaluation's flux, else by bisection)."""
     nc = len(cells.dy)
@@ -85,26 +88,28 @@ def solve_column(
         where=solid > 0,
     )
 
-    drag_of = law.prepare(phi[k], d, vol, mu, rho)
+    drag = cell_drag(law, phi, k, d, vol, u_p[k] - v, mu, rho, nc)
+
+    phi_u_p, inv_eps = phi * u_p, 1.0 / eps
+    to_dpdy = -inv_eps / cells.volume  # dp'/dy per unit drag of a cell
+    shear = cells.wall_shear * mu
 
     def state(q: float):
-        u_g = (q - phi * u_p) / eps
-        c = drag_of((u_g - u_p)[k])
-        drag = np.bincount(k, weights=c * (u_g[k] - v), minlength=nc) / cells.volume
-        dpdy = -drag / eps - cells.wall_shear * mu * u_g
-        return u_g, c, dpdy
+        u_g = (q - phi_u_p) * inv_eps
+        s = u_g - u_p
+        dpdy = drag.drag(s) * to_dpdy - shear * u_g
+        return u_g, s, dpdy
 
-    seen: dict[float, tuple] = {}
+    seen: dict[float, tuple] = {}  # the states of this solve's trial fluxes
 
     def residual(q: float) -> float:
-        seen.clear()
         seen[q] = state(q)
-        return float(np.sum(cells.dy * seen[q][2]))
+        return float(cells.dy @ seen[q][2])
 
     q = _loop_flux(residual, v, guess) if flux is None else float(flux)
-    u_g, c, dpdy = seen[q] if q in seen else state(q)
+    u_g, s, dpdy = seen[q] if q in seen else state(q)
     c_all = np.zeros(len(cell))
-    c_all[inside] = c
+    c_all[inside] = drag.grain_c(s)
     return GasSolution(q, phi, u_p, u_g, dpdy, c_all)
 
 
@@ -124,9 +129,8 @@ def _loop_flux(residual, v: np.ndarray, guess: float | None = None) -> float:
             if r1 == r0:
                 break
             q0, q1, r0 = q1, q1 - r1 * (q1 - q0) / (r1 - r0), r1
-            if abs(q1 - q0) < 1e-12 * span and lo <= q1 <= hi:
-                residual(q1)  # the state at the flux returned
-                return q1
+            if abs(q1 - q0) < 1e-12 * span and lo <= q0 <= hi:
+                return q0  # its error is about the step's, below 1e-12 of the span
             r1 = residual(q1)
     lo, hi = lo - 1e-3 * span, hi + 1e-3 * span
     r_lo, r_hi = residual(lo), residual(hi)

@@ -47,14 +47,14 @@ class GasCoupling:
     gravity: float
     flux: float | None = None
     last: GasSolution | None = field(default=None, repr=False)
+    cells: Cells = field(init=False, repr=False)
 
     @property
     def length(self) -> float:
         return float(self.edges[-1] - self.edges[0])
 
-    @property
-    def cells(self) -> Cells:
-        return Cells(np.diff(self.edges), self.volume, self.wall_shear)
+    def __post_init__(self) -> None:
+        self.cells = Cells(np.diff(self.edges), self.volume, self.wall_shear)
 
     def cell_of(self, y: np.ndarray) -> np.ndarray:
         """Each grain's cell (-1: outside the gas, below an open bottom or parked above)."""
