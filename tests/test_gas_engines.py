@@ -105,6 +105,7 @@ def test_liggghts_refuses_the_gas_naming_the_key(tube_spec_file, tmp_path):
         ("gas.coupling_interval=0", "gas.coupling_interval"),
         ("gas.viscosity=-1.0", "gas.viscosity"),
         ('gas.drag="stokes"', "gas.drag"),
+        ('gas.bottom="closed"', "gas.bottom"),
     ],
 )
 def test_bad_gas_values_exit_2_naming_the_key(tube_spec_file, tmp_path, assignment, key):
@@ -137,3 +138,14 @@ def test_deck_bundle_refuses_the_gas(tube_spec_file, tmp_path):
     """plain lmp has no Python callback: a bundle of a gas run would run without the gas."""
     proc = granwaves("deck", tube_spec_file, "-o", tmp_path / "d", "--set", "gas.enabled=true")
     assert proc.returncode == 2 and "gas.enabled" in proc.stderr
+
+
+def test_a_narrowing_hopper_refuses_the_gas(repo_root, tmp_path):
+    """The 1-D column keeps the volume flux per unit area uniform: only a constant
+    cross-section fits it (exit 2, the key named)."""
+    proc = granwaves(
+        "run", repo_root / "workflows" / "hopper.toml", "-o", tmp_path / "h",
+        "--set", "gas.enabled=true", "--set", 'particles.mass="disc"',
+    )  # fmt: skip
+    assert proc.returncode == 2 and "gas.enabled" in proc.stderr, proc.stderr
+    assert "constant cross-section" in proc.stderr and "Traceback" not in proc.stderr

@@ -270,6 +270,39 @@ def test_the_loop_gas_exchanges_no_net_momentum_with_the_grains():
         assert -150.0 < sol.q < -20.0  # the gas goes down, between the block and the rain
 
 
+def test_a_sealed_bottom_makes_the_gas_carry_the_weight_through_the_pressure():
+    """gas.bottom = "sealed" (the tube drains into a vessel sealed to the gas): no net
+    volume crosses a section (q = 0), the gas the falling grains displace goes up through
+    them, and the gas's forces on all grains add up to the reduced pressure's rise from top
+    to bottom times the section, plus buoyancy less the walls' shear (the balance of the
+    gas without inertia). The same grains in the open tube get only the buoyancy."""
+    from granwaves import scenario
+    from granwaves.gas.coupling import coupling_for
+    from granwaves.model import ScenarioModel
+
+    rng = np.random.default_rng(5)
+    n, length, width = 150, 15.0, 1.0
+    x = np.column_stack((rng.uniform(0.1, 0.9, n), rng.uniform(0.0, length, n)))
+    v = np.column_stack((rng.normal(0, 5, n), rng.normal(-60.0, 10.0, n)))
+    radius = np.full(n, 0.1)
+    mass = math.pi * radius**2
+    total = {}
+    for bottom in ("open", "sealed"):
+        spec = scenario.load(None, ["gas.enabled=true", f'gas.bottom="{bottom}"'])
+        coupling = coupling_for(ScenarioModel.from_spec(spec))
+        f = coupling.forces(x, v, mass, radius)
+        sol = coupling.last
+        rise = -float(np.sum(sol.dpdy * np.diff(coupling.edges)))  # p'(bottom) - p'(top)
+        wall = float(np.sum(coupling.wall_shear * AIR_MU * sol.u_g * (1 - sol.phi) * width))
+        buoyancy = float(np.sum(mass)) * AIR_RHO * 981.0
+        assert f[:, 1].sum() == pytest.approx(rise * width + buoyancy - wall, rel=1e-8)
+        total[bottom] = (f[:, 1].sum(), sol.q, rise)
+    assert total["sealed"][1] == 0.0 and total["open"][1] < -20.0
+    assert abs(total["open"][2]) < 1e-9 * total["sealed"][2]
+    # sealed: the gas holds up a part of the weight that grows with the grains' speed
+    assert 0.05 < total["sealed"][0] / (float(np.sum(mass)) * 981.0) < 1.0
+
+
 @pytest.mark.parametrize("law", ["happel", "gebart", "ergun"])
 def test_per_cell_drag_sums_are_the_grain_by_grain_sums(law):
     """The column's per-cell drag (granwaves.gas.cell_drag: dense cells summed once per

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from granwaves.errors import InputError
 from granwaves.gas.drag import DRAG_LAWS
 
@@ -38,6 +40,15 @@ def check_gas(model: ScenarioModel) -> None:
         raise InputError(
             f"gas.enabled = true needs run.integrator = 'verlet', not "
             f"{model.run.integrator!r} (the gas force is evaluated at the integrated positions)"
+        )
+    g = model.geometry
+    widths = np.asarray(g.width_at(np.linspace(0.0, g.length, 9)), dtype=float)
+    if np.ptp(widths) > 1e-9 * widths.max():
+        raise InputError(
+            f"gas.enabled = true needs a constant cross-section (geometry.kind = 'tube' with "
+            f"geometry.half_angle_deg = 0): the 1-D column's volume flux is uniform per unit "
+            f"area, which a narrowing {g.kind!r} breaks (widths {widths.min():.3g} to "
+            f"{widths.max():.3g} cm)"
         )
     height = gas.cell_height or model.run.bin_height
     if height > model.geometry.length:

@@ -110,7 +110,9 @@ class GasCoupling:
 
 
 def coupling_for(scenario, flux: float | None = None) -> GasCoupling:
-    """The :class:`GasCoupling` of a scenario (:class:`granwaves.model.ScenarioModel`)."""
+    """The :class:`GasCoupling` of a scenario (:class:`granwaves.model.ScenarioModel`);
+    ``gas.bottom = "sealed"`` imposes the flux 0, else ``flux`` (None: the loop's
+    condition)."""
     g, gas = scenario.geometry, scenario.gas
     edges = np.asarray(g.bin_edges(gas.cell_height or scenario.run.bin_height), dtype=float)
     area = np.asarray(g.bin_areas(edges), dtype=float)  # 2-d: per unit depth (cm^3)
@@ -126,7 +128,7 @@ def coupling_for(scenario, flux: float | None = None) -> GasCoupling:
         law=gas.drag_law(g.dimension),
         grain_density=scenario.particles.density,
         gravity=scenario.run.gravity,
-        flux=flux,
+        flux=0.0 if flux is None and gas.bottom == "sealed" else flux,
     )
 
 

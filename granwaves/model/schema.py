@@ -280,6 +280,15 @@ SCHEMA["gas"] = {
         "benchmarks/bench_gas.py)",
     ),
     "cell_height": Key(0.0, "cm", "height of the gas's cells along the axis; 0: run.bin_height"),
+    "bottom": Key(
+        "open",
+        "",
+        "open: the reduced pressure returns to itself (a tube open to one atmosphere at both "
+        "ends, or the periodic loop); sealed: the tube drains into a vessel sealed to the gas, "
+        "so no net volume crosses a section (q = 0: the gas the grains displace goes up "
+        "through them; docs/gas.md)",
+        ("open", "sealed"),
+    ),
 }
 
 #: section -> key -> default. A key's type is its default's type (floats also accept ints).

@@ -85,6 +85,7 @@ class GasSettings:
     drag: str
     coupling_interval: int
     cell_height: float
+    bottom: str = "open"
 
     def drag_law(self, dimension: int) -> str:
         """The law ``drag`` names (``auto``: happel for discs, di_felice for spheres)."""
