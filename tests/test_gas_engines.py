@@ -44,6 +44,7 @@ def test_lammps_callback_matches_the_numpy_engine(tmp_path):
     lg, ng = lmp["manifest"]["gas"], num["manifest"]["gas"]
     assert lg["evaluations"] == 600 // 10 + 1
     assert ng["mean_flux"] == pytest.approx(lg["mean_flux"], rel=1e-9, abs=1e-9)
+    assert ng["mean_axial_force"] == pytest.approx(lg["mean_axial_force"], rel=1e-9, abs=1e-9)
     assert 0.0 < lg["max_held_stiffness"] < 0.5  # c N dt / m: the held drag is stable
 
 

@@ -143,6 +143,8 @@ class HeldForce:
         self.calls = 0
         self.stiffness = 0.0
         self.fluxes: list[float] = []
+        self.axial: list[float] = []  # the gas's total axial force on the grains (dyn)
+        self.weight = 0.0  # the grains' weight at the last evaluation (dyn)
         self._step = -1
 
     def evaluate(self, ids, x, v, mass, radius) -> np.ndarray:
@@ -157,6 +159,8 @@ class HeldForce:
         self.stiffness = max(self.stiffness, self.coupling.stiffness(mass, self.interval * self.dt))
         if self.coupling.last is not None:
             self.fluxes.append(self.coupling.last.q)
+        self.axial.append(float(f[:, AXIS].sum()))
+        self.weight = float(np.sum(mass)) * self.coupling.gravity
         return f
 
     def __call__(self, dem) -> np.ndarray:
@@ -168,11 +172,15 @@ class HeldForce:
         return self.held[dem.ids]
 
     def summary(self) -> dict:
-        """What the manifest records of the coupling."""
-        q = np.asarray(self.fluxes)
+        """What the manifest records of the coupling: the mean over the evaluations of the
+        flux and of the gas's total axial force on the grains (dyn; 2-d: per cm of depth),
+        and the grains' weight (dyn) to compare it with."""
+        q, axial = np.asarray(self.fluxes), np.asarray(self.axial)
         return {
             "evaluations": self.calls,
             "law": self.coupling.law,
             "max_held_stiffness": self.stiffness,
             "mean_flux": float(q.mean()) if len(q) else 0.0,
+            "mean_axial_force": float(axial.mean()) if len(axial) else 0.0,
+            "weight": self.weight,
         }

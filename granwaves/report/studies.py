@@ -13,12 +13,14 @@ a verdict ("agrees" / "differs" with the reason) and the figures.
 * :mod:`.regime_map`   the regime map per start and tangential law, Janssen, mu_wp = 0.6 long
 * :mod:`.hoppers`      Fig. mdhop, Table vhop, Fig. dhopper, Fig. mdohop
 * :mod:`.questions`    open questions (a) and (c)
+* :mod:`.air`          air: the paper's mechanism tested (issue 27)
 * :mod:`.contact_law`  the paper-exact contact law
 * :mod:`.unstated`     what the paper left unstated: the calibration (issue 15)
 """
 
 from __future__ import annotations
 
+from granwaves.report.air import air_mechanism
 from granwaves.report.closures import theory_with_closures
 from granwaves.report.contact_law import paper_exact_contact
 from granwaves.report.friction import mu_wp_regimes, question_b, static_friction
@@ -43,6 +45,7 @@ STUDIES = (
     question_a,
     question_b,
     question_c,
+    air_mechanism,
     paper_exact_contact,
     what_the_paper_left_unstated,
 )
