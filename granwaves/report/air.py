@@ -119,8 +119,9 @@ def _paired(rows, a: str, b: str, key: str) -> tuple[int, float, float, float]:
 def _line(rows, condition: str, key: str = "up") -> dict | None:
     """Least-squares line key(j) over the condition's runs (each seed a point, the
     residuals' scatter the error), and a quadratic's curvature as the test of the line."""
-    pts = [(r["j"], r[key]) for r in rows if r["condition"] == condition and math.isfinite(r[key])]
-    if len(pts) < 4 or len({round(j, 6) for j, _ in pts}) < 3:
+    sel = [r for r in rows if r["condition"] == condition and math.isfinite(r[key])]
+    pts = [(r["j"], r[key]) for r in sel]
+    if len(pts) < 4 or len({r["N"] for r in sel}) < 3:  # a line needs three flow rates
         return None
     j, c = np.array(pts).T
     (slope, icpt), cov = np.polyfit(j, c, 1, cov=True)
