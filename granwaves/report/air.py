@@ -142,7 +142,7 @@ def _figure(ctx: Context, rows: dict[str, list[dict]]) -> str:
             ax.plot([r["j"] for r in sel], [r["up"] for r in sel], "o", color=f"C{i}", label=c)
             bx.plot([r["N"] + 8 * (i - 1) for r in sel], [r["gas_share"] for r in sel], "o",
                     color=f"C{i}", label=c)  # fmt: skip
-        ax.set_xlabel("mass flow rate (g/s" + (" per cm)" if name == "air_tubes" else ")"))
+        ax.set_xlabel("mass flow rate (g/s" + (" per cm of depth)" if name == "air_tubes" else ")"))
         ax.set_ylabel("up-going wave speed (cm/s)")
         ax.set_title(f"{name}: wave speed vs mass flow rate", fontsize=8)
         ax.legend(fontsize=6)
@@ -160,7 +160,9 @@ def _table(rows: list[dict], name: str) -> list[dict]:
         for n in sorted({r["N"] for r in rows if r["condition"] == c}):
             sel = [r for r in rows if r["condition"] == c and r["N"] == n]
             waves = sum(r["regime"] == "steady waves" for r in sel)
-            verdicts = sorted({str(r["up_verdict"]) for r in sel})
+            verdicts = sorted(
+                {str(r["up_verdict"]) for r in sel if isinstance(r["up_verdict"], str)}
+            )
             out.append(
                 {
                     "geometry": "2-d tube" if name == "air_tubes" else "3-d pipe",
@@ -172,7 +174,7 @@ def _table(rows: list[dict], name: str) -> list[dict]:
                     "up verdicts": ", ".join(verdicts),
                     "down wave (cm/s)": pm(*_mean_se(r["down"] for r in sel)),
                     "mean v (cm/s)": pm(*_mean_se(r["v"] for r in sel)),
-                    "mass flow rate (g/s)": pm(*_mean_se(r["j"] for r in sel), 2),
+                    "mass flow rate (g/s; 2-d per cm)": pm(*_mean_se(r["j"] for r in sel), 2),
                     "F_gas / W": pm(*_mean_se(r["gas_share"] for r in sel), 4),
                     "F_wall / W": pm(*_mean_se(r["wall_share"] for r in sel), 3),
                 }
@@ -191,7 +193,8 @@ def _answers(rows: list[dict], name: str) -> list[str]:
         gas, gerr = _mean_se(r["gas_share"] for r in sel)
         wall, werr = _mean_se(r["wall_share"] for r in sel)
         texts.append(
-            f"{where}, {c}: steady waves in {waves}/{len(sel)} runs; the air carries "
+            f"{where}, {c}: steady waves (the analysis's regime) in {waves}/{len(sel)} runs; "
+            f"the air carries "
             f"{pm(gas, gerr, 3)} of the weight, the walls (and the flow's acceleration) "
             f"{pm(wall, werr, 3)}"
         )
@@ -209,8 +212,10 @@ def _answers(rows: list[dict], name: str) -> list[str]:
         if fit:
             z = fit["slope"] / fit["slope_err"]
             curv = fit.get("curvature_z")
+            trend = "rises" if z > 2 else "falls" if z < -2 else "no significant slope"
+            shape = "" if curv is None else ", curved" if abs(curv) > 2 else ", a line"
             texts.append(
-                f"{where}, {c}: up-going wave speed vs mass flow rate, slope "
+                f"{where}, {c}: up-going wave speed vs mass flow rate {trend}{shape}: slope "
                 f"{pm(fit['slope'], fit['slope_err'], 3)} cm/s per g/s ({fit['n']} runs, "
                 f"z = {z:.1f}"
                 + (f"; a quadratic's curvature z = {curv:.1f}" if curv is not None else "")
@@ -234,7 +239,7 @@ def air_mechanism(ctx: Context) -> list[Section]:
         commands.append(wf.command())
         groups = {(_condition(g.scenario), g.scenario.particles.count): g for g in point_groups(wf)}
         for (c, n), g in sorted(groups.items()):
-            if n in (QUICK_COUNT, 1152):
+            if n in (QUICK_COUNT, 840):
                 tag = c.replace(", ", "_").replace(" ", "_")
                 f = ctx.figure(wf.run_dir(g.point) / "density.png", f"air_{name}_{tag}_{n}.png")
                 figs += [f] if f else []
@@ -247,10 +252,12 @@ def air_mechanism(ctx: Context) -> list[Section]:
         "air open at both ends (the periodic loop or a tube open to one atmosphere) cannot "
         f"carry the column's weight: the gas's total force is the buoyancy less the walls' "
         f"shear on it ({pm(*open_gas, 4)} of the weight, measured); the drag slows the dense "
-        "blocks and pushes the dilute regions down by the same total. Only a sealed bottom "
-        "(or a packed plug) makes the pressure difference that lets the drag balance gravity "
-        f"({pm(*sealed_gas, 3)} of the weight). The compressible gas (pressure fluctuations "
-        "against density) is not built."
+        "blocks and pushes the dilute regions down by the same total. A sealed bottom makes "
+        "the pressure difference that lets the drag carry weight "
+        f"({pm(*sealed_gas, 3)} of it, all sealed runs). Waves do not vanish in vacuum, and "
+        "the wave speed does not rise with the mass flow rate set by the density (Raafat "
+        "et al. set it by the outflow). The compressible gas (pressure fluctuations against "
+        "density) is not built."
     )
     return [
         Section(
