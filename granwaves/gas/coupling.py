@@ -47,14 +47,14 @@ class GasCoupling:
     gravity: float
     flux: float | None = None
     last: GasSolution | None = field(default=None, repr=False)
+    cells: Cells = field(init=False, repr=False)
 
     @property
     def length(self) -> float:
         return float(self.edges[-1] - self.edges[0])
 
-    @property
-    def cells(self) -> Cells:
-        return Cells(np.diff(self.edges), self.volume, self.wall_shear)
+    def __post_init__(self) -> None:
+        self.cells = Cells(np.diff(self.edges), self.volume, self.wall_shear)
 
     def cell_of(self, y: np.ndarray) -> np.ndarray:
         """Each grain's cell (-1: outside the gas, below an open bottom or parked above)."""
@@ -110,7 +110,9 @@ class GasCoupling:
 
 
 def coupling_for(scenario, flux: float | None = None) -> GasCoupling:
-    """The :class:`GasCoupling` of a scenario (:class:`granwaves.model.ScenarioModel`)."""
+    """The :class:`GasCoupling` of a scenario (:class:`granwaves.model.ScenarioModel`);
+    ``gas.bottom = "sealed"`` imposes the flux 0, else ``flux`` (None: the loop's
+    condition)."""
     g, gas = scenario.geometry, scenario.gas
     edges = np.asarray(g.bin_edges(gas.cell_height or scenario.run.bin_height), dtype=float)
     area = np.asarray(g.bin_areas(edges), dtype=float)  # 2-d: per unit depth (cm^3)
@@ -126,7 +128,7 @@ def coupling_for(scenario, flux: float | None = None) -> GasCoupling:
         law=gas.drag_law(g.dimension),
         grain_density=scenario.particles.density,
         gravity=scenario.run.gravity,
-        flux=flux,
+        flux=0.0 if flux is None and gas.bottom == "sealed" else flux,
     )
 
 
@@ -141,6 +143,8 @@ class HeldForce:
         self.calls = 0
         self.stiffness = 0.0
         self.fluxes: list[float] = []
+        self.axial: list[float] = []  # the gas's total axial force on the grains (dyn)
+        self.weight = 0.0  # the grains' weight at the last evaluation (dyn)
         self._step = -1
 
     def evaluate(self, ids, x, v, mass, radius) -> np.ndarray:
@@ -155,6 +159,8 @@ class HeldForce:
         self.stiffness = max(self.stiffness, self.coupling.stiffness(mass, self.interval * self.dt))
         if self.coupling.last is not None:
             self.fluxes.append(self.coupling.last.q)
+        self.axial.append(float(f[:, AXIS].sum()))
+        self.weight = float(np.sum(mass)) * self.coupling.gravity
         return f
 
     def __call__(self, dem) -> np.ndarray:
@@ -166,11 +172,15 @@ class HeldForce:
         return self.held[dem.ids]
 
     def summary(self) -> dict:
-        """What the manifest records of the coupling."""
-        q = np.asarray(self.fluxes)
+        """What the manifest records of the coupling: the mean over the evaluations of the
+        flux and of the gas's total axial force on the grains (dyn; 2-d: per cm of depth),
+        and the grains' weight (dyn) to compare it with."""
+        q, axial = np.asarray(self.fluxes), np.asarray(self.axial)
         return {
             "evaluations": self.calls,
             "law": self.coupling.law,
             "max_held_stiffness": self.stiffness,
             "mean_flux": float(q.mean()) if len(q) else 0.0,
+            "mean_axial_force": float(axial.mean()) if len(axial) else 0.0,
+            "weight": self.weight,
         }

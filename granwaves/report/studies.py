@@ -15,12 +15,14 @@ a verdict ("agrees" / "differs" with the reason) and the figures.
 * :mod:`.hoppers`      Fig. mdhop, Table vhop, Fig. dhopper, Fig. mdohop
 * :mod:`.beverloo`     Beverloo's law: the open wedge (2-d) and cone (3-d) (issue 25)
 * :mod:`.questions`    open questions (a) and (c)
+* :mod:`.air`          air: the paper's mechanism tested (issue 27)
 * :mod:`.contact_law`  the paper-exact contact law
 * :mod:`.unstated`     what the paper left unstated: the calibration (issue 15)
 """
 
 from __future__ import annotations
 
+from granwaves.report.air import air_mechanism
 from granwaves.report.beverloo import beverloo
 from granwaves.report.closures import theory_with_closures
 from granwaves.report.contact_law import paper_exact_contact
@@ -49,6 +51,7 @@ STUDIES = (
     question_a,
     question_b,
     question_c,
+    air_mechanism,
     paper_exact_contact,
     what_the_paper_left_unstated,
 )
