@@ -3,10 +3,11 @@
 The default run (the paper's tube, workflows/tube.toml: 225 discs, 100 000 steps, a dump
 frame every 100 steps: 1001 frames) with ``run.dump_stress = true``, run with ``granwaves
 run``; then the dump is coarse-grained (:func:`granwaves.coarse.coarse_grain_run`:
-MDAnalysis reading, the kernel sums, the Dataset; default Gaussian, w = 2 diameters,
+the block reader, the kernel sums, the Dataset; default Gaussian, w = 2 diameters,
 150 grid points). Printed side by side per round: the engine's loop time (the
-manifest's ``wall_s``), the CG time and the time MDAnalysis alone takes to read the dump,
-and the ratios CG / simulation with and without the reading (median of the rounds). Also the
+manifest's ``wall_s``), the CG time and the time the CG's reader alone takes to read the
+dump, and the ratios CG / simulation with and without the reading (median of the rounds);
+then MDAnalysis's reader on the same dump (what the CG read through before). Also the
 stencil's kernel sum against a dense (grid x discs) numpy sum on the same frames (the
 plain-numpy alternative), as a ratio.
 
@@ -45,7 +46,20 @@ def coarse_grain(out: Path) -> float:
 
 
 def read_only(out: Path) -> float:
-    """Seconds MDAnalysis takes to read every frame of the dump (what the CG must read)."""
+    """Seconds the CG's reader takes to read the columns it needs from every frame."""
+    from granwaves.coarse.dump import BLOCK_FRAMES
+    from granwaves.coarse.dumpread import read_blocks
+
+    columns = ["x", "y", "vx", "vy", "radius", "f_walls[2]", "f_walls[3]"]
+    columns += ["c_pair_virial[1]", "c_pair_virial[2]", "c_pair_virial[4]"]
+    t0 = time.perf_counter()
+    for _ in read_blocks(out / "dump.lammpstrj", columns, BLOCK_FRAMES):
+        pass
+    return time.perf_counter() - t0
+
+
+def read_mdanalysis(out: Path) -> float:
+    """Seconds MDAnalysis's LAMMPSDUMP reader takes for every frame (the reader before)."""
     from granwaves.dumpbins import open_dump
 
     t0 = time.perf_counter()
@@ -84,14 +98,16 @@ def main() -> None:
         out = Path(tmp) / "run"
         coarse_grain(Path(simulate(out) and out))  # warm: imports, caches
         rows = [(simulate(out), coarse_grain(out), read_only(out)) for _ in range(args.repeats)]
+        mda = read_mdanalysis(out)
     total = [c / s for s, c, _ in rows]
     kernel = [(c - r) / s for s, c, r in rows]
     pairs = ", ".join(f"{s:.2f}/{c:.2f}/{r:.2f}" for s, c, r in rows)
     print(
         f"default run: CG / simulation (median) {statistics.median(total):.3f} (range "
-        f"{min(total):.3f} - {max(total):.3f}); without MDAnalysis's reading of the dump "
+        f"{min(total):.3f} - {max(total):.3f}); without the reading of the dump "
         f"{statistics.median(kernel):.3f} (range {min(kernel):.3f} - {max(kernel):.3f}); "
-        f"simulation s / CG s / reading s: {pairs}"
+        f"simulation s / CG s / reading s: {pairs}; MDAnalysis's reader alone: {mda:.2f} s "
+        f"({mda / statistics.median(r for _, _, r in rows):.1f} x the CG's reader)"
     )
     st, dense = stencil_vs_dense()
     print(

@@ -72,6 +72,11 @@ def test_kernel_integrates_to_one_with_its_width_and_derivative(kernel):
     s = np.linspace(-c * 0.99, c * 0.99, 41)
     fd = (kernel.value(s + 1e-6) - kernel.value(s - 1e-6)) / 2e-6
     assert np.allclose(kernel.derivative(s), fd, rtol=1e-6, atol=1e-6)
+    # the stencil's one-pass pair is the two functions, also at and beyond the cutoff
+    s = np.concatenate([np.linspace(-1.5 * c, 1.5 * c, 301), [-c, c]])
+    phi, dphi = kernel.value_and_derivative(s)
+    assert np.allclose(phi, kernel.value(s), rtol=1e-14, atol=1e-15)
+    assert np.allclose(dphi, kernel.derivative(s), rtol=1e-14, atol=1e-15)
 
 
 @pytest.mark.parametrize("kernel", KERNELS, ids=lambda k: k.name)

@@ -12,8 +12,10 @@ import pytest
 from conftest import granwaves
 
 from granwaves.coarse import CGOptions, coarse_grain_run
+from granwaves.coarse.dumpread import read_blocks
 from granwaves.deck.model import PAIR_VIRIAL_COLUMNS
-from granwaves.dumpbins import open_dump
+from granwaves.dumpbins import open_dump, read_dump
+from granwaves.errors import InputError
 
 FRICTION = ["contact.mu=0.5", "contact.gamma_t=0.0", "wall.gamma_t=0.0"]
 
@@ -65,8 +67,8 @@ def test_continuity_equation_on_a_lammps_flow(flow_run):
     """dM/dt + dP/dy = 0 for the CG line mass M and momentum P (exact in continuous time:
     phi is C^1). dP/dy is the kernel derivative at t; dM/dt the central difference of
     frames t +- m steps. Velocity Verlet makes x(t + dt) - x(t - dt) = 2 dt v(t) exactly,
-    so at m = 1 only the kernel's curvature over a step's displacement and float32
-    positions (MDAnalysis) remain; the residual grows as m^2 (discretisation)."""
+    so at m = 1 only the kernel's curvature over a step's displacement and the dump's
+    printed digits remain; the residual grows as m^2 (discretisation)."""
     ds = coarse_grain_run(flow_run, CGOptions("lucy"))
     dt = float(ds["time"][1] - ds["time"][0])
     M = ds["mass_line"].values
@@ -80,6 +82,37 @@ def test_continuity_equation_on_a_lammps_flow(flow_run):
     print("continuity residual / rms dP/dy:", residual)
     assert residual[1] < 5e-4  # measured 8.0e-5
     assert 8 < residual[8] / residual[2] < 32  # m^2 (16; measured 18.2): discretisation
+
+
+def test_block_reader_reads_what_mdanalysis_reads(flow_run, tmp_path):
+    """The CG's block reader (pandas) gives MDAnalysis's float64 columns number for number
+    (its frames in id order), in blocks of any size; a dump cut in a frame or in a line,
+    or with a frame of another atom count, is an InputError naming the file."""
+    dump = flow_run / "dump.lammpstrj"
+    ref = read_dump(dump)
+    columns = ["id", "x", "y", "vx", "vy", "radius", *PAIR_VIRIAL_COLUMNS]
+    for frames in (7, 64):
+        blocks = list(read_blocks(dump, columns, frames))
+        assert [b.step.size for b in blocks[:-1]] == [frames] * (len(blocks) - 1)
+        step = np.concatenate([b.step for b in blocks])
+        got = {c: np.concatenate([b.columns[c] for b in blocks]) for c in columns}
+        assert np.array_equal(step, ref["step"])
+        order = np.argsort(got["id"], axis=1)
+        for c in columns:
+            assert np.array_equal(np.take_along_axis(got[c], order, 1), ref[c]), c
+    lines = dump.read_text().splitlines(keepends=True)
+    cut_frame, cut_line = tmp_path / "cut_frame.lammpstrj", tmp_path / "cut_line.lammpstrj"
+    cut_frame.write_text("".join(lines[:-3]))
+    cut_line.write_text("".join(lines)[:-5])
+    other = tmp_path / "other.lammpstrj"
+    per = 9 + 225
+    other.write_text("".join(lines[: per + 3] + ["224\n"] + lines[per + 4 : 2 * per - 1]))
+    with pytest.raises(InputError, match="frame 2 holds 224 atoms"):
+        list(read_blocks(other, ["x"], 16))
+    for path in (cut_frame, cut_line, other, tmp_path / "missing.lammpstrj"):
+        with pytest.raises(InputError, match=path.name):
+            for _ in read_blocks(path, ["x"], 16):
+                pass
 
 
 def _verlet_balance(ds) -> float:

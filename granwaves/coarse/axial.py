@@ -1,7 +1,7 @@
 """The axial grid and the banded kernel sum sum_i w_i phi(y_g - y_i) of one frame.
 
 Each particle reaches the grid points within the kernel's cutoff: a fixed stencil of
-2 k + 1 points around it (k = ceil(cutoff / h) + 1). The sum over particles for every
+2 k + 1 points around it (k = ceil(cutoff / h + 1/2) - 1). The sum over particles for every
 quantity at once is one sparse (grid x particles) product, the CSC matrix built straight
 from the stencil (0.54 ms a frame of 225 discs and 14 quantities on 150 points; 2.8 ms
 with one np.bincount over (quantity, point), 1.7 ms through scipy's COO constructor).
@@ -78,28 +78,39 @@ def stencil(grid: AxialGrid, kernel: Kernel, y: np.ndarray) -> Stencil:
     frames = 1 if y.ndim == 1 else y.shape[0]
     y = y.ravel()
     h = grid.spacing
-    k = math.ceil(kernel.cutoff / h) + 1
+    # grid points within the cutoff of y_i, with b_i = floor(y_i / h): |(g + 1/2) h - y_i|
+    # < c holds only for |g - b_i| <= ceil(c / h + 1/2) - 1 (a hair of margin for rounding)
+    k = max(0, math.ceil(kernel.cutoff / h + 0.5 + 1e-9) - 1)
     if grid.periodic and 2 * kernel.cutoff >= grid.length:
         raise InputError(
             f"the coarse-graining kernel reaches {kernel.cutoff:.3g} cm each way, half the "
             f"periodic length {grid.length:.3g} cm or more: use a smaller --cg-width"
         )
     base = np.floor(y / h).astype(np.int64)
-    g = base[:, None] + np.arange(-k, k + 1)[None, :]  # unwrapped grid indices
-    s = (g + 0.5) * h - y[:, None]  # y_g - y_i, with the image's shift
-    phi, dphi = kernel.value(s), kernel.derivative(s)
+    offsets = np.arange(-k, k + 1, dtype=np.int32)
+    # y_g - y_i = ((b_i + 1/2) h - y_i) + m h for the stencil's offsets m (the image's
+    # shift included): one broadcast sum
+    s = ((base + 0.5) * h - y)[:, None] + offsets * h
+    phi, dphi = kernel.value_and_derivative(s)
+    particle_frame = np.arange(y.size) // (y.size // frames)
     if grid.periodic:
-        g = np.mod(g, grid.n)
+        # grid index modulo n plus the frame's block, by one look-up in a small table
+        # (block f: f n + (j mod n) for unwrapped j = -k ... n + k - 1)
+        span = grid.n + 2 * k
+        table = np.arange(frames)[:, None] * grid.n + np.mod(np.arange(-k, grid.n + k), grid.n)
+        table = table.astype(np.int32)
+        start = (np.mod(base, grid.n) + k + particle_frame * span).astype(np.int32)
+        g = table.ravel()[start[:, None] + offsets]
     else:  # an open bottom: stencil points off the grid carry nothing
+        g = base[:, None] + offsets  # unwrapped grid indices
         off = (g < 0) | (g >= grid.n)
-        g = np.clip(g, 0, grid.n - 1)
+        g = np.clip(g, 0, grid.n - 1) + (particle_frame * grid.n)[:, None]
         phi, dphi = np.where(off, 0.0, phi), np.where(off, 0.0, dphi)
     # CSC straight from the stencil: column i holds particle i's 2k + 1 entries (a
     # repeated row, possible only on a grid shorter than the stencil, is summed)
-    if frames > 1:
-        g = g + (np.arange(y.size) // (y.size // frames) * grid.n)[:, None]
-    shape, rows = (frames * grid.n, y.size), g.ravel()
-    indptr = np.arange(0, g.size + 1, g.shape[1])
+    # int32 indices, as scipy keeps them (int64 ones would be copied to int32)
+    shape, rows = (frames * grid.n, y.size), g.ravel().astype(np.int32, copy=False)
+    indptr = np.arange(0, g.size + 1, g.shape[1], dtype=np.int32)
     return Stencil(
         sparse.csc_matrix((phi.ravel(), rows, indptr), shape=shape),
         sparse.csc_matrix((dphi.ravel(), rows, indptr), shape=shape),

@@ -44,14 +44,21 @@ def fields_dataset(binned: Fields | None = None, cg: CGFields | None = None) -> 
 
     ds = xr.Dataset()
     if cg is not None:
-        ds = ds.assign_coords(
-            time=("time", cg.time, {"units": "s", "long_name": "time"}),
-            y=("y", cg.y, {"units": "cm", "long_name": "axial position (flow axis, up)"}),
-            step=("time", cg.step, {"units": "1", "long_name": "time step"}),
+        # one constructor call: assigning 22 variables one by one aligns them 22 times
+        ds = xr.Dataset(
+            {
+                "width": ("y", cg.width, {"units": "cm", "long_name": "cross-section width W(y)"}),
+                **{
+                    name: (("time", "y"), cg.values[name], {"units": units, "long_name": text})
+                    for name, (units, text) in CG_FIELDS.items()
+                },
+            },
+            coords={
+                "time": ("time", cg.time, {"units": "s", "long_name": "time"}),
+                "y": ("y", cg.y, {"units": "cm", "long_name": "axial position (flow axis, up)"}),
+                "step": ("time", cg.step, {"units": "1", "long_name": "time step"}),
+            },
         )
-        ds["width"] = ("y", cg.width, {"units": "cm", "long_name": "cross-section width W(y)"})
-        for name, (units, text) in CG_FIELDS.items():
-            ds[name] = (("time", "y"), cg.values[name], {"units": units, "long_name": text})
         ds.attrs.update(
             cg_kernel=cg.kernel.name,
             cg_width_cm=cg.kernel.width,
@@ -77,15 +84,16 @@ def _with_binned(ds: xr.Dataset, f: Fields, cg: CGFields | None) -> xr.Dataset:
         y_bin=("y_bin", f.centers, {"units": "cm", "long_name": "bin centre"}),
         y_bin_edge=("y_bin_edge", f.edges, {"units": "cm", "long_name": "bin edge"}),
     )
-    ds["bin_area"] = ("y_bin", f.area, {"units": "cm^2", "long_name": "bin area"})
     values = {"count": f.count, "vy": f.vy, "number_density": f.density}
     if f.wall_fy is not None:
         values["wall_fy"] = f.wall_fy
     if f.mass is not None:
         values["mass"] = f.mass
+    binned = {"bin_area": ("y_bin", f.area, {"units": "cm^2", "long_name": "bin area"})}
     for name, value in values.items():
         units, text = BINNED_FIELDS[name]
-        ds[f"bin_{name}"] = ((tdim, "y_bin"), value, {"units": units, "long_name": text})
+        binned[f"bin_{name}"] = ((tdim, "y_bin"), value, {"units": units, "long_name": text})
+    ds = ds.assign(binned)  # one update (one alignment) for all of them
     ds.attrs.update(bin_periodic=int(f.periodic), bin_length_cm=float(f.length))
     if f.gravity is not None:
         ds.attrs["gravity_cm_s2"] = float(f.gravity)

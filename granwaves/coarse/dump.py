@@ -1,32 +1,31 @@
-"""Coarse-grained fields of a run's ``dump.lammpstrj`` (read by MDAnalysis through
-:func:`granwaves.dumpbins.open_dump`), shaped like MDAnalysis's ``AnalysisBase``:
-``_prepare`` starts the list, ``_single_frame`` keeps each frame's
-:class:`~granwaves.coarse.frame.Frame`, ``_conclude`` coarse-grains them in blocks of
-:data:`BLOCK_FRAMES` (one sparse product per block: the per-frame numpy overhead, 1.5 ms
-a frame, was most of the cost).
+"""Coarse-grained fields of a run's ``dump.lammpstrj``, shaped like MDAnalysis's
+``AnalysisBase``: ``_prepare`` starts the lists, ``_single_block`` coarse-grains each
+block of :data:`BLOCK_FRAMES` frames (read at once by
+:func:`granwaves.coarse.dumpread.read_blocks`; one block-diagonal sparse product each),
+``_conclude`` joins them.
 
 The dump holds radii (masses follow from ``particles.mass``), the per-disc wall force
 (``f_walls[2..3]`` or ``wall_fx``/``wall_fy``) and, with ``run.dump_stress = true``, the
 per-disc pair stress ``c_pair_virial[1,2,4]``; without it the contact stress is NaN.
-MDAnalysis keeps positions and velocities in float32 (about 7 digits: 1e-6 cm at y ~ 10)
-and shifts x so that the box starts at 0: the box's xlo is read back from the dump's
-header so that discs are put on the side of their own wall.
+Positions and velocities are the text's, in double precision and in the box's own x (the
+side of its wall is told from x).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from types import SimpleNamespace
+from typing import TYPE_CHECKING
 
 import numpy as np
-from MDAnalysis.analysis.base import AnalysisBase
 
 from granwaves.coarse.axial import AxialGrid
+from granwaves.coarse.dumpread import DumpBlock, dump_layout, read_blocks
 from granwaves.coarse.frame import CG_FIELDS, Frame, coarse_grain_frames
 from granwaves.coarse.kernels import Kernel, make_kernel
 from granwaves.deck.model import PAIR_VIRIAL_COLUMNS
-from granwaves.dumpbins import WALL_FY_COLUMNS, open_dump
+from granwaves.dumpbins import WALL_FY_COLUMNS
 from granwaves.errors import InputError
 from granwaves.geometry import Geometry, particle_mass
 
@@ -37,8 +36,9 @@ if TYPE_CHECKING:
 DEFAULT_WIDTH_DIAMETERS = 2.0
 #: default grid spacing in kernel widths (4 points per standard deviation)
 DEFAULT_SPACING_WIDTHS = 0.25
-#: frames coarse-grained together (one block-diagonal sparse product; ~25 MB at N = 225)
-BLOCK_FRAMES = 128
+#: frames read and coarse-grained together (one block-diagonal sparse product; 32: its
+#: arrays, 1.4 MB each at N = 225, stay in the L2 cache, 20 % faster than 128)
+BLOCK_FRAMES = 32
 #: y wall-force column -> its x partner
 WALL_FX_COLUMNS = {"f_walls[3]": "f_walls[2]", "wall_fy": "wall_fx", "fwy": "fwx"}
 
@@ -74,91 +74,71 @@ class CGFields:
     source: str = "<memory>"
 
 
-class CoarseGrain(AnalysisBase):
-    """Coarse-grain every frame of a dump onto an axial grid."""
+class CoarseGrain:
+    """Coarse-grain every frame of a dump onto an axial grid, shaped like MDAnalysis's
+    ``AnalysisBase`` (``run``: ``_prepare``, ``_single_block`` for each block of
+    :data:`BLOCK_FRAMES` frames read by :func:`granwaves.coarse.dumpread.read_blocks`,
+    ``_conclude``; results in ``results``)."""
 
     def __init__(
         self,
-        universe,
+        path: str | Path,
         geometry: Geometry,
         kernel: Kernel,
         grid: AxialGrid,
         density: float,
         mass_convention: str = "disc",
-        x_low: float = 0.0,
-        **kwargs: Any,
     ):
-        super().__init__(universe.trajectory, **kwargs)
-        self.geometry, self.kernel, self.grid = geometry, kernel, grid
-        self.density, self.mass_convention, self.x_low = density, mass_convention, x_low
-        names = set(universe.trajectory.ts.data)
+        self.path, self.geometry, self.kernel, self.grid = Path(path), geometry, kernel, grid
+        self.density, self.mass_convention = density, mass_convention
+        names = set(dump_layout(self.path).columns)
         self.wall_fy = next((c for c in WALL_FY_COLUMNS if c in names), None)
         self.wall_fx = WALL_FX_COLUMNS.get(self.wall_fy or "")
         self.has_stress = all(c in names for c in PAIR_VIRIAL_COLUMNS)
         if "radius" not in names:
             raise InputError("the dump has no radius column: cannot coarse-grain its masses")
+        self.columns = ["x", "y", "vx", "vy", "radius"]
+        if self.wall_fy is not None and self.wall_fx in names:
+            self.columns += [self.wall_fx, self.wall_fy]
+        if self.has_stress:
+            self.columns += list(PAIR_VIRIAL_COLUMNS)
+        self.results = SimpleNamespace()
+
+    def run(self) -> CoarseGrain:
+        self._prepare()
+        for block in read_blocks(self.path, self.columns, BLOCK_FRAMES):
+            self._single_block(block)
+        self._conclude()
+        return self
 
     def _prepare(self) -> None:
-        self._frames: list[Frame] = []
+        self._fields: list[dict[str, np.ndarray]] = []
+        self._steps: list[np.ndarray] = []
 
-    def _single_frame(self) -> None:
-        ts, data = self._ts, self._ts.data
-        pos, vel = ts.positions.astype(float), ts.velocities.astype(float)
-        radius = np.asarray(data["radius"], dtype=float)
-
-        def col(name: str | None) -> np.ndarray | None:
-            return None if name is None else np.asarray(data[name], dtype=float)
-
-        stress = None
-        if self.has_stress:
-            stress = np.stack([np.asarray(data[c], dtype=float) for c in PAIR_VIRIAL_COLUMNS], 1)
-        self._frames.append(
-            Frame(
-                int(data.get("step", ts.frame)),
-                pos[:, 0] + self.x_low,
-                pos[:, 1],
-                vel[:, 0],
-                vel[:, 1],
-                radius,
-                particle_mass(radius, self.density, self.mass_convention),
-                col(self.wall_fx),
-                col(self.wall_fy),
-                stress,
-            )
+    def _single_block(self, block: DumpBlock) -> None:
+        """The kernel sums of one block of frames (one block-diagonal sparse product)."""
+        c = block.columns
+        walls = self.wall_fy is not None and self.wall_fx in c
+        frames = Frame(
+            int(block.step[0]),
+            c["x"],
+            c["y"],
+            c["vx"],
+            c["vy"],
+            c["radius"],
+            particle_mass(c["radius"], self.density, self.mass_convention),
+            c[self.wall_fx] if walls else None,
+            c[self.wall_fy] if walls else None,
+            np.stack([c[k] for k in PAIR_VIRIAL_COLUMNS], -1) if self.has_stress else None,
         )
+        self._fields.append(coarse_grain_frames(frames, self.grid, self.kernel, self.geometry))
+        self._steps.append(block.step)
 
     def _conclude(self) -> None:
-        """The kernel sums, :data:`BLOCK_FRAMES` frames at a time (one sparse product each)."""
-        frames = self._frames
-        values = {k: np.empty((len(frames), self.grid.n)) for k in CG_FIELDS}
-        for start in range(0, len(frames), BLOCK_FRAMES):
-            block = stack_frames(frames[start : start + BLOCK_FRAMES])
-            fields = coarse_grain_frames(block, self.grid, self.kernel, self.geometry)
-            for name, value in fields.items():
-                values[name][start : start + BLOCK_FRAMES] = value
-        self.results.fields = values
-        self.results.step = np.array([f.step for f in frames], dtype=np.int64)
-
-
-def stack_frames(frames: list[Frame]) -> Frame:
-    """One :class:`Frame` of (F, N) arrays from F frames of N discs."""
-
-    def stack(name: str) -> np.ndarray | None:
-        first = getattr(frames[0], name)
-        return None if first is None else np.stack([getattr(f, name) for f in frames])
-
-    names = ("x", "y", "vx", "vy", "radius", "mass", "wall_fx", "wall_fy", "pair_stress")
-    return Frame(frames[0].step, *(stack(n) for n in names))
-
-
-def dump_x_low(path: Path) -> float:
-    """The box's xlo from the first frame's ``ITEM: BOX BOUNDS`` (line 6 of the dump)."""
-    with open(path) as fh:
-        lines = [fh.readline() for _ in range(6)]
-    try:
-        return float(lines[5].split()[0])
-    except (IndexError, ValueError):
-        raise InputError(f"dump file {path}: no box bounds on line 6") from None
+        if not self._fields:
+            raise InputError(f"dump file {self.path} holds no frame")
+        self.results.fields = {k: np.concatenate([f[k] for f in self._fields]) for k in CG_FIELDS}
+        self.results.step = np.concatenate(self._steps)
 
 
 def coarse_grain_dump(
@@ -172,13 +152,7 @@ def coarse_grain_dump(
     name, width, spacing = options.resolve(2.0 * float(p.radius_mean))
     kernel = make_kernel(name, width)
     grid = AxialGrid.with_spacing(geom.length, spacing, geom.periodic)
-    universe = open_dump(path, dt=float(run.dt) * int(run.sample_every))
-    try:
-        cg = CoarseGrain(
-            universe, geom, kernel, grid, float(p.density), p.mass, dump_x_low(path)
-        ).run()
-    except (ValueError, EOFError, IndexError, KeyError) as exc:
-        raise InputError(f"{path}: unreadable or truncated dump: {exc}") from None
+    cg = CoarseGrain(path, geom, kernel, grid, float(p.density), p.mass).run()
     res = cg.results
     return CGFields(
         time=res.step * float(run.dt),

@@ -60,6 +60,10 @@ class Kernel(ABC):
     def derivative(self, s: np.ndarray) -> np.ndarray:
         """d phi / ds (1/cm^2)."""
 
+    def value_and_derivative(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(phi(s), d phi / ds): what a stencil needs, in one pass where that is cheaper."""
+        return self.value(s), self.derivative(s)
+
 
 @dataclass(frozen=True)
 class Gaussian(Kernel):
@@ -92,6 +96,22 @@ class Gaussian(Kernel):
         gauss = self._norm * np.exp(-0.5 * (s / self.width) ** 2)
         return np.where(np.abs(s) < self.cutoff, -s / self.width**2 * gauss, 0.0)
 
+    def value_and_derivative(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """phi and d phi / ds from one exponential, in place (the stencil's cost)."""
+        s = np.asarray(s, dtype=float)
+        e = np.multiply(s, 1.0 / self.width)
+        np.multiply(e, e, out=e)
+        np.multiply(e, -0.5, out=e)
+        np.exp(e, out=e)
+        outside = np.abs(s) >= self.cutoff
+        phi = np.subtract(e, self.floor)
+        np.multiply(phi, self._norm, out=phi)
+        phi[outside] = 0.0
+        dphi = np.multiply(e, -self._norm / self.width**2, out=e)
+        np.multiply(dphi, s, out=dphi)
+        dphi[outside] = 0.0
+        return phi, dphi
+
 
 @dataclass(frozen=True)
 class Lucy(Kernel):
@@ -113,6 +133,16 @@ class Lucy(Kernel):
         c = self.cutoff
         u = np.minimum(np.abs(s) / c, 1.0)
         return -np.sign(s) * 15.0 / c**2 * u * (1.0 - u) ** 2
+
+    def value_and_derivative(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """phi and d phi / ds from one (1 - u) power."""
+        s = np.asarray(s, dtype=float)
+        c = self.cutoff
+        u = np.minimum(np.abs(s) / c, 1.0)
+        one_minus = 1.0 - u
+        square = one_minus * one_minus
+        phi = (5.0 / (4.0 * c)) * (1.0 + 3.0 * u) * square * one_minus
+        return phi, (-15.0 / c**2) * np.sign(s) * u * square
 
 
 #: ``--cg-kernel`` -> kernel class
