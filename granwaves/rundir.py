@@ -29,6 +29,9 @@ BINS_FILE = "bins.chunk"
 DUMP_FILE = "dump.lammpstrj"
 OUTFLOW_FILE = "outflow.dat"
 FIELDS_FILE = "fields.npz"
+#: the binned and coarse-grained fields as netCDF, and their picture (granwaves.coarse)
+CG_FIELDS_FILE = "fields.nc"
+CG_PICTURE_FILE = "fields_cg.png"
 MANIFEST_FILE = "manifest.json"
 
 #: manifest statuses: written ``running`` first, then ``ok`` or ``failed``
@@ -147,6 +150,9 @@ RUN_OUTPUTS = (
     "wave_speeds.md",
     "waves.png",
     "tracks.png",
+    # the coarse-grained fields (granwaves analyze --cg: granwaves.coarse)
+    CG_FIELDS_FILE,
+    CG_PICTURE_FILE,
 )
 
 
@@ -180,7 +186,7 @@ def clear_stale_outputs(directory: str | os.PathLike) -> None:
     directory = Path(directory)
     for name in RUN_OUTPUTS:
         (directory / name).unlink(missing_ok=True)
-    for tmp in directory.glob(".*.tmp"):
+    for tmp in directory.glob(".*.tmp*"):  # also fields.nc's .fields.nc.tmp<pid>
         tmp.unlink(missing_ok=True)
 
 

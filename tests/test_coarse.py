@@ -237,6 +237,16 @@ def test_dataset_round_trips_through_netcdf_with_units(tmp_path):
     assert back.attrs["cg_kernel"] == "lucy"
     assert np.array_equal(back["density"].values, values["density"])
     back.close()
+    # a new run into the directory removes fields.nc, its picture and a half-written
+    # netCDF (RUN_OUTPUTS: a rerun left stale ones before)
+    from granwaves.coarse.figure import CG_PICTURE
+    from granwaves.rundir import RUN_OUTPUTS, clear_stale_outputs
+
+    assert {path.name, CG_PICTURE} <= set(RUN_OUTPUTS)
+    (tmp_path / CG_PICTURE).write_bytes(b"png")
+    (tmp_path / f".{path.name}.tmp4242").write_bytes(b"half")
+    clear_stale_outputs(tmp_path)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_liggghts_refuses_dump_stress_and_the_default_hash_is_unchanged():

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from granwaves.coarse.frame import CG_FIELDS
+from granwaves.rundir import CG_FIELDS_FILE
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -26,7 +27,7 @@ if TYPE_CHECKING:
     from granwaves.fields import Fields
 
 #: the file beside fields.npz
-NETCDF_FILE = "fields.nc"
+NETCDF_FILE = CG_FIELDS_FILE
 #: binned field -> (units, description)
 BINNED_FIELDS: dict[str, tuple[str, str]] = {
     "count": ("1", "discs per bin"),

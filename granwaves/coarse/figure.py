@@ -10,13 +10,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from granwaves.rundir import atomic_write_bytes
+from granwaves.rundir import CG_PICTURE_FILE, atomic_write_bytes
 
 if TYPE_CHECKING:
     import xarray as xr
 
 #: the picture beside fields.nc
-CG_PICTURE = "fields_cg.png"
+CG_PICTURE = CG_PICTURE_FILE
 #: (field, colour map, title) of each panel
 PANELS = (
     ("number_density", "Greys", "n (1/cm$^2$)"),
