@@ -72,6 +72,11 @@ def test_kernel_integrates_to_one_with_its_width_and_derivative(kernel):
     s = np.linspace(-c * 0.99, c * 0.99, 41)
     fd = (kernel.value(s + 1e-6) - kernel.value(s - 1e-6)) / 2e-6
     assert np.allclose(kernel.derivative(s), fd, rtol=1e-6, atol=1e-6)
+    # the stencil's one-pass pair is the two functions, also at and beyond the cutoff
+    s = np.concatenate([np.linspace(-1.5 * c, 1.5 * c, 301), [-c, c]])
+    phi, dphi = kernel.value_and_derivative(s)
+    assert np.allclose(phi, kernel.value(s), rtol=1e-14, atol=1e-15)
+    assert np.allclose(dphi, kernel.derivative(s), rtol=1e-14, atol=1e-15)
 
 
 @pytest.mark.parametrize("kernel", KERNELS, ids=lambda k: k.name)
@@ -232,6 +237,16 @@ def test_dataset_round_trips_through_netcdf_with_units(tmp_path):
     assert back.attrs["cg_kernel"] == "lucy"
     assert np.array_equal(back["density"].values, values["density"])
     back.close()
+    # a new run into the directory removes fields.nc, its picture and a half-written
+    # netCDF (RUN_OUTPUTS: a rerun left stale ones before)
+    from granwaves.coarse.figure import CG_PICTURE
+    from granwaves.rundir import RUN_OUTPUTS, clear_stale_outputs
+
+    assert {path.name, CG_PICTURE} <= set(RUN_OUTPUTS)
+    (tmp_path / CG_PICTURE).write_bytes(b"png")
+    (tmp_path / f".{path.name}.tmp4242").write_bytes(b"half")
+    clear_stale_outputs(tmp_path)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_liggghts_refuses_dump_stress_and_the_default_hash_is_unchanged():
