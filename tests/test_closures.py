@@ -14,6 +14,8 @@ synthetic coarse-grained samples of known closures (no engine, a few seconds).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -210,3 +212,30 @@ def test_cell_comparison_tells_one_law_from_two():
     assert same.n_cells > 50
     assert 0.5 < same.chi2_dof < 2.0 and same.fraction_within_2sigma > 0.85
     assert other.chi2_dof > 3 * same.chi2_dof
+
+
+def test_balance_density_is_where_the_walls_carry_the_weight():
+    """Samples whose wall friction carries 0.6 + rho of the weight (<f> / (rho g W) =
+    0.6 + rho: it crosses 1 at rho* = 0.4): rho* is found within its seeds' error and the
+    uniform flow exists there (V0 near the law's); samples that carry more than the
+    weight everywhere have no rho*."""
+    from granwaves.coarse.balance import balance_density, predict_at_balance
+
+    def crossing_run(rng):
+        run = synthetic_run(rng)
+        scale = np.sqrt((0.6 + run["rho"]) / 1.0625)  # <(1 + 0.25 z)^2> = 1.0625
+        run["V"] = run["V"] * scale
+        run["f"] = run["f"] * scale**2
+        run["j"] = run["rho"] * run["V"]
+        return run
+
+    rng = np.random.default_rng(7)
+    c = measure_closures([cell_sums(crossing_run(rng), OPTS) for _ in range(4)], "seeds", OPTS)
+    rho_star, p = predict_at_balance(c, W, G, 15.0)
+    assert 0 < rho_star.err < 0.03
+    assert abs(rho_star.value - 0.4) < 3 * rho_star.err, rho_star
+    assert p is not None and math.isfinite(p.uniform_velocity.value)
+    assert p.uniform_velocity.value == pytest.approx(true_v0(rho_star.value), rel=0.1)
+    plain = measure_closures([cell_sums(synthetic_run(rng), OPTS) for _ in range(4)], "seeds", OPTS)
+    assert math.isnan(balance_density(plain, W, G).value)  # 1.06 of the weight everywhere
+    assert predict_at_balance(plain, W, G, 15.0)[1] is None
