@@ -43,6 +43,12 @@ def relative_velocity(fields: Fields) -> np.ndarray:
     return fields.vy - fields.cm_velocity()[:, None]
 
 
+def density_unit(fields: Fields) -> str:
+    """The density's unit: per bin area in 2-d, per slice volume in 3-d (solid_fraction)."""
+    per = "volume" if "solid_fraction" in fields.extra else "area"
+    return f"particles per unit {per}"
+
+
 def density_bounds(fields: Fields) -> tuple[float, float]:
     """The grey-scale bounds (d_l, d_u) when none are given.
 
@@ -219,9 +225,8 @@ def plot_density(
     d_lower = auto_lo if d_lower is None else d_lower
     d_upper = auto_hi if d_upper is None else d_upper
     heading = "density" + (f": {title}" if title else "")
-    per = "volume" if "solid_fraction" in fields.extra else "area"  # 3-d: the slices'
     png = spacetime_png(
-        fields.density, fields, d_lower, d_upper, True, heading, f"particles per unit {per}"
+        fields.density, fields, d_lower, d_upper, True, heading, density_unit(fields)
     )
     _save(png, path)
 

@@ -12,7 +12,13 @@ from __future__ import annotations
 import numpy as np
 
 from granwaves.fields import Fields
-from granwaves.plot import DEFAULT_V_LIMIT, MISSING_RGB, density_bounds, relative_velocity
+from granwaves.plot import (
+    DEFAULT_V_LIMIT,
+    MISSING_RGB,
+    density_bounds,
+    density_unit,
+    relative_velocity,
+)
 
 
 def draw_density(ax, fields: Fields, d_lower: float | None = None, d_upper: float | None = None):
@@ -20,7 +26,7 @@ def draw_density(ax, fields: Fields, d_lower: float | None = None, d_upper: floa
     auto_lo, auto_hi = density_bounds(fields)
     d_lower = auto_lo if d_lower is None else d_lower
     d_upper = auto_hi if d_upper is None else d_upper
-    _spacetime(ax, fields.density, fields, "gray_r", d_lower, d_upper, "particles per unit area")
+    _spacetime(ax, fields.density, fields, "gray_r", d_lower, d_upper, density_unit(fields))
     ax.set_title("density")
 
 
