@@ -112,6 +112,19 @@ def remove_checkpoints(directory: Path, keep: tuple[str, ...] = ()) -> None:
             (directory / (name + PART_SUFFIX)).unlink(missing_ok=True)
 
 
+def check_outputs(directory: Path, sizes: dict[str, int]) -> None:
+    """InputError unless every output is at least as long as at the checkpoint (a resume
+    refuses a directory changed since, before it writes anything)."""
+    for name, size in sizes.items():
+        path, part = Path(directory) / name, Path(directory) / (name + PART_SUFFIX)
+        source = part if part.exists() else path
+        if not source.exists() or source.stat().st_size < size:
+            raise InputError(
+                f"{source} is shorter than at the checkpoint ({size} bytes): the run "
+                "directory was changed since; it cannot be resumed"
+            )
+
+
 def cut_outputs(directory: Path, sizes: dict[str, int], aside: bool) -> None:
     """Cut each output back to its checkpoint size; ``aside``: move it to ``NAME.part``
     (LAMMPS writes ``NAME`` anew). A resume killed earlier left the cut file as

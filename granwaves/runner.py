@@ -12,6 +12,7 @@ import platform
 import sys
 import threading
 import time
+import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -23,7 +24,14 @@ import numpy as np
 from granwaves import __version__
 from granwaves.bins_follower import BinsFollower
 from granwaves.binsfile import fields_from_chunks
-from granwaves.checkpoint import remove_checkpoints, save_start
+from granwaves.checkpoint import (
+    CHECKPOINT_FILE,
+    check_outputs,
+    load_start,
+    read_state,
+    remove_checkpoints,
+    save_start,
+)
 from granwaves.engines import get_engine
 from granwaves.engines.start import Start, make_start
 from granwaves.errors import InputError, RunFailed
@@ -31,7 +39,7 @@ from granwaves.fields_mean import fields_mean_vy
 from granwaves.integrity import HASHES_KEY, output_hashes
 from granwaves.model import ScenarioModel
 from granwaves.plot import plot_run, warm_up
-from granwaves.rundir import RunDir
+from granwaves.rundir import OK, RunDir, read_manifest, run_lock
 from granwaves.scenario import spec_hash, to_toml
 
 if TYPE_CHECKING:
@@ -227,7 +235,7 @@ def _run_started(prepared: Prepared, run: RunDir, quiet: bool, plot: bool) -> di
 
 def finish_run(run: RunDir, scenario: ScenarioModel, result, parsed, plot: bool) -> dict:
     """After the engine: the fields, the pictures, the manifest's facts and status ``ok``
-    (a run's and a resumed run's: :mod:`granwaves.resume`); ``parsed``: the bins read
+    (a run's and a resumed run's: :func:`resume_run`); ``parsed``: the bins read
     beside the run, or None (read the file)."""
     fields = fields_from_chunks(run.bins, scenario, parsed)
     saving = Concurrently(fields.save, run.fields)  # zlib lets go: the pictures meanwhile
@@ -288,3 +296,130 @@ class Concurrently:
         self._thread.join()
         if self._error is not None:
             raise self._error
+
+
+# ---- granwaves run --resume DIR (docs/checkpoints.md) -------------------------------------
+class Finished(Exception):
+    """The run directory holds a finished run: nothing to resume (``manifest``: its)."""
+
+    def __init__(self, directory: Path, manifest: dict) -> None:
+        self.manifest = manifest
+        super().__init__(
+            f"{directory} is a finished run (status ok, {manifest.get('steps', '?')} steps): "
+            "nothing to resume"
+        )
+
+
+def differing_keys(given: dict, ran: dict) -> list[str]:
+    """``section.key`` of every resolved value of ``given`` that ``ran`` lacks or holds
+    otherwise (``particles.count`` aside where the run's file start decided it)."""
+    out = []
+    for section in sorted(set(given) | set(ran)):
+        a, b = given.get(section, {}), ran.get(section, {})
+        if not isinstance(a, dict) or not isinstance(b, dict):
+            out += [section] if a != b else []
+            continue
+        for key in sorted(set(a) | set(b)):
+            if section == "particles" and key == "count" and b.get("init") == "file":
+                continue
+            if a.get(key) != b.get(key):
+                out.append(f"{section}.{key}")
+    return out
+
+
+def resumable(directory: str | Path, spec: dict) -> bool:
+    """Whether ``directory`` holds an unfinished run of ``spec`` with a checkpoint (a
+    sweep's point killed or timed out: its resume continues it, :func:`resume_run`)."""
+    directory = Path(directory)
+    manifest = read_manifest(directory)
+    if not isinstance(manifest, dict) or manifest.get("status") == OK:
+        return False
+    if manifest.get("spec_hash") != spec_hash(spec):
+        return False
+    return (directory / CHECKPOINT_FILE).is_file()
+
+
+def resume_run(
+    directory: str | Path,
+    spec: dict | None = None,
+    quiet: bool = False,
+    plot: bool = True,
+    lock: bool = True,
+) -> dict:
+    """Continue the run in ``directory`` from its last checkpoint; the final manifest.
+
+    ``spec``: the resolved scenario the caller means (refused unless it is the one the
+    directory ran); ``lock``: take the directory's lock (False: the caller holds it, as
+    a sweep's point does). Raises :class:`Finished` for a finished run, InputError
+    (nothing written) for a directory that cannot be resumed, RunFailed after recording
+    a failure.
+    """
+    run = RunDir(directory)
+    manifest = run.read_manifest()
+    if not manifest:
+        raise InputError(f"{run.path} holds no run (no manifest.json): nothing to resume")
+    if manifest.get("status") == OK:
+        raise Finished(run.path, manifest)
+    try:
+        ran = tomllib.loads(run.spec.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise InputError(f"{run.spec} cannot be read ({exc}): the run cannot be resumed") from None
+    if spec_hash(ran) != manifest.get("spec_hash"):
+        raise InputError(f"{run.spec} is not the scenario manifest.json records: not resumed")
+    if spec is not None and (keys := differing_keys(spec, ran)):
+        raise InputError(
+            f"the scenario given differs from the one {run.path} ran ({', '.join(keys[:6])}"
+            f"{' ...' if len(keys) > 6 else ''}): a resume continues the same run; run the "
+            "new scenario into another directory"
+        )
+    scenario = ScenarioModel.from_spec(ran)
+    state = read_state(run.path)
+    if state is None:
+        every = scenario.run.checkpoint_every
+        why = (
+            "run.checkpoint_every = 0"
+            if every == 0
+            else f"it was stopped before its first checkpoint (step {every})"
+        )
+        raise InputError(
+            f"{run.path} has no checkpoint (checkpoint.json): {why}; run it again with "
+            f"granwaves run SPEC -o {run.path}"
+        )
+    check_outputs(run.path, state.get("outputs", {}))
+    engine = get_engine(manifest.get("engine", "lammps"), 1)
+    engine.check(scenario)
+    packing = load_start(run.path)
+    if not lock:
+        return _resume(run, manifest, scenario, packing, engine, state, quiet, plot)
+    with run_lock(run.path) as mine:
+        if not mine:
+            raise InputError(f"{run.path} is being written by another granwaves process")
+        return _resume(run, manifest, scenario, packing, engine, state, quiet, plot)
+
+
+def _resume(run, manifest, scenario, packing, engine, state, quiet, plot) -> dict:
+    """The resume after its refusals: the manifest ``running`` again, the engine from the
+    checkpoint, the finish of :func:`granwaves.runner.finish_run`."""
+    step = int(state["step"])
+    resumed = [*manifest.get("resumed", []), {"from_step": step, "at": _now()}]
+    manifest.pop("error", None)
+    run.start({**manifest, "resumed": resumed, "command": " ".join(sys.argv)})
+    t0 = time.perf_counter()
+    update, close = _progress_bar(scenario.run.steps, quiet)
+    try:
+        try:
+            result = engine.resume(scenario, packing, run.path, state, update)
+        finally:
+            close()
+        return finish_run(run, scenario, result, None, plot)
+    except (RunFailed, InputError, OSError) as exc:
+        reason = str(exc) if not isinstance(exc, OSError) else _os_reason(exc)
+        run.fail(reason, wall_s=float(state.get("wall_s", 0.0)) + time.perf_counter() - t0)
+        raise RunFailed(reason) from None
+    except KeyboardInterrupt:
+        run.fail("interrupted", wall_s=float(state.get("wall_s", 0.0)) + time.perf_counter() - t0)
+        raise
+
+
+def _now() -> str:
+    return datetime.now(UTC).isoformat(timespec="seconds")

@@ -78,7 +78,6 @@ LAYERS: tuple[tuple[str, int], ...] = (
     ("engines", 4),
     ("liggghts", 5),
     ("runner", 5),
-    ("resume", 5),
     ("bundle", 5),
     ("collection", 5),
     ("analysis", 6),

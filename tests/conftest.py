@@ -76,3 +76,21 @@ def write_sweep(path: Path, base: Path, grid: str, extra: str = "") -> Path:
         f'"run.sample_every" = 100\n[grid]\n{grid}\n'
     )
     return path
+
+
+def interrupted_run(monkeypatch, spec: dict, directory: Path, engine: str, at: int) -> None:
+    """The run of ``spec`` stopped (Ctrl-C) at its first progress report at or after step
+    ``at``, as a killed job leaves it (a checkpoint, a manifest that is not ``ok``)."""
+    from granwaves import runner
+
+    def bar(total, quiet):
+        def update(done: int) -> None:
+            if done >= at:
+                raise KeyboardInterrupt
+
+        return update, (lambda: None)
+
+    with monkeypatch.context() as m:
+        m.setattr(runner, "_progress_bar", bar)
+        with pytest.raises(KeyboardInterrupt):
+            runner.run_scenario(spec, directory, engine, quiet=True, plot=False)

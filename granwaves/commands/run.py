@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+from granwaves.errors import InputError
+
 # The imports of the command's work are inside its functions (measured start-up cost):
 # granwaves.cli imports this module to build the parser and to start the LAMMPS worker
 # before numpy loads (``warm_up``): 15 ms here, 230 ms more with them at the top
@@ -75,7 +77,6 @@ def _run(args: argparse.Namespace) -> int:
     from granwaves.api import load_scenario
     from granwaves.api import run as run_api
     from granwaves.engines.lammps_engine import check_ranks
-    from granwaves.errors import InputError
     from granwaves.scenario import parse_set
 
     check_ranks(args.np, args.oversubscribe)  # before the scenario is even read
@@ -109,11 +110,11 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _resume(args: argparse.Namespace) -> int:
-    """``granwaves run [SPEC] --resume DIR``: :func:`granwaves.resume.resume_run`."""
-    # lazy: granwaves.api +216 ms, granwaves.resume +0 ms more at import (bench_imports.py)
+    """``granwaves run [SPEC] --resume DIR``: :func:`granwaves.runner.resume_run`."""
+    # lazy: granwaves.api +211 ms, granwaves.runner +264 ms, granwaves.scenario +137 ms at
+    #   import (bench_imports.py)
     from granwaves.api import load_scenario
-    from granwaves.errors import InputError
-    from granwaves.resume import Finished, resume_run
+    from granwaves.runner import Finished, resume_run
     from granwaves.scenario import parse_set
 
     if args.output is not None or args.overwrite or args.np != 1:

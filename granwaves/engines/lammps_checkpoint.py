@@ -71,7 +71,7 @@ def save_forces(lmp, path: Path) -> None:
     tmp.replace(path)
 
 
-def _saved(lmp, path: Path) -> list[tuple[int, tuple[float, ...]]]:
+def saved_forces(lmp, path: Path) -> list[tuple[int, tuple[float, ...]]]:
     """(local index, (fx, fy, fz, tx, ty, tz)) of every atom in the forces file ``path``."""
     values = array("d")
     with open(path, "rb") as fh:
@@ -103,7 +103,7 @@ def settle(session, forces: Path, inertia: float) -> None:
     velocities that rescaling would change the spring (a measured 0.02 dyn on one sliding
     pair of the frictional tube). The velocities are put back after, bit for bit."""
     lmp = session.lmp
-    saved = _saved(lmp, forces)
+    saved = saved_forces(lmp, forces)
     dtf = 0.5 * float(lmp.extract_global("dt"))  # fix nve's dtf (units cgs: ftm2v = 1)
     v, w = lmp.extract_atom("v"), lmp.extract_atom("omega")
     m, r = lmp.extract_atom("rmass"), lmp.extract_atom("radius")

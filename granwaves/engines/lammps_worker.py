@@ -229,8 +229,8 @@ def main(parent: int) -> int:
     signal.signal(signal.SIGTERM, _stop)  # how the parent stops a running worker
     _die_with_parent(parent)
 
-    # lazy: granwaves.engines.lammps_libs +1.0 ms, granwaves.engines.lammps_session +2.8 ms at
-    #   import (bench_imports.py)
+    # lazy: granwaves.engines.lammps_checkpoint +6.3 ms, granwaves.engines.lammps_libs +1.5 ms,
+    #   granwaves.engines.lammps_session +2.7 ms at import (bench_imports.py)
     from granwaves.engines.lammps_checkpoint import resume_session, write_checkpoint
     from granwaves.engines.lammps_libs import load_libraries
     from granwaves.engines.lammps_session import LammpsSession, load_lammps

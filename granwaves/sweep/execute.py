@@ -25,7 +25,7 @@ from granwaves.rundir import (
     read_manifest,
     run_lock,
 )
-from granwaves.runner import run_scenario
+from granwaves.runner import resumable, resume_run, run_scenario
 from granwaves.scenario import spec_hash
 from granwaves.sweep.collect import ensure_analysis, write_run_analysis
 from granwaves.sweep.plan import Point
@@ -72,7 +72,8 @@ def run_point(sweep_dir: Path, point: Point, engine: str = "lammps", plot: bool 
         global _RUNNING
         _RUNNING = True
         try:
-            run_scenario(point.spec, run_dir, engine, quiet=True, plot=plot)
+            if not _resumed(run_dir, point, plot):  # a killed run's checkpoint: continued
+                run_scenario(point.spec, run_dir, engine, quiet=True, plot=plot)
             write_run_analysis(run_dir)
         except RunFailed as exc:
             if read_manifest(run_dir) is None:  # failed before the run wrote anything
@@ -83,6 +84,20 @@ def run_point(sweep_dir: Path, point: Point, engine: str = "lammps", plot: bool 
         finally:
             _RUNNING = False
         return {"run_id": point.run_id, **summarize_run(run_dir), "skipped": False}
+
+
+def _resumed(run_dir: Path, point: Point, plot: bool) -> bool:
+    """Continue the point's killed or timed-out run from its checkpoint (the sweep holds
+    the lock); False when there is none to continue or it cannot be resumed (then the
+    point runs again from its start)."""
+    if not resumable(run_dir, point.spec):
+        return False
+    try:
+        resume_run(run_dir, point.spec, quiet=True, plot=plot, lock=False)
+    except InputError as exc:
+        sys.stderr.write(f"granwaves sweep: {point.run_id}: not resumed ({exc}); run again\n")
+        return False
+    return True
 
 
 def record_refused(
