@@ -1,17 +1,16 @@
-"""LAMMPS checkpoints: restart files written by the deck's ``restart`` command, the
-forces of the checkpoint step saved beside them, and the resume from both
-(lammps_templates/checkpoint.lmp; :mod:`granwaves.checkpoint` holds the files' bookkeeping).
+"""LAMMPS checkpoints: restart files written between two runs of the deck
+(``write_restart ... noinit``), the forces of the checkpoint step saved beside them, and
+the resume from both (lammps_templates/checkpoint.lmp; :mod:`granwaves.checkpoint` holds
+the files' bookkeeping; docs/checkpoints.md).
 
 Why the forces: velocity Verlet's first half-kick of step n+1 uses the forces of step n,
 computed with the half-step velocities v(n - 1/2) (the damping is velocity dependent). A
-restart file holds x(n) and v(n), not f(n), and the set-up of the resumed run recomputes
-the forces from v(n): a change of order gamma_n dt in every damped contact's force, which
-the chaotic flow would amplify. So the resume sets the system up (``run 0``), puts the
-saved f(n) and torques back, and continues with ``run N pre no`` as the uninterrupted run
-does. The pair history (fix NEIGH_HISTORY) and the wall history (fix wall/gran) are in
-the restart file; LAMMPS re-neighbours on the step it writes one, so the resumed run's
-neighbour lists are built from the same positions in the same atom order (no atom
-sorting: ``atom_modify sort 0``).
+restart file holds x(n) and v(n), not f(n). The pair history (fix NEIGH_HISTORY, copied
+to the atoms at the end of each run) and the wall history (fix wall/gran) are in it.
+At a checkpoint the run makes the set-up its resume makes (:func:`settle`: ``run 0 pre
+yes``, neighbour lists re-built from the same positions in the same atom order, no atom
+sorting in granwaves' decks, then f(n) put back), so the two go on bit for bit; against a
+run without checkpoints the re-built lists change the force sums' order: round-off.
 
 This module runs in the LAMMPS worker, which never loads numpy: ctypes and ``array``.
 """
