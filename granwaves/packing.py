@@ -250,16 +250,25 @@ def relax_overlaps(x: np.ndarray, radii: np.ndarray, geom: Geometry, max_iter: i
 
 
 def _no_packing_reason(radii: np.ndarray, geom: Geometry) -> str:
-    """Why the relaxation failed: too many discs, or (few discs) the walls' shape."""
+    """Why the relaxation failed: too many particles, or (few of them) the walls' shape."""
     phi = geom.covered_fraction(radii)
+    what, of = ("spheres", "the volume") if geom.dimension == 3 else ("discs", "the area")
     if phi > 0.5:
         return (
-            f"the initial packing cannot be made overlap-free (the discs would cover {phi:.2g} "
-            "of the area: particles.count too high for the geometry); reduce particles.count"
+            f"the initial packing cannot be made overlap-free (the {what} would cover "
+            f"{phi:.2g} of {of[4:]}: particles.count too high for the geometry); reduce "
+            "particles.count"
+        )
+    if geom.dimension == 3 and geom.half_angle_deg == 0:  # a straight pipe
+        return (
+            f"the initial packing cannot be made overlap-free: the {len(radii)} {what} cover "
+            f"{phi:.2g} of {of}, more than this start's relaxation places in a narrow pipe "
+            "(its limit depends on the seed's radii); reduce particles.count or use "
+            'particles.init = "settled"'
         )
     return (
-        f"the initial packing cannot be made overlap-free although the {len(radii)} discs "
-        f"cover only {phi:.2g} of the area (so particles.count is not the cause): the walls "
+        f"the initial packing cannot be made overlap-free although the {len(radii)} {what} "
+        f"cover only {phi:.2g} of {of} (so particles.count is not the cause): the walls "
         f"(geometry.half_angle_deg={geom.half_angle_deg:g}"
         + (", and the periodic top's lid" if geom.has_lid else "")
         + ') leave no room where this start puts them; try particles.init = "spaced", a '

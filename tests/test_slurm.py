@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -9,7 +10,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
-from conftest import granwaves, write_sweep
+from conftest import granwaves, interrupted_run, write_sweep
 
 GRID4 = '"particles.count" = [150, 225]\n"particles.seed" = [1, 2]'
 VOLATILE = ["wall_s", "steps_per_s"]
@@ -80,10 +81,13 @@ def test_bundle_array_runs_with_plain_lammps_on_slurm(slurm_cluster, tmp_path, t
     assert (table["mean_vy"] < 0).all()
 
 
-def test_slurm_array_limit_progress_and_wait_timeout(slurm_cluster, tmp_path, tube_spec_file):
+def test_slurm_array_limit_progress_and_wait_timeout(
+    slurm_cluster, tmp_path, tube_spec_file, monkeypatch
+):
     """--array-limit N throttles the array (%N); the SLURM path reports each finished
     point from the run manifests; wait() gives up after its timeout, polling with a
-    growing pause (issue 24)."""
+    growing pause (issue 24); a re-submitted array continues a point's killed run from
+    its checkpoint, bit for bit (issue 25 item 9)."""
     from granwaves.errors import RunFailed
     from granwaves.sweep import slurm
     from granwaves.sweep.batch import run_points
@@ -95,7 +99,7 @@ def test_slurm_array_limit_progress_and_wait_timeout(slurm_cluster, tmp_path, tu
     f = tmp_path / "s.toml"
     f.write_text(
         f'base = "{tube_spec_file}"\n[set]\n"particles.count" = 30\n"run.steps" = 3000\n'
-        '"run.dump" = false\n[grid]\n"particles.seed" = [1, 2, 3]\n'
+        '"run.dump" = false\n"run.checkpoint_every" = 1000\n[grid]\n"particles.seed" = [1, 2, 3]\n'
     )
     points, out = load_plan(f), tmp_path / "sw"
     jobs = []
@@ -116,9 +120,14 @@ def test_slurm_array_limit_progress_and_wait_timeout(slurm_cluster, tmp_path, tu
     # a second array over the same plan: every point is reported from its manifest
     for p in points[:2]:  # two damaged points must run again
         (out / "runs" / p.run_id / "fields.npz").write_bytes(os.urandom(500))
+    killed = out / "runs" / points[2].run_id  # the third killed at step 2000: continued
+    uninterrupted = (killed / "bins.chunk").read_bytes()
+    interrupted_run(monkeypatch, points[2].spec, killed, "numpy", at=2000)
     rows: list[dict] = []
     table = run_points(points, out, str(f), executor="slurm", engine="numpy",
                       array_limit=2, on_row=rows.append)  # fmt: skip
     assert sorted(r["run_id"] for r in rows) == sorted(p.run_id for p in points)
-    assert sorted(r.get("skipped", False) for r in rows) == [False, False, True]
+    assert sorted(r.get("skipped", False) for r in rows) == [False, False, False]
     assert [r["status"] for r in table] == ["ok", "ok", "ok"]
+    assert json.loads((killed / "manifest.json").read_text())["resumed"][0]["from_step"] == 2000
+    assert (killed / "bins.chunk").read_bytes() == uninterrupted

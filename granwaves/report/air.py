@@ -239,7 +239,7 @@ def air_mechanism(ctx: Context) -> list[Section]:
         commands.append(wf.command())
         groups = {(_condition(g.scenario), g.scenario.particles.count): g for g in point_groups(wf)}
         for (c, n), g in sorted(groups.items()):
-            if n in (QUICK_COUNT, 840):
+            if n in (QUICK_COUNT, 760):
                 tag = c.replace(", ", "_").replace(" ", "_")
                 f = ctx.figure(wf.run_dir(g.point) / "density.png", f"air_{name}_{tag}_{n}.png")
                 figs += [f] if f else []
