@@ -354,9 +354,9 @@ def test_per_atom_columns_follow_the_dimension(dim):
     assert np.array_equal(q["v_wall_fx"], wf[:, 0]) and np.array_equal(q["v_wall_fy"], wf[:, 1])
 
 
-def test_a_3d_geometry_is_refused_by_the_2d_engines_naming_the_key():
-    """The 3-d pipe (geometry.dimension = 3) passes the LAMMPS engine's capabilities and
-    is refused by the numpy and LIGGGHTS engines (2-d only), the message naming
+def test_a_3d_geometry_is_refused_by_the_numpy_engine_naming_the_key():
+    """The 3-d pipe (geometry.dimension = 3) passes the LAMMPS and LIGGGHTS engines'
+    capabilities and is refused by the numpy engine (2-d only), the message naming
     geometry.dimension and the engine that can run it (before any other key: the 3-d
     scenario's spheres would otherwise be blamed on particles.mass)."""
     from granwaves.engines.base import ENGINE_CAPABILITIES, check_capabilities
@@ -366,10 +366,10 @@ def test_a_3d_geometry_is_refused_by_the_2d_engines_naming_the_key():
     sets = ["geometry.dimension=3", 'particles.mass="sphere"', "particles.count=40"]
     pipe = ScenarioModel.from_spec(scenario.load(None, [*sets, "run.dt=2e-5"]))
     assert pipe.geometry.dimension == 3 and pipe.geometry.label == "pipe"
-    check_capabilities("lammps", ENGINE_CAPABILITIES["lammps"], pipe)
-    for name in ("numpy", "liggghts"):
-        check_capabilities(name, ENGINE_CAPABILITIES[name], model)  # the 2-d tube runs
-        with pytest.raises(InputError, match=rf"geometry.dimension = 3 .* {name} engine"):
-            check_capabilities(name, ENGINE_CAPABILITIES[name], pipe)
-        with pytest.raises(InputError, match="use --engine lammps$"):
-            check_capabilities(name, ENGINE_CAPABILITIES[name], pipe)
+    for name in ("lammps", "liggghts"):
+        check_capabilities(name, ENGINE_CAPABILITIES[name], pipe)
+    check_capabilities("numpy", ENGINE_CAPABILITIES["numpy"], model)  # the 2-d tube runs
+    with pytest.raises(InputError, match=r"geometry.dimension = 3 .* numpy engine"):
+        check_capabilities("numpy", ENGINE_CAPABILITIES["numpy"], pipe)
+    with pytest.raises(InputError, match="use --engine lammps or liggghts$"):
+        check_capabilities("numpy", ENGINE_CAPABILITIES["numpy"], pipe)
