@@ -53,6 +53,11 @@ def _runs(ctx: Context, name: str):
     return run_points(name, workflow_file(name), points, ctx.out, ctx.jobs, ctx.quick)
 
 
+def _number(x, missing: float = math.nan) -> float:
+    """A table or manifest value as a float; None (nothing measured) as ``missing``."""
+    return missing if x is None else float(x)
+
+
 def _per_run(wf) -> list[dict]:
     """One row per finished run: condition, N, seed, speeds, flow and the forces."""
     table = wf.table.set_index("run_id") if len(wf.table) else None
@@ -66,7 +71,7 @@ def _per_run(wf) -> list[dict]:
         mass = float(np.sum(make_packing(model).mass))
         g = model.run.gravity
         gas = manifest.get("gas") or {}
-        f_gas = gas.get("mean_axial_force", 0.0) / (mass * g)
+        f_gas = _number(gas.get("mean_axial_force"), 0.0) / (mass * g)
         accel = float(t["acceleration"]) if t["acceleration"] == t["acceleration"] else math.nan
         v = float(t["mean_vy"])
         rows.append(
@@ -75,8 +80,8 @@ def _per_run(wf) -> list[dict]:
                 "N": model.particles.count,
                 "seed": model.particles.seed,
                 "regime": t["regime"],
-                "up": float(t["up_speed"]),
-                "down": float(t["down_speed"]),
+                "up": _number(t["up_speed"]),  # None: no wave of that sign
+                "down": _number(t["down_speed"]),
                 "up_verdict": t["up_verdict"],
                 "v": v,
                 "j": mass / model.geometry.length * abs(v),  # mass flow rate, g/s
