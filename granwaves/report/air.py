@@ -229,10 +229,49 @@ def _answers(rows: list[dict], name: str) -> list[str]:
     return texts
 
 
+def _wave_presence(rows: list[dict], name: str) -> str:
+    """Do the waves vanish in vacuum? Steady-wave runs in vacuum against in air, with
+    Fisher's exact test (a verdict the runs could have reversed)."""
+    where = "tube" if name == "air_tubes" else "pipe"
+    vac = [r["regime"] == "steady waves" for r in rows if r["condition"] == "vacuum"]
+    air = [r["regime"] == "steady waves" for r in rows if r["condition"] != "vacuum"]
+    if not vac or not air:
+        return ""
+    nv, na = sum(vac), sum(air)
+    p = sps.fisher_exact([[nv, len(vac) - nv], [na, len(air) - na]]).pvalue
+    counts = f"vacuum {nv}/{len(vac)}, air {na}/{len(air)} runs; Fisher p = {p:.2g}" + (
+        "" if p < 0.05 or (nv and na) else ", not significant with these runs"
+    )
+    if nv and na:
+        return f"in the {where} waves do not vanish in vacuum ({counts})"
+    if na:
+        return f"in the {where} waves appear only with air ({counts})"
+    if nv:
+        return f"in the {where} waves appear only in vacuum ({counts})"
+    return f"the {where} shows no steady waves in vacuum or in air ({counts})"
+
+
+def _flow_rate_trend(rows: list[dict], name: str) -> str:
+    """Raafat et al.'s line: the up-going wave speed against the mass flow rate."""
+    where = "tube" if name == "air_tubes" else "pipe"
+    parts = []
+    for c, _, _ in CONDITIONS:
+        fit = _line(rows, c)
+        if fit:
+            z = fit["slope"] / fit["slope_err"]
+            parts.append(f"{c}: {'rises' if z > 2 else 'falls' if z < -2 else 'no slope'}")
+    if not parts:
+        return ""
+    return (
+        f"in the {where} the up-going wave speed against the mass flow rate set by the "
+        f"density: {', '.join(parts)}"
+    )
+
+
 def air_mechanism(ctx: Context) -> list[Section]:
     """The paper's proposed mechanism and Raafat et al.'s observations, tested."""
     rows: dict[str, list[dict]] = {}
-    figs, tables, texts, commands = [], [], [], []
+    figs, tables, texts, commands, findings = [], [], [], [], []
     for name in ("air_tubes", "air_pipes"):
         wf = _runs(ctx, name)
         if wf is None:
@@ -241,6 +280,7 @@ def air_mechanism(ctx: Context) -> list[Section]:
         rows[name] = rs
         tables += _table(rs, name)
         texts += _answers(rs, name)
+        findings += [t for t in (_wave_presence(rs, name), _flow_rate_trend(rs, name)) if t]
         commands.append(wf.command())
         groups = {(_condition(g.scenario), g.scenario.particles.count): g for g in point_groups(wf)}
         for (c, n), g in sorted(groups.items()):
@@ -259,10 +299,10 @@ def air_mechanism(ctx: Context) -> list[Section]:
         f"shear on it ({pm(*open_gas, 4)} of the weight, measured); the drag slows the dense "
         "blocks and pushes the dilute regions down by the same total. A sealed bottom makes "
         "the pressure difference that lets the drag carry weight "
-        f"({pm(*sealed_gas, 3)} of it, all sealed runs). Waves do not vanish in vacuum, and "
-        "the wave speed does not rise with the mass flow rate set by the density (Raafat "
-        "et al. set it by the outflow). The compressible gas (pressure fluctuations against "
-        "density) is not built."
+        f"({pm(*sealed_gas, 3)} of it, all sealed runs). "
+        + "".join(f"{f[0].upper()}{f[1:]}. " for f in findings)
+        + "(Raafat et al. set the flow rate by the outflow.) The compressible gas (pressure "
+        "fluctuations against density) is not built."
     )
     return [
         Section(
