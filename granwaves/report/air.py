@@ -230,25 +230,27 @@ def _answers(rows: list[dict], name: str) -> list[str]:
 
 
 def _wave_presence(rows: list[dict], name: str) -> str:
-    """Do the waves vanish in vacuum? Steady-wave runs in vacuum against in air, with
-    Fisher's exact test (a verdict the runs could have reversed)."""
+    """Do the waves vanish in vacuum? Steady-wave runs in vacuum against each air
+    condition at the same N, with Fisher's exact test (a verdict the runs could have
+    reversed)."""
     where = "tube" if name == "air_tubes" else "pipe"
-    vac = [r["regime"] == "steady waves" for r in rows if r["condition"] == "vacuum"]
-    air = [r["regime"] == "steady waves" for r in rows if r["condition"] != "vacuum"]
-    if not vac or not air:
-        return ""
-    nv, na = sum(vac), sum(air)
-    p = sps.fisher_exact([[nv, len(vac) - nv], [na, len(air) - na]]).pvalue
-    counts = f"vacuum {nv}/{len(vac)}, air {na}/{len(air)} runs; Fisher p = {p:.2g}" + (
-        "" if p < 0.05 or (nv and na) else ", not significant with these runs"
-    )
-    if nv and na:
-        return f"in the {where} waves do not vanish in vacuum ({counts})"
-    if na:
-        return f"in the {where} waves appear only with air ({counts})"
-    if nv:
-        return f"in the {where} waves appear only in vacuum ({counts})"
-    return f"the {where} shows no steady waves in vacuum or in air ({counts})"
+
+    def waves(c: str, n: int) -> list[bool]:
+        return [r["regime"] == "steady waves" for r in rows if (r["condition"], r["N"]) == (c, n)]
+
+    parts = []
+    for n in sorted({r["N"] for r in rows if r["condition"] == "vacuum"}):
+        vac = waves("vacuum", n)
+        nv, tests = sum(vac), []
+        for c, _, _ in CONDITIONS[1:]:
+            air = waves(c, n)
+            if air:
+                na = sum(air)
+                p = sps.fisher_exact([[nv, len(vac) - nv], [na, len(air) - na]]).pvalue
+                differ = "differs" if p < 0.05 else "no significant difference"
+                tests.append(f"{c} {na}/{len(air)} (Fisher p = {p:.2g}: {differ})")
+        parts.append(f"N = {n}: vacuum {nv}/{len(vac)}, " + ", ".join(tests))
+    return f"in the {where}, runs with steady waves, " + "; ".join(parts) if parts else ""
 
 
 def _flow_rate_trend(rows: list[dict], name: str) -> str:
