@@ -45,6 +45,40 @@ def liggghts_available() -> str | None:
     return None
 
 
+def collision_row(run_dir: Path, kind: str, v: float, got: dict, dt: float, pair, paper):
+    """One impact of a LIGGGHTS collision case (2-d or 3-d): the measured restitution and
+    contact time against solve_ivp of the law LIGGGHTS applies with the deck's
+    coefficients, at ``pair = (R*, M*)``, and the paper's restitution beside them; returns
+    the row and those coefficients."""
+    # lazy: granwaves.liggghts.mapping +2.4 ms at import (bench_imports.py)
+    from granwaves.liggghts.mapping import collision as ode
+
+    coeff = (read_manifest(run_dir, strict=True) or {})["liggghts_coefficients"]
+    c = coeff["1-1"] if kind == "pair" else coeff["1-2"]
+    ref = ode("liggghts", c["k_n"], c["gamma_n"], *pair, v)
+    t0, t1 = common.contact_crossings(got["overlap"], got["t"] * dt)
+    row = {
+        "impact_speed": v,
+        "restitution": got["restitution"],
+        "restitution_ode": ref.restitution,
+        "restitution_rel_error": common.rel_error(got["restitution"], ref.restitution),
+        "contact_time": t1 - t0,
+        "contact_time_ode": ref.duration,
+        "contact_time_rel_error": common.rel_error(t1 - t0, ref.duration),
+        "restitution_paper": paper.restitution,
+        "mapping_restitution_error": got["restitution"] - paper.restitution,
+    }
+    return row, c
+
+
+def passes(row: dict) -> bool:
+    """A collision row within :data:`COLLISION_TOL` in restitution and contact time."""
+    return bool(
+        row["restitution_rel_error"] <= COLLISION_TOL
+        and row["contact_time_rel_error"] <= COLLISION_TOL
+    )
+
+
 def collision(workdir: Path, kind: str = "pair", speeds=SPEEDS, dt: float = COLLISION_DT) -> dict:
     """LIGGGHTS collisions vs solve_ivp of hertz/stiffness, and vs the paper's law."""
     # lazy: granwaves.liggghts.mapping +2.4 ms at import (bench_imports.py)
@@ -71,26 +105,9 @@ def collision(workdir: Path, kind: str = "pair", speeds=SPEEDS, dt: float = COLL
         spec = common.collision_spec(csv, 2.0, r, dt, steps)
         run_dir = work / "run"
         common.run_engine(spec, run_dir, "liggghts", "verlet")
-        coeff = (read_manifest(run_dir, strict=True) or {})["liggghts_coefficients"]
-        c = coeff["1-1"] if kind == "pair" else coeff["1-2"]
-        ref = ode("liggghts", c["k_n"], c["gamma_n"], r_eff, m_eff, v)
         got = common.measure_collision(run_dir / "dump.lammpstrj", kind, r)
-        t0, t1 = common.contact_crossings(got["overlap"], got["t"] * dt)
-        row = {
-            "impact_speed": v,
-            "restitution": got["restitution"],
-            "restitution_ode": ref.restitution,
-            "restitution_rel_error": common.rel_error(got["restitution"], ref.restitution),
-            "contact_time": t1 - t0,
-            "contact_time_ode": ref.duration,
-            "contact_time_rel_error": common.rel_error(t1 - t0, ref.duration),
-            "restitution_paper": paper.restitution,
-            "mapping_restitution_error": got["restitution"] - paper.restitution,
-        }
-        row["passed"] = bool(
-            row["restitution_rel_error"] <= COLLISION_TOL
-            and row["contact_time_rel_error"] <= COLLISION_TOL
-        )
+        row, _ = collision_row(run_dir, kind, v, got, dt, (r_eff, m_eff), paper)
+        row["passed"] = passes(row)
         passed &= row["passed"]
         rows.append(row)
     what = "two mean discs head on" if kind == "pair" else "a mean disc onto the side wall"

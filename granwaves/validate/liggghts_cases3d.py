@@ -24,7 +24,7 @@ from pathlib import Path
 from granwaves.liggghts.mapping import collision as ode
 from granwaves.model import ScenarioModel
 from granwaves.model.shapes3d import Pipe
-from granwaves.rundir import DUMP_FILE, read_manifest
+from granwaves.rundir import DUMP_FILE
 from granwaves.validate.cases3d import (
     PIPE_DIAMETER,
     PIPE_LENGTH,
@@ -33,8 +33,14 @@ from granwaves.validate.cases3d import (
     collision_spec3d,
     measure3d,
 )
-from granwaves.validate.common import contact_crossings, load_spec, rel_error, run_engine
-from granwaves.validate.liggghts_cases import COLLISION_DT, COLLISION_TOL, SPEEDS
+from granwaves.validate.common import load_spec, rel_error, run_engine
+from granwaves.validate.liggghts_cases import (
+    COLLISION_DT,
+    COLLISION_TOL,
+    SPEEDS,
+    collision_row,
+    passes,
+)
 
 
 def collision3d(workdir: Path, kind: str = "pair", speeds=SPEEDS, dt: float = COLLISION_DT) -> dict:
@@ -58,31 +64,14 @@ def collision3d(workdir: Path, kind: str = "pair", speeds=SPEEDS, dt: float = CO
         run_dir = run_engine(
             collision_spec3d(csv, r, dt, steps), work / "run", "liggghts", "verlet"
         )
-        coeff = (read_manifest(run_dir, strict=True) or {})["liggghts_coefficients"]
-        c = coeff["1-1"] if kind == "pair" else coeff["1-2"]
-        ref = ode("liggghts", c["k_n"], c["gamma_n"], r_eff, m_eff, v)
         got = measure3d(run_dir / DUMP_FILE, kind, r)
-        t0, t1 = contact_crossings(got["overlap"], got["t"] * dt)
-        row = {
-            "impact_speed": v,
-            "restitution": got["restitution"],
-            "restitution_ode": ref.restitution,
-            "restitution_rel_error": rel_error(got["restitution"], ref.restitution),
-            "contact_time": t1 - t0,
-            "contact_time_ode": ref.duration,
-            "contact_time_rel_error": rel_error(t1 - t0, ref.duration),
-            "restitution_paper": paper.restitution,
-            "contact_time_paper": paper.duration,
-            "mapping_restitution_error": got["restitution"] - paper.restitution,
-            "mapping_contact_time_error": (t1 - t0) / paper.duration - 1.0,
-        }
+        row, c = collision_row(run_dir, kind, v, got, dt, (r_eff, m_eff), paper)
+        row["contact_time_paper"] = paper.duration
+        row["mapping_contact_time_error"] = row["contact_time"] / paper.duration - 1.0
         if kind == "wall":  # the negative control: LIGGGHTS with a concave wall's R_eff
             concave = ode("liggghts", c["k_n"], c["gamma_n"], r_concave, m_eff, v)
-            row["contact_time_rel_error_concave"] = rel_error(t1 - t0, concave.duration)
-        row["passed"] = bool(
-            row["restitution_rel_error"] <= COLLISION_TOL
-            and row["contact_time_rel_error"] <= COLLISION_TOL
-        )
+            row["contact_time_rel_error_concave"] = rel_error(row["contact_time"], concave.duration)
+        row["passed"] = passes(row)
         passed &= row["passed"]
         rows.append(row)
     what = (
